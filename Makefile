@@ -1,0 +1,77 @@
+# Make targets of the kit. Each one calls `python -m paper_repro <command>`, so a user without
+# make can run the same commands (`python -m paper_repro --help` lists them).
+#
+# Every target that needs the virtual environment depends on $(VENV_STAMP), so on a fresh
+# clone `make test` or `make reproduce` works as the first command: it builds .venv first.
+#
+# To add a target, add one rule (the `## text` is what `make help` shows):
+#   table-ll: $(VENV_STAMP) ## Table: low-level policy on 20 random goals
+#   	$(PY) -m paper_repro table-ll $(ARGS)
+# and add its name to .PHONY.
+
+.DEFAULT_GOAL := help
+SHELL := /bin/bash
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+VENV_STAMP := $(VENV)/.installed
+# Optional: a PyTorch wheel index to install torch from first, e.g.
+#   make setup TORCH_INDEX=https://download.pytorch.org/whl/cpu    (small CPU build on Linux)
+#   make setup TORCH_INDEX=https://download.pytorch.org/whl/cu128  (a chosen CUDA build)
+# Unset (the default), nothing but the normal package index is contacted.
+TORCH_INDEX ?=
+# Extra arguments for a kit command, e.g. `make bench ARGS=render-84x84`.
+ARGS ?=
+SMOKE := PAPER_REPRO_SCALE=smoke
+
+.PHONY: help setup test reproduce notebooks bench info lock clean distclean
+
+help: ## List the targets
+	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
+	@grep -E '^[a-zA-Z0-9_-]+:.*## ' $(MAKEFILE_LIST) | \
+		awk 'BEGIN {FS = ":.*## "}; {printf "  %-18s %s\n", $$1, $$2}'
+
+# The virtual environment: created once, reinstalled when the dependency pins change.
+$(VENV_STAMP): pyproject.toml constraints.txt
+	@$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11))' || \
+		{ echo "error: Python >= 3.11 needed; run e.g. make setup PYTHON=python3.11"; exit 1; }
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+# With TORCH_INDEX: torch alone from that index; its dependencies come from PyPI next.
+ifneq ($(strip $(TORCH_INDEX)),)
+	$(PY) -m pip install -c constraints.txt --no-deps --index-url $(TORCH_INDEX) torch
+endif
+	$(PY) -m pip install -c constraints.txt -e '.[dev]'
+	touch $@
+
+setup: $(VENV_STAMP) ## Create .venv, install the kit with its dev extra, check headless rendering
+	$(PY) -m paper_repro check-render
+
+test: $(VENV_STAMP) ## Unit tests and every notebook, at smoke scale
+	$(SMOKE) $(PY) -m pytest tests notebooks --nbval-lax --nbval-current-env $(ARGS)
+
+reproduce: $(VENV_STAMP) ## Regenerate every table and figure built so far (the main job)
+	$(PY) -m paper_repro reproduce $(ARGS)
+
+notebooks: $(VENV_STAMP) ## Execute every notebook at the current scale into build/notebooks/
+	$(PY) -m paper_repro notebooks $(ARGS)
+
+bench: $(VENV_STAMP) ## Print benchmark figures (also build/benchmarks.json)
+	$(PY) -m paper_repro bench $(ARGS)
+
+info: $(VENV_STAMP) ## Print versions, the scale, MUJOCO_GL and output paths
+	$(PY) -m paper_repro info $(ARGS)
+
+lock: $(VENV_STAMP) ## Rewrite constraints.txt from the installed venv
+	{ grep '^#' constraints.txt; \
+	  $(PY) -m pip freeze --exclude-editable | grep -v '^#' | \
+	  sed -E 's/^([A-Za-z0-9_.-]+==[^+]+)\+.*/\1/'; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+
+clean: ## Remove build outputs and caches (keeps .venv, data/ and figures/)
+	rm -rf build .pytest_cache *.egg-info
+	find . -path ./$(VENV) -prune -o \( -name __pycache__ -o -name .ipynb_checkpoints \) \
+		-type d -print -exec rm -rf {} +
+
+distclean: clean ## Also remove the virtual environment
+	rm -rf $(VENV)

@@ -1,0 +1,371 @@
+"""Train the low-level policy: SAC + HER (Stable-Baselines3) on ``paper_repro/LowLevel-v0``.
+
+CleanRL-style: one readable function, :func:`train`, with a fixed seeding block, a run
+directory named after env/algo/seed, and everything a run produces inside it::
+
+    data/runs/<run name>/
+      config.json              the LowLevelTrainConfig, as a dict
+      progress.csv             one row per evaluation (env steps, wall clock, success, errors, steps/s)
+      checkpoints/             the latest resumable state: SB3 model + replay buffer + state.json
+      best/                    the policy with the best validation result (policy.npz + model.zip)
+
+Every ``eval_interval`` env steps the current actor is exported to the NumPy controller that
+ships (so the numbers are those of the shipped artifact) and run on the paper's protocol goals
+(``eval_seed``) and on validation goals (``validation_seed``); the validation goals choose the
+best policy and stop training early, the protocol goals are only reported.
+
+Checkpoints are taken at episode boundaries (episodes are always 100 steps: truncation, never
+termination), so a resumed run starts a fresh episode and its replay buffer holds only whole
+episodes; ``--resume`` continues with model, optimiser, temperature, replay buffer and step
+counter intact.
+
+The paper leaves everything but SAC, HER and the budget open. Our choices, measured on this
+kit's 2-core CPU (the learner, not the ~1,200 steps/s env, sets the pace), are the defaults of
+:class:`paper_repro.config.LowLevelTrainConfig`; the README of the issue note lists the tuning runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import os
+import random
+import shutil
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.agents.low_level import evaluation
+from paper_repro.agents.low_level.export import export_policy, ship
+from paper_repro.config import LowLevelEnvConfig, LowLevelTrainConfig, by_scale, describe
+
+ENV_ID = "paper_repro/LowLevel-v0"
+ALGO = "sac_her"
+SHIPPED_NAME = "ll_sac_her"
+PROGRESS_FIELDS = (
+    "env_steps", "wall_clock_s", "success_rate", "successes", "success_any_step_rate",
+    "mean_final_position_error_m", "max_final_position_error_m",
+    "mean_final_yaw_error_deg", "max_final_yaw_error_deg",
+    "val_success_rate", "val_mean_final_position_error_m", "val_mean_final_yaw_error_deg",
+    "train_success_rate", "episodes", "steps_per_s",
+)
+
+
+def default_config(**overrides: Any) -> LowLevelTrainConfig:
+    """The configuration for the current scale; ``smoke`` is a few hundred steps with a tiny net."""
+    base = by_scale(
+        smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
+                                  learning_starts=150, eval_interval=200, eval_episodes=2,
+                                  checkpoint_interval=200, stop_after_perfect_evals=0),
+        paper=LowLevelTrainConfig(),
+    )
+    return dataclasses.replace(base, **overrides)
+
+
+def run_name_for(config: LowLevelTrainConfig) -> str:
+    """CleanRL-style run name: env, algorithm, seed (no timestamp, so a run can be resumed by name)."""
+    return f"{ENV_ID.split('/')[-1]}__{ALGO}__seed{config.seed}"
+
+
+def config_from_dict(data: dict[str, Any]) -> LowLevelTrainConfig:
+    """Rebuild a LowLevelTrainConfig from ``config.json`` (nested env and sim configs included)."""
+    from paper_repro.config import CameraConfig, NoiseConfig, SimConfig, SonarConfig
+
+    env = dict(data["env"])
+    sim = dict(env.pop("sim"))
+    camera = dict(sim.pop("camera"))
+    camera["fog_rgb"] = tuple(camera["fog_rgb"])
+    sim = SimConfig(camera=CameraConfig(**camera), sonar=SonarConfig(**sim.pop("sonar")),
+                    noise=NoiseConfig(**sim.pop("noise")), **sim)
+    fields = {k: v for k, v in data.items() if k != "env"}
+    fields["net_arch"] = tuple(fields["net_arch"])
+    return LowLevelTrainConfig(**fields, env=LowLevelEnvConfig(sim=sim, **env))
+
+
+@dataclasses.dataclass
+class TrainResult:
+    """What a training call produced: where, how far, and the best validation evaluation."""
+
+    run_dir: Path
+    num_timesteps: int
+    replay_buffer_size: int
+    first_perfect_step: int | None  # first evaluation with every protocol goal reached
+    best: dict[str, Any]
+    stopped_early: bool
+    export_dir: Path | None
+    interrupted: bool = False
+
+
+def _make_env(config: LowLevelTrainConfig):
+    from paper_repro.envs.low_level import LowLevelEnv
+
+    return LowLevelEnv(config.env)
+
+
+def _make_callback(config, run, state, eval_env, progress_bar, extra):
+    """The SB3 callback: progress bar, evaluations (at episode ends), checkpoints (between episodes)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from paper_repro.control.learned import LearnedController, actor_layers
+
+    protocol = evaluation.protocol_goals(config.eval_episodes, config.eval_seed, config.env.goal_half_extent)
+    validation = evaluation.protocol_goals(config.eval_episodes, config.validation_seed,
+                                           config.env.goal_half_extent)
+
+    class Tracker(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.stop = False
+            self.episode_end = False
+            self.recent = deque(maxlen=20)
+            self.clock = time.perf_counter()  # wall clock of training since the last row (evals excluded)
+            self.steps_at_clock = state["num_timesteps"]
+
+        def _on_step(self) -> bool:
+            progress_bar.update(1)
+            if extra is not None and not extra(self.model):
+                raise KeyboardInterrupt("stopped by the caller's callback")
+            self.episode_end = bool(self.locals["dones"][0])
+            if self.episode_end:
+                self.recent.append(bool(self.locals["infos"][0].get("is_success", False)))
+            if self.episode_end and self.num_timesteps >= state["next_eval"]:
+                self.evaluate()
+            return not self.stop
+
+        def _on_rollout_start(self) -> None:
+            # Called after the last step's transition is stored and the learner has trained.
+            if self.episode_end and self.num_timesteps >= state["next_checkpoint"]:
+                save_checkpoint(self.model, run, state)
+                state["next_checkpoint"] = _next_multiple(self.num_timesteps, config.checkpoint_interval)
+
+        def evaluate(self) -> None:
+            elapsed = time.perf_counter() - self.clock
+            steps_per_s = (self.num_timesteps - self.steps_at_clock) / max(elapsed, 1e-9)
+            state["wall_clock_s"] += elapsed
+            controller = LearnedController(*actor_layers(self.model))
+            row = evaluate_row(controller, eval_env, config, protocol, validation)
+            row.update(env_steps=int(self.model.num_timesteps), wall_clock_s=round(state["wall_clock_s"], 2),
+                       train_success_rate=float(np.mean(self.recent)) if self.recent else 0.0,
+                       episodes=int(self.model._episode_num), steps_per_s=round(steps_per_s, 2))
+            append_progress(run / "progress.csv", row)
+            record_evaluation(self.model, run, state, config, row)
+            progress_bar.set_postfix(success=f"{row['successes']}/{config.eval_episodes}",
+                                     val=f"{row['val_success_rate']:.2f}",
+                                     err_m=f"{row['mean_final_position_error_m']:.3f}")
+            state["next_eval"] = _next_multiple(self.num_timesteps, config.eval_interval)
+            state["last_eval_step"] = self.num_timesteps
+            if config.stop_after_perfect_evals and state["perfect_streak"] >= config.stop_after_perfect_evals:
+                progress_bar.write(f"stopping early at {self.num_timesteps} steps: "
+                                   f"{state['perfect_streak']} evaluations in a row reached every validation goal")
+                state["stopped_early"] = True
+                self.stop = True
+            self.clock, self.steps_at_clock = time.perf_counter(), self.num_timesteps
+
+    return Tracker()
+
+
+def _next_multiple(value: int, step: int) -> int:
+    return (value // step + 1) * step
+
+
+def evaluate_row(controller, eval_env, config, protocol, validation) -> dict[str, Any]:
+    """Protocol and validation figures of one controller, as one progress row (without step/time)."""
+    kwargs = dict(env=eval_env, success_distance_m=config.success_distance_m, success_yaw_deg=config.success_yaw_deg)
+    test = evaluation.summarize(evaluation.evaluate(controller.act, protocol, **kwargs))
+    val = evaluation.summarize(evaluation.evaluate(controller.act, validation, **kwargs))
+    row = {key: test[key] for key in ("success_rate", "successes", "success_any_step_rate",
+                                     "mean_final_position_error_m", "max_final_position_error_m",
+                                     "mean_final_yaw_error_deg", "max_final_yaw_error_deg")}
+    row.update(val_success_rate=val["success_rate"],
+               val_mean_final_position_error_m=val["mean_final_position_error_m"],
+               val_mean_final_yaw_error_deg=val["mean_final_yaw_error_deg"])
+    return {k: (round(v, 5) if isinstance(v, float) else v) for k, v in row.items()}
+
+
+def record_evaluation(model, run: Path, state: dict, config: LowLevelTrainConfig, row: dict) -> None:
+    """Track the first all-success point, the best validation policy and the perfect-eval streak."""
+    if row["successes"] == config.eval_episodes and state["first_perfect_step"] is None:
+        state["first_perfect_step"] = row["env_steps"]
+        state["first_perfect_wall_clock_s"] = row["wall_clock_s"]
+    perfect = row["val_success_rate"] >= 1.0
+    state["perfect_streak"] = state["perfect_streak"] + 1 if perfect else 0
+    # Best: most validation successes, then the smallest mean final error (metres + degrees/50).
+    score = (row["val_success_rate"],
+             -(row["val_mean_final_position_error_m"] + row["val_mean_final_yaw_error_deg"] / 50.0))
+    if state["best"] is None or score > tuple(state["best"]["score"]):
+        state["best"] = {"score": list(score), **row}
+        export_policy(model, run / "best", {"run": run.name, "env_steps": row["env_steps"],
+                                             "validation_success_rate": row["val_success_rate"]})
+
+
+def append_progress(path: Path, row: dict[str, Any]) -> None:
+    new = not path.exists()
+    with open(path, "a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS)
+        if new:
+            writer.writeheader()
+        writer.writerow({key: row.get(key, "") for key in PROGRESS_FIELDS})
+
+
+def read_progress(path: Path) -> list[dict[str, float]]:
+    """The rows of a progress.csv, numbers as floats (empty cells dropped)."""
+    with open(path, newline="") as handle:
+        return [{k: float(v) for k, v in row.items() if v not in ("", None)} for row in csv.DictReader(handle)]
+
+
+def _truncate_progress(path: Path, num_timesteps: int) -> None:
+    """Drop rows written after the checkpoint being resumed (they will be written again)."""
+    if not path.exists():
+        return
+    with open(path, newline="") as handle:
+        rows = [row for row in csv.DictReader(handle) if float(row["env_steps"]) <= num_timesteps]
+    path.unlink()
+    for row in rows:
+        append_progress(path, row)
+
+
+def save_checkpoint(model, run: Path, state: dict) -> None:
+    """Model + replay buffer + trainer state; state.json is written last, so it only names whole files."""
+    folder = run / "checkpoints"
+    folder.mkdir(exist_ok=True)
+    model.save(folder / "model_tmp.zip")
+    model.save_replay_buffer(folder / "replay_buffer_tmp.pkl")
+    os.replace(folder / "model_tmp.zip", folder / "model.zip")
+    os.replace(folder / "replay_buffer_tmp.pkl", folder / "replay_buffer.pkl")
+    state = {**state, "num_timesteps": int(model.num_timesteps)}
+    (folder / "state_tmp.json").write_text(json.dumps(state, indent=2) + "\n")
+    os.replace(folder / "state_tmp.json", folder / "state.json")
+
+
+def has_checkpoint(run: Path) -> bool:
+    return (run / "checkpoints" / "state.json").is_file()
+
+
+def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = None, resume: bool = False,
+          out: str | Path | None = None, callback=None) -> TrainResult:
+    """Train (or resume) SAC + HER on the LL env; evaluate, checkpoint, and ship the best policy to ``out``.
+
+    ``callback(model) -> bool`` is called every env step; returning False interrupts the run as
+    Ctrl-C would (tests use it to check that a resumed run continues where the checkpoint was).
+    ``out=None`` ships nowhere; the ``train-ll`` command passes the shipped folder.
+    """
+    import torch
+    from stable_baselines3 import SAC, HerReplayBuffer
+    from tqdm import tqdm
+
+    config = config or default_config()
+    run_name = run_name or run_name_for(config)
+    run = paths.run_dir(run_name)
+
+    if resume:
+        if not has_checkpoint(run):
+            raise SystemExit(f"train-ll: nothing to resume in {run} (no checkpoints/state.json); "
+                             f"start it without --resume")
+        saved = config_from_dict(json.loads((run / "config.json").read_text()))
+        if saved.seed != config.seed:
+            raise SystemExit(f"train-ll: run {run_name} was trained with seed {saved.seed}, not {config.seed}")
+        config = dataclasses.replace(saved, total_steps=config.total_steps)  # only the budget may change
+        state = json.loads((run / "checkpoints" / "state.json").read_text())
+        state["stopped_early"] = False
+        _truncate_progress(run / "progress.csv", state["num_timesteps"])
+    else:
+        if has_checkpoint(run) or (run / "progress.csv").exists():
+            raise SystemExit(f"train-ll: run {run_name} already exists at {run}; pass --resume to continue it "
+                             f"or --run-name NAME for a new one")
+        state = {"num_timesteps": 0, "wall_clock_s": 0.0, "next_eval": config.eval_interval,
+                 "next_checkpoint": config.checkpoint_interval, "first_perfect_step": None,
+                 "first_perfect_wall_clock_s": None, "perfect_streak": 0, "best": None, "stopped_early": False}
+    (run / "config.json").write_text(json.dumps(describe(config), indent=2) + "\n")
+
+    # Seeding block. A resumed run reseeds from (seed, step) so it is reproducible from its checkpoint.
+    seed = config.seed + state["num_timesteps"]
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    torch.set_num_threads(config.torch_threads)
+
+    env = _make_env(config)
+    eval_env = _make_env(config)
+    if resume:
+        model = SAC.load(run / "checkpoints" / "model.zip", env=env, device="cpu")
+        model.load_replay_buffer(run / "checkpoints" / "replay_buffer.pkl")  # HER: env is set from the model
+        model.set_random_seed(seed)
+    else:
+        model = SAC(
+            "MultiInputPolicy", env, seed=config.seed, device="cpu", verbose=0,
+            learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
+            gamma=config.gamma, tau=config.tau, train_freq=(config.train_freq, "step"),
+            gradient_steps=config.gradient_steps, learning_starts=config.learning_starts,
+            ent_coef=config.ent_coef, policy_kwargs=dict(net_arch=list(config.net_arch)),
+            replay_buffer_class=HerReplayBuffer,
+            replay_buffer_kwargs=dict(n_sampled_goal=config.n_sampled_goal, goal_selection_strategy="future"),
+        )
+    start = int(model.num_timesteps)
+    remaining = config.total_steps - start
+    interrupted = False
+    with tqdm(total=config.total_steps, initial=start, desc=f"train-ll {run_name}", unit="step",
+              dynamic_ncols=True, mininterval=1.0) as progress_bar:
+        tracker = _make_callback(config, run, state, eval_env, progress_bar, callback)
+        if remaining > 0 and not state.get("stopped_early"):
+            try:
+                model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=tracker,
+                            log_interval=None)
+            except KeyboardInterrupt:
+                interrupted = True
+    if interrupted:
+        resumable = json.loads((run / "checkpoints" / "state.json").read_text())["num_timesteps"] \
+            if has_checkpoint(run) else 0
+        print(f"train-ll: interrupted at {model.num_timesteps} steps; the last checkpoint holds {resumable} "
+              f"steps: continue with --resume --run-name {run_name}")
+    else:
+        if state.get("last_eval_step", 0) < model.num_timesteps:
+            tracker.evaluate()  # the budget's last steps get an evaluation row too
+        save_checkpoint(model, run, state)
+    export_dir = None
+    if out is not None and not interrupted and state["best"] is not None:
+        export_dir = ship(run / "best", Path(out), run, {
+            "run": run_name, "best": state["best"], "first_perfect_step": state["first_perfect_step"],
+            "first_perfect_wall_clock_s": state["first_perfect_wall_clock_s"],
+            "num_timesteps": int(model.num_timesteps), "stopped_early": bool(state["stopped_early"]),
+        })
+    env.close()
+    eval_env.close()
+    return TrainResult(run_dir=run, num_timesteps=int(model.num_timesteps),
+                       replay_buffer_size=int(model.replay_buffer.size()),
+                       first_perfect_step=state["first_perfect_step"], best=state["best"] or {},
+                       stopped_early=bool(state["stopped_early"]), export_dir=export_dir, interrupted=interrupted)
+
+
+def cli(steps: int | None = None, seed: int | None = None, resume: bool = False, run_name: str | None = None,
+        out: str | None = None) -> TrainResult:
+    """``train-ll``: train from scratch (or ``--resume``) and ship the best policy.
+
+    At paper scale the policy goes to ``data/checkpoints/ll_sac_her/`` (the shipped one);
+    at smoke scale to ``<run dir>/export`` unless ``--out`` says otherwise.
+    """
+    overrides = {k: v for k, v in (("total_steps", steps), ("seed", seed)) if v is not None}
+    config = default_config(**overrides)
+    name = run_name or run_name_for(config)
+    if out is None:
+        out = by_scale(smoke=paths.run_dir(name) / "export", paper=paths.checkpoints_dir() / SHIPPED_NAME)
+    result = train(config, run_name=name, resume=resume, out=out)
+    if result.interrupted:
+        raise SystemExit(1)
+    best = result.best
+    print(f"train-ll: {result.num_timesteps} env steps in {result.run_dir}")
+    if result.first_perfect_step is not None:
+        print(f"  first evaluation with {config.eval_episodes}/{config.eval_episodes}: "
+              f"{result.first_perfect_step} env steps")
+    if best:
+        print(f"  best (validation) at {best['env_steps']} steps: protocol {best['successes']}/"
+              f"{config.eval_episodes}, mean final error {best['mean_final_position_error_m']:.3f} m, "
+              f"{best['mean_final_yaw_error_deg']:.2f} deg")
+    if result.export_dir is not None:
+        print(f"  shipped to {result.export_dir}")
+    return result

@@ -1,0 +1,150 @@
+"""``python -m paper_repro <command>``: the one entry point; every make target calls it.
+
+Commands live in a registry, ``COMMANDS``: name -> :class:`Command` ("module:function", help,
+options). A command's module is imported only when that command runs, so ``--help`` is fast
+and imports neither torch nor jax. The function is called with its declared options as keyword
+arguments (a command without options is called bare), so a notebook can call the same function.
+
+Conventions for command functions:
+  * success: return normally (the return value is ignored);
+  * expected failure: ``raise SystemExit("one line saying what failed and how to fix it")``;
+  * a bad setting: ``ConfigError`` (from ``paper_repro.config``) is printed as one line, exit 2.
+
+To add a command, add one line to ``COMMANDS``, for example::
+
+    "train-ll": Command("paper_repro.agents.low_level:train", "train the LL SAC+HER policy"),
+
+and, for a make target, one rule in the Makefile calling ``$(PY) -m paper_repro train-ll``.
+Each step of ``make reproduce`` (``experiments/reproduce.py``, ``STEPS``) is a command too,
+without a line here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+from paper_repro import __version__, paths
+from paper_repro.config import ConfigError
+
+
+def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]:
+    """One command-line option, given exactly as to ``argparse.add_argument``."""
+    return flags, kwargs
+
+
+@dataclass(frozen=True)
+class Command:
+    """A kit command: which function runs it, one line of help, and its options."""
+
+    target: str  # "package.module:function"
+    help: str
+    options: tuple[tuple[tuple[str, ...], dict[str, Any]], ...] = field(default=())
+    issue: int | None = None  # the issue that builds it, while it may not exist yet
+
+
+COMMANDS: dict[str, Command] = {
+    "info": Command(
+        "paper_repro.info:main",
+        "print versions, the scale, MUJOCO_GL and where outputs go",
+        (option("--devices", action="store_true",
+                help="also import torch and jax and list the devices they see (slower)"),),
+    ),
+    "check-render": Command(
+        "paper_repro.rendering:main",
+        "render one offscreen MuJoCo frame; on failure name the system package to install",
+    ),
+    "bench": Command(
+        "paper_repro.benchmarks:main",
+        "run the benchmarks, print their figures, write build/benchmarks.json",
+        (option("names", nargs="*", metavar="NAME",
+                help="benchmarks to run (default: all); see paper_repro/benchmarks.py"),),
+    ),
+    "notebooks": Command(
+        "paper_repro.notebooks:execute_all",
+        "execute every notebook at the current scale into build/notebooks/ (+ HTML)",
+        (option("names", nargs="*", metavar="NOTEBOOK",
+                help="notebook file names or stems (default: all in notebooks/)"),
+         option("--timeout", type=int, default=3600, help="seconds per cell (default 3600)")),
+    ),
+    "strip-notebooks": Command(
+        "paper_repro.notebooks:strip_all",
+        "remove outputs and execution counts from notebooks/*.ipynb (in place)",
+        (option("--check", action="store_true",
+                help="change nothing; fail if any notebook has outputs"),),
+    ),
+    "reproduce": Command(
+        "paper_repro.experiments.reproduce:main",
+        "regenerate every table and figure that is built so far, in order",
+        (option("steps", nargs="*", metavar="STEP", help="steps to run (default: all)"),),
+    ),
+}
+
+
+def all_commands() -> dict[str, Command]:
+    """``COMMANDS`` plus one command per reproduction step (an explicit entry wins)."""
+    from paper_repro.experiments import reproduce  # light: a list of names, no experiment code
+
+    commands = dict(COMMANDS)
+    for step in reproduce.STEPS:
+        commands.setdefault(step.name, Command(step.target, step.help, issue=step.issue))
+    return commands
+
+
+def module_exists(module: str) -> bool:
+    """Whether a module can be found, without importing it (kit modules: by their file)."""
+    package, _, rest = module.partition(".")
+    if package == "paper_repro" and rest:
+        base = paths.PACKAGE_DIR.joinpath(*rest.split("."))
+        return base.with_suffix(".py").is_file() or (base / "__init__.py").is_file()
+    return importlib.util.find_spec(module) is not None
+
+
+def is_built(command: Command) -> bool:
+    return command.issue is None or module_exists(command.target.partition(":")[0])
+
+
+def resolve(target: str) -> Callable[..., Any]:
+    """Import ``"module:function"`` and return the function."""
+    module_name, _, function_name = target.partition(":")
+    return getattr(importlib.import_module(module_name), function_name)
+
+
+def build_parser(commands: dict[str, Command]) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m paper_repro",
+        description="Reproducibility kit for Shafer & Gal, end-to-end hierarchical RL for an AUV.",
+        epilog="Scale: PAPER_REPRO_SCALE=smoke|paper (default paper). "
+               "Each make target runs one of these commands.",
+    )
+    parser.add_argument("--version", action="version", version=f"paper_repro {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="<command>", required=True,
+                                       title="commands")
+    for name, command in commands.items():
+        text = command.help if is_built(command) else (
+            f"{command.help} [not built yet: issue {command.issue}]")
+        sub = subparsers.add_parser(name, help=text, description=text)
+        for flags, kwargs in command.options:
+            sub.add_argument(*flags, **kwargs)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse ``argv``, run one command, return the process exit code."""
+    commands = all_commands()
+    arguments = vars(build_parser(commands).parse_args(argv))
+    name = arguments.pop("command")
+    command = commands[name]
+    if not is_built(command):
+        print(f"not built yet: {name} (issue {command.issue})", file=sys.stderr)
+        return 1
+    try:
+        resolve(command.target)(**arguments)
+    except ConfigError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0

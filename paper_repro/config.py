@@ -1,0 +1,360 @@
+"""Every configuration of the kit: frozen dataclasses, validated on construction.
+
+No Hydra. A configuration is a frozen dataclass; ``dataclasses.replace`` makes a variant.
+Every ``__post_init__`` validates its fields and raises :class:`ConfigError` naming the
+field, the bad value and what is allowed.
+
+The one scale switch lives here and nowhere else: ``PAPER_REPRO_SCALE=smoke|paper``
+(default ``paper``). ``smoke`` shrinks every experiment so that the tests and notebooks
+run the real code quickly; ``paper`` runs at the paper's episode counts and budgets.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from typing import Any, Iterable, TypeVar
+
+SCALE_ENV_VAR = "PAPER_REPRO_SCALE"
+SCALES = ("smoke", "paper")
+DEFAULT_SCALE = "paper"
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """A configuration value is not allowed. The message names field, value and the rule."""
+
+
+def scale() -> str:
+    """The current scale, read from ``PAPER_REPRO_SCALE`` on every call (default ``paper``)."""
+    value = os.environ.get(SCALE_ENV_VAR, DEFAULT_SCALE).strip().lower()
+    if value not in SCALES:
+        raise ConfigError(
+            f"{SCALE_ENV_VAR}={os.environ.get(SCALE_ENV_VAR)!r} is not a known scale; "
+            f"allowed: {', '.join(SCALES)}"
+        )
+    return value
+
+
+def is_smoke() -> bool:
+    """True when running at smoke scale (tests, CI, quick notebook runs)."""
+    return scale() == "smoke"
+
+
+def by_scale(*, smoke: T, paper: T) -> T:
+    """Pick a value by the current scale: ``n = by_scale(smoke=2, paper=20)``."""
+    return smoke if is_smoke() else paper
+
+
+# --------------------------------------------------------------------------------------
+# Validation helpers: each raises ConfigError("<Class>.<field> = <value> ...: <rule>").
+# --------------------------------------------------------------------------------------
+
+
+def _fail(obj: Any, name: str, rule: str) -> None:
+    value = getattr(obj, name)
+    raise ConfigError(f"{type(obj).__name__}.{name} = {value!r} is not allowed: {rule}")
+
+
+def check_number(obj: Any, name: str, *, low: float | None = None, high: float | None = None,
+                 low_open: bool = False, high_open: bool = False, integer: bool = False) -> None:
+    """Check that ``obj.name`` is a finite number in the given (closed or open) interval."""
+    value = getattr(obj, name)
+    kind = "an integer" if integer else "a number"
+    ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
+    if isinstance(value, bool) or not ok_type or not math.isfinite(value):
+        _fail(obj, name, f"must be {kind}")
+    lo = "" if low is None else (f"> {low}" if low_open else f">= {low}")
+    hi = "" if high is None else (f"< {high}" if high_open else f"<= {high}")
+    rule = f"must be {kind} " + " and ".join(part for part in (lo, hi) if part)
+    if low is not None and (value < low or (low_open and value == low)):
+        _fail(obj, name, rule)
+    if high is not None and (value > high or (high_open and value == high)):
+        _fail(obj, name, rule)
+
+
+def check_choice(obj: Any, name: str, allowed: Iterable[Any]) -> None:
+    """Check that ``obj.name`` is one of ``allowed``."""
+    allowed = tuple(allowed)
+    if getattr(obj, name) not in allowed:
+        _fail(obj, name, "allowed: " + ", ".join(repr(a) for a in allowed))
+
+
+def check_shape(obj: Any, name: str, length: int) -> None:
+    """Check that ``obj.name`` is a sequence of ``length`` finite numbers."""
+    value = getattr(obj, name)
+    try:
+        ok = len(value) == length and all(math.isfinite(float(v)) for v in value)
+    except TypeError:
+        ok = False
+    if not ok:
+        _fail(obj, name, f"must be a sequence of {length} finite numbers")
+
+
+def describe(config: Any) -> dict[str, Any]:
+    """A plain-dict view of a (nested) config, for run directories and checkpoints."""
+    return dataclasses.asdict(config)
+
+
+# --------------------------------------------------------------------------------------
+# Simulator
+# --------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraConfig:
+    """Forward RGB camera. Fog is per-pixel Beer-Lambert with backscatter (``sim/fog.py``)."""
+
+    width: int = 84
+    height: int = 84
+    fovy_deg: float = 70.0  # vertical field of view
+    fog_density: float = 0.03  # beta per metre; paper: 0.03 training, 0.1 test; 0 = clear
+    fog_rgb: tuple[float, float, float] = (0.05, 0.28, 0.36)  # water colour B_inf (0..1)
+
+    def __post_init__(self) -> None:
+        check_number(self, "width", low=8, high=1024, integer=True)
+        check_number(self, "height", low=8, high=1024, integer=True)
+        check_number(self, "fovy_deg", low=1.0, high=170.0)
+        check_number(self, "fog_density", low=0.0, high=10.0)
+        check_shape(self, "fog_rgb", 3)
+
+
+@dataclasses.dataclass(frozen=True)
+class SonarConfig:
+    """Forward-looking imaging sonar: a fan of rays binned into range x azimuth.
+
+    Defaults follow HoloOcean's ImagingSonar (azimuth 120 deg, elevation 20 deg,
+    range 0.1-10 m) at the paper's 100 x 100 image size. ``tilt_deg`` pitches the fan
+    down so that the seafloor is in view, as a real FLS is mounted.
+    """
+
+    n_range_bins: int = 100
+    n_azimuth_bins: int = 100
+    azimuth_deg: float = 120.0
+    elevation_deg: float = 20.0
+    min_range: float = 0.1
+    max_range: float = 10.0
+    tilt_deg: float = 10.0
+    rays_per_azimuth_bin: int = 1
+    elevation_rays: int = 8
+    attenuation_per_m: float = 0.05  # intensity *= exp(-a * r), OceanSim-style absorption
+    seafloor_reflectivity: float = 0.6
+    obstacle_reflectivity: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_number(self, "n_range_bins", low=2, high=2048, integer=True)
+        check_number(self, "n_azimuth_bins", low=2, high=2048, integer=True)
+        check_number(self, "azimuth_deg", low=1.0, high=180.0)
+        check_number(self, "elevation_deg", low=0.0, high=90.0)
+        check_number(self, "min_range", low=0.0)
+        check_number(self, "max_range", low=self.min_range, low_open=True)
+        check_number(self, "tilt_deg", low=-45.0, high=45.0)
+        check_number(self, "rays_per_azimuth_bin", low=1, high=16, integer=True)
+        check_number(self, "elevation_rays", low=1, high=256, integer=True)
+        check_number(self, "attenuation_per_m", low=0.0)
+        check_number(self, "seafloor_reflectivity", low=0.0, high=1.0)
+        check_number(self, "obstacle_reflectivity", low=0.0, high=1.0)
+
+    @property
+    def range_resolution(self) -> float:
+        return (self.max_range - self.min_range) / self.n_range_bins
+
+
+@dataclasses.dataclass(frozen=True)
+class NoiseConfig:
+    """Sensor noise standard deviations (Gaussian, except the sonar's HoloOcean-style model).
+
+    Presets: ``NoiseConfig.preset("none")`` (training) and ``NoiseConfig.preset("paper")``
+    (the paper's sensor-noise table); every value can be overridden by keyword.
+    """
+
+    position: float = 0.0  # m, pose sensor
+    rotation: float = 0.0  # rad, pose sensor
+    linear_acceleration: float = 0.0  # m/s^2, IMU
+    angular_velocity: float = 0.0  # rad/s, IMU gyro
+    velocity: float = 0.0  # m/s, DVL
+    sonar_add: float = 0.0  # Rayleigh scale of additive speckle
+    sonar_mult: float = 0.0  # std of the multiplicative factor (1 + N(0, s))
+    sonar_range: float = 0.0  # m, mean of the exponential range shift (always farther)
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            check_number(self, field.name, low=0.0)
+
+    @classmethod
+    def preset(cls, name: str, **overrides: float) -> "NoiseConfig":
+        if name not in NOISE_PRESETS:
+            raise ConfigError(f"noise preset {name!r} is unknown; allowed: {', '.join(NOISE_PRESETS)}")
+        return dataclasses.replace(NOISE_PRESETS[name], **overrides)
+
+    @property
+    def has_sonar_noise(self) -> bool:
+        return self.sonar_add > 0 or self.sonar_mult > 0 or self.sonar_range > 0
+
+
+NOISE_PRESETS: dict[str, NoiseConfig] = {
+    "none": NoiseConfig(),
+    # The paper's Table "AUV Sensor Configuration and Noise Parameters".
+    "paper": NoiseConfig(
+        position=0.1,
+        rotation=1e-4,
+        linear_acceleration=0.012,
+        angular_velocity=1e-4,
+        velocity=0.05,
+        sonar_add=0.05,
+        sonar_mult=0.1,
+        sonar_range=0.025,
+    ),
+}
+# The paper's fog test: noise on all sensors but the sonar.
+NOISE_PRESETS["paper_no_sonar"] = dataclasses.replace(
+    NOISE_PRESETS["paper"], sonar_add=0.0, sonar_mult=0.0, sonar_range=0.0
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class SimConfig:
+    """The composer world: timing, sensors and noise."""
+
+    physics_timestep: float = 0.02  # s; 5 substeps per 10 Hz control step
+    control_timestep: float = 0.1  # s; the LL rate (10 Hz)
+    camera: CameraConfig = CameraConfig()
+    sonar: SonarConfig = SonarConfig()
+    noise: NoiseConfig = NoiseConfig()
+
+    def __post_init__(self) -> None:
+        check_number(self, "physics_timestep", low=1e-4, high=0.05)
+        check_number(self, "control_timestep", low=self.physics_timestep)
+        ratio = self.control_timestep / self.physics_timestep
+        if abs(ratio - round(ratio)) > 1e-6:
+            _fail(self, "control_timestep", f"must be a whole multiple of physics_timestep={self.physics_timestep}")
+
+
+# --------------------------------------------------------------------------------------
+# Gymnasium environments
+# --------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class LowLevelEnvConfig:
+    """The paper's LL MDP: goals in a 4x4x4 m cube around the start, sparse reward, 10 Hz."""
+
+    goal_half_extent: float = 2.0  # m; goals uniform in [-2, 2]^3 around the start
+    success_distance: float = 0.2  # m
+    success_yaw: float = 0.2  # rad
+    max_episode_steps: int = 100  # 10 s at 10 Hz
+    sim: SimConfig = SimConfig()
+
+    def __post_init__(self) -> None:
+        check_number(self, "goal_half_extent", low=0.0, low_open=True, high=10.0)
+        check_number(self, "success_distance", low=0.0, low_open=True)
+        check_number(self, "success_yaw", low=0.0, low_open=True, high=math.pi)
+        check_number(self, "max_episode_steps", low=1, integer=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class HighLevelEnvConfig:
+    """The paper's HL MDP: a body-frame subgoal every 0.5 s, executed by a LL controller."""
+
+    scenario: str = "training"
+    goal_areas: tuple[str, ...] = ("near_cube", "behind_cone", "near_cylinder")
+    ll_steps_per_hl_step: int = 5  # 2 Hz over a 10 Hz LL controller
+    max_subgoal: float = 1.9  # m; action bounds [-1.9, 1.9]^3 x [-pi, pi]
+    success_radius: float = 1.9  # m; episode ends with the bonus
+    max_episode_steps: int = 100  # HL steps (50 s)
+    sonar_stack: int = 3
+    distance_weight: float = 1.0
+    heading_weight: float = 1.0
+    success_bonus: float = 1.0
+    collision_penalty: float = 1000.0
+    reward_scale: float = 0.1  # every reward term is multiplied by this
+    sim: SimConfig = SimConfig()
+
+    def __post_init__(self) -> None:
+        if not self.goal_areas or not all(isinstance(a, str) for a in self.goal_areas):
+            _fail(self, "goal_areas", "must be a non-empty tuple of goal-area names")
+        check_number(self, "ll_steps_per_hl_step", low=1, high=100, integer=True)
+        check_number(self, "max_subgoal", low=0.0, low_open=True)
+        check_number(self, "success_radius", low=0.0, low_open=True)
+        check_number(self, "max_episode_steps", low=1, integer=True)
+        check_number(self, "sonar_stack", low=1, high=16, integer=True)
+        for name in ("distance_weight", "heading_weight", "success_bonus", "collision_penalty"):
+            check_number(self, name, low=0.0)
+        check_number(self, "reward_scale", low=0.0, low_open=True)
+
+
+# --------------------------------------------------------------------------------------
+# Low-level policy training: SAC + HER (Stable-Baselines3)
+# --------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class LowLevelTrainConfig:
+    """SAC + ``HerReplayBuffer`` ("future" goals) on ``paper_repro/LowLevel-v0``.
+
+    The paper fixes the algorithm, the MDP and a 150k-step budget; everything else is ours,
+    tuned on this kit's 2-core CPU (``agents/low_level/train.py`` says why for each value).
+    ``total_steps`` is a ceiling: training stops early after ``stop_after_perfect_evals``
+    consecutive evaluations that reach every validation goal. Evaluation follows the paper's
+    protocol: ``eval_episodes`` goals drawn from ``eval_seed``, success within
+    ``success_distance_m`` and ``success_yaw_deg`` of the goal pose at the episode's end.
+    Model selection and early stopping use a separate validation set (``validation_seed``),
+    so the protocol's goals never choose the policy that is reported on them.
+    """
+
+    total_steps: int = 150_000  # env steps (10 Hz control steps); the paper's LL budget
+    seed: int = 1
+    net_arch: tuple[int, ...] = (256, 256)  # actor and critic hidden layers
+    learning_rate: float = 1e-3
+    batch_size: int = 256
+    buffer_size: int = 200_000  # transitions; > total_steps, so nothing is ever dropped
+    gamma: float = 0.95  # horizon ~20 steps (2 s) inside a 100-step episode
+    tau: float = 0.05  # target-network Polyak rate
+    train_freq: int = 1  # env steps between learner phases
+    gradient_steps: int = 1  # gradient steps per learner phase
+    learning_starts: int = 1_000  # random-action steps first; must exceed one episode
+    n_sampled_goal: int = 4  # HER: relabelled goals per real transition ("future")
+    ent_coef: str = "auto"  # SAC temperature: "auto" (learned) or "auto_<init>"
+    eval_interval: int = 5_000  # env steps between evaluations
+    eval_episodes: int = 20  # the paper's 20 test goals
+    eval_seed: int = 20_260  # seed of the protocol's goals (fixed for every run)
+    validation_seed: int = 7_777  # seed of the validation goals (model selection, early stop)
+    checkpoint_interval: int = 5_000  # env steps between resumable checkpoints
+    stop_after_perfect_evals: int = 3  # stop after this many consecutive all-success evals; 0 = never
+    torch_threads: int = 1  # learner threads; 1 is fastest for small nets on 2 shared cores
+    success_distance_m: float = 0.20  # evaluation: the paper's 20 cm
+    success_yaw_deg: float = 11.0  # evaluation: the paper's 11 degrees
+    env: LowLevelEnvConfig = LowLevelEnvConfig()
+
+    def __post_init__(self) -> None:
+        check_number(self, "total_steps", low=1, integer=True)
+        check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
+        if not self.net_arch or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096
+                                        for n in self.net_arch):
+            _fail(self, "net_arch", "must be a non-empty tuple of layer widths, integers in [1, 4096]")
+        check_number(self, "learning_rate", low=0.0, low_open=True, high=1.0)
+        check_number(self, "batch_size", low=1, integer=True)
+        check_number(self, "buffer_size", low=self.env.max_episode_steps, integer=True)
+        check_number(self, "gamma", low=0.0, low_open=True, high=1.0, high_open=True)
+        check_number(self, "tau", low=0.0, low_open=True, high=1.0)
+        check_number(self, "train_freq", low=1, integer=True)
+        check_number(self, "gradient_steps", low=1, integer=True)
+        check_number(self, "learning_starts", low=self.env.max_episode_steps, low_open=True, integer=True)
+        check_number(self, "n_sampled_goal", low=0, high=64, integer=True)
+        if not (self.ent_coef == "auto" or (isinstance(self.ent_coef, str) and self.ent_coef.startswith("auto_"))):
+            _fail(self, "ent_coef", "must be 'auto' or 'auto_<initial value>'")
+        check_number(self, "eval_interval", low=1, integer=True)
+        check_number(self, "eval_episodes", low=1, high=1000, integer=True)
+        check_number(self, "eval_seed", low=0, integer=True)
+        check_number(self, "validation_seed", low=0, integer=True)
+        if self.validation_seed == self.eval_seed:
+            _fail(self, "validation_seed", "must differ from eval_seed (the protocol's goals never select the model)")
+        check_number(self, "checkpoint_interval", low=1, integer=True)
+        check_number(self, "stop_after_perfect_evals", low=0, integer=True)
+        check_number(self, "torch_threads", low=1, high=256, integer=True)
+        check_number(self, "success_distance_m", low=0.0, low_open=True)
+        check_number(self, "success_yaw_deg", low=0.0, low_open=True, high=180.0)
+        if not isinstance(self.env, LowLevelEnvConfig):
+            _fail(self, "env", "must be a LowLevelEnvConfig")

@@ -1,0 +1,169 @@
+"""The trained SAC+HER low-level policy as a controller: ``act(ll_observation) -> [Tx, Ty, Tz, Tpsi]``.
+
+The shipped checkpoint (``data/checkpoints/ll_sac_her/``) holds the actor's weights in a small
+NumPy file, ``policy.npz``, exported from the Stable-Baselines3 model that trained them
+(``paper_repro.agents.low_level.export``). Inference is a plain NumPy MLP: the deterministic SAC
+action ``tanh(mu(obs))``. This keeps the module light (``paper_repro.control`` is imported by the
+envs, so neither torch nor SB3 is imported here) and a call takes microseconds, where SB3's
+``predict`` spends most of its time in per-call conversions; the HL env calls ``act`` five times
+per HL step. An SB3 ``.zip`` model can be loaded too; SB3 is then imported inside
+:func:`load_controller`, and only to copy the actor's weights out.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from paper_repro import paths
+
+CHECKPOINT_NAME = "ll_sac_her"
+POLICY_FILE = "policy.npz"
+FORMAT = "paper_repro.ll_policy.v1"
+# SB3's MultiInputPolicy flattens the Dict observation in the Dict space's (sorted) key order.
+OBSERVATION_KEYS = ("achieved_goal", "desired_goal", "observation")
+HOW_TO_GET_ONE = ("train one with `make train-ll` (python -m paper_repro train-ll), "
+                  "or restore data/checkpoints/ll_sac_her/ from the repository")
+
+
+class CheckpointError(RuntimeError):
+    """A low-level policy checkpoint is missing or unreadable; the message says how to get one."""
+
+
+def shipped_checkpoint_dir() -> Path:
+    """Where the trained low-level policy is shipped (in the source checkout, never overridden)."""
+    return paths.shipped_data_dir() / "checkpoints" / CHECKPOINT_NAME
+
+
+def shipped_checkpoint_exists() -> bool:
+    """Whether the shipped policy file is present (not whether it is valid: loading checks that)."""
+    return (shipped_checkpoint_dir() / POLICY_FILE).is_file()
+
+
+class LearnedController:
+    """A deterministic SAC actor as a NumPy MLP: ReLU hidden layers, then ``tanh`` of the mean head."""
+
+    def __init__(self, hidden: Sequence[tuple[np.ndarray, np.ndarray]], head: tuple[np.ndarray, np.ndarray],
+                 metadata: Mapping[str, Any] | None = None):
+        self.hidden = [(np.asarray(w, np.float32), np.asarray(b, np.float32)) for w, b in hidden]
+        self.head = (np.asarray(head[0], np.float32), np.asarray(head[1], np.float32))
+        self.metadata = dict(metadata or {})
+        self.input_size = (self.hidden[0][0] if self.hidden else self.head[0]).shape[1]
+        sizes = [self.input_size] + [w.shape[0] for w, _ in self.hidden]
+        for (w, b), n_in in zip(self.hidden + [self.head], sizes):
+            if w.ndim != 2 or w.shape[1] != n_in or b.shape != (w.shape[0],):
+                raise CheckpointError(f"layer shapes do not chain: weight {w.shape}, bias {b.shape}, "
+                                      f"input {n_in}; the checkpoint is corrupt, {HOW_TO_GET_ONE}")
+        if self.head[0].shape[0] != 4:
+            raise CheckpointError(f"the policy outputs {self.head[0].shape[0]} numbers, not the 4 of "
+                                  f"[Tx, Ty, Tz, Tpsi]; {HOW_TO_GET_ONE}")
+
+    def flatten(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """The policy's input: the Dict observation's parts concatenated in SB3's key order."""
+        try:
+            parts = [np.asarray(observation[key], np.float32).reshape(-1) for key in OBSERVATION_KEYS]
+        except KeyError as error:
+            raise ValueError(f"LL observation lacks {error.args[0]!r}; it needs the keys "
+                             f"{', '.join(OBSERVATION_KEYS)}") from None
+        flat = np.concatenate(parts)
+        if flat.shape != (self.input_size,):
+            raise ValueError(f"LL observation has {flat.size} numbers; the policy expects {self.input_size}")
+        return flat
+
+    def act_batch(self, inputs: np.ndarray) -> np.ndarray:
+        """Actions for a batch of flattened observations, shape (n, input_size) -> (n, 4)."""
+        x = np.asarray(inputs, np.float32)
+        for w, b in self.hidden:
+            x = np.maximum(x @ w.T + b, 0.0)
+        return np.tanh(x @ self.head[0].T + self.head[1])
+
+    def act(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """Deterministic action [Tx, Ty, Tz, Tpsi] in [-1, 1]^4 (float64, shape (4,))."""
+        return self.act_batch(self.flatten(observation)[None])[0].astype(np.float64)
+
+
+def save_policy(path: Path, hidden: Sequence[tuple[np.ndarray, np.ndarray]],
+                head: tuple[np.ndarray, np.ndarray], metadata: Mapping[str, Any]) -> Path:
+    """Write a policy file in the format :func:`load_controller` reads."""
+    arrays: dict[str, np.ndarray] = {}
+    for i, (w, b) in enumerate(hidden):
+        arrays[f"hidden_{i}_weight"], arrays[f"hidden_{i}_bias"] = np.asarray(w, np.float32), np.asarray(b, np.float32)
+    arrays["head_weight"], arrays["head_bias"] = np.asarray(head[0], np.float32), np.asarray(head[1], np.float32)
+    meta = {"format": FORMAT, "observation_keys": list(OBSERVATION_KEYS), "n_hidden": len(hidden), **metadata}
+    arrays["metadata"] = np.array(json.dumps(meta))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, "wb") as handle:  # a file handle keeps numpy from appending ".npz"
+        np.savez_compressed(handle, **arrays)
+    return path
+
+
+def actor_layers(model) -> tuple[list[tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
+    """The (weight, bias) arrays of an SB3 SAC actor: hidden ReLU layers and the mean head.
+
+    Refuses actors this NumPy MLP cannot reproduce (another activation, a feature extractor
+    with parameters, a non-unit action box), so an export never silently changes the policy.
+    """
+    import torch
+
+    actor = model.actor
+    linear = [m for m in actor.latent_pi if isinstance(m, torch.nn.Linear)]
+    others = [m for m in actor.latent_pi if not isinstance(m, (torch.nn.Linear, torch.nn.ReLU))]
+    if others or any(True for _ in actor.features_extractor.parameters()):
+        raise CheckpointError(f"the actor has layers a ReLU MLP cannot reproduce: {others or 'feature extractor'}")
+    space = model.action_space
+    if not (np.all(space.low == -1.0) and np.all(space.high == 1.0)):
+        raise CheckpointError(f"the action space {space} is not [-1, 1]^n; the export assumes it is")
+    keys = tuple(model.observation_space.spaces)
+    if keys != OBSERVATION_KEYS:
+        raise CheckpointError(f"the observation keys {keys} differ from {OBSERVATION_KEYS}")
+    as_numpy = lambda t: t.detach().cpu().numpy().astype(np.float32)  # noqa: E731
+    hidden = [(as_numpy(m.weight), as_numpy(m.bias)) for m in linear]
+    return hidden, (as_numpy(actor.mu.weight), as_numpy(actor.mu.bias))
+
+
+def _load_npz(path: Path) -> LearnedController:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["metadata"]))
+            if meta.get("format") != FORMAT:
+                raise CheckpointError(f"{path} has format {meta.get('format')!r}, expected {FORMAT!r}; "
+                                      f"{HOW_TO_GET_ONE}")
+            hidden = [(data[f"hidden_{i}_weight"], data[f"hidden_{i}_bias"]) for i in range(int(meta["n_hidden"]))]
+            head = (data["head_weight"], data["head_bias"])
+    except CheckpointError:
+        raise
+    except Exception as error:  # noqa: BLE001 - any unreadable file gets the same advice
+        raise CheckpointError(f"the low-level policy file {path} is corrupt or unreadable "
+                              f"({type(error).__name__}: {error}); {HOW_TO_GET_ONE}") from error
+    return LearnedController(hidden, head, meta)
+
+
+def _load_sb3_zip(path: Path) -> LearnedController:
+    """Copy the actor out of an SB3 SAC model zip (imports SB3 and torch)."""
+    try:
+        from stable_baselines3 import SAC
+
+        model = SAC.load(path, device="cpu")
+    except Exception as error:  # noqa: BLE001
+        raise CheckpointError(f"the SB3 model {path} is corrupt or unreadable ({type(error).__name__}: "
+                              f"{error}); {HOW_TO_GET_ONE}") from error
+    hidden, head = actor_layers(model)
+    return LearnedController(hidden, head, {"source": str(path), "num_timesteps": int(model.num_timesteps)})
+
+
+def load_controller(path: str | Path | None = None) -> LearnedController:
+    """Load the low-level policy: the shipped one by default, else a checkpoint folder,
+    a ``policy.npz`` file or an SB3 ``model.zip``. Missing or corrupt: :class:`CheckpointError`."""
+    path = Path(path) if path is not None else shipped_checkpoint_dir()
+    if path.is_dir():
+        path = path / POLICY_FILE
+    if not path.is_file():
+        raise CheckpointError(f"no low-level policy at {path}; {HOW_TO_GET_ONE}")
+    if path.suffix == ".zip" and zipfile.is_zipfile(path) and "policy.pth" in zipfile.ZipFile(path).namelist():
+        return _load_sb3_zip(path)
+    return _load_npz(path)

@@ -1,0 +1,200 @@
+"""``paper_repro/HighLevel-v0``: the paper's HL MDP.
+
+Every HL step (2 Hz) the policy picks a subgoal [dx, dy, dz, dpsi] in
+[-1.9, 1.9]^3 x [-pi, pi], relative to the vehicle's current pose (heading frame: dx
+forward, dy left, dz up). A low-level controller (the trained SAC+HER policy by default,
+or the PD controller) drives toward it for 5 steps at 10 Hz, with its own observation
+anchored at the pose where the subgoal was issued, exactly as in its training.
+
+Observation: ``camera`` uint8 (84, 84, 3) with fog; ``sonar`` float32 (100, 100, 3), the
+last three FLS frames (one per HL step, oldest first); ``state`` float32 (21): body
+velocity nu (6), linear acceleration (3), the goal relative to the body (12: position in
+the heading frame, roll, pitch, relative yaw, and the zero desired twist).
+
+Reward (paper): minus the distance to the goal and minus the heading error, +1 on coming
+within 1.9 m of the goal (episode ends), a heavy penalty on collision (episode ends); all
+scaled by ``reward_scale``. The goal's desired heading is the bearing from the start to
+the goal (facing the way there).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from paper_repro import control
+from paper_repro.config import HighLevelEnvConfig, NoiseConfig
+from paper_repro.envs.common import ll_observation, validate_action
+from paper_repro.geometry import relative_pose, wrap_angle
+from paper_repro.scenario import get_scenario
+from paper_repro.sim.task import make_environment
+
+STATE_SIZE = 21
+
+
+class HighLevelEnv(gym.Env):
+    """Subgoal-level navigation among the scenario's obstacles, from camera, sonar and proprioception."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(self, config: HighLevelEnvConfig = HighLevelEnvConfig(), controller: Any = "default",
+                 fog_density: float | None = None, noise: str | NoiseConfig | None = None,
+                 render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r} is not allowed; allowed: None, 'rgb_array'")
+        config = _with_conditions(config, fog_density, noise)
+        self.config = config
+        self.render_mode = render_mode
+        self.scenario = get_scenario(config.scenario)
+        for name in config.goal_areas:
+            self.scenario.goal_area(name)  # clear error for unknown areas
+        self.controller = control.resolve_controller(controller)
+        self._env = make_environment(self.scenario, config.sim)
+        self._task = self._env.task
+        cam, son = config.sim.camera, config.sim.sonar
+        self.observation_space = spaces.Dict(
+            {
+                "camera": spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8),
+                "sonar": spaces.Box(0.0, 1.0, (son.n_range_bins, son.n_azimuth_bins, config.sonar_stack), np.float32),
+                "state": spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32),
+            }
+        )
+        m = config.max_subgoal
+        self.action_space = spaces.Box(
+            np.array([-m, -m, -m, -np.pi], np.float32), np.array([m, m, m, np.pi], np.float32), dtype=np.float32
+        )
+        self._sonar_frames: deque = deque(maxlen=config.sonar_stack)
+        self._goal = np.zeros(6)
+        self.goal_area: str | None = None
+        self._steps = 0
+        self._raw: dict = {}
+
+    @property
+    def physics(self):
+        return self._env.physics
+
+    @property
+    def goal(self) -> np.ndarray:
+        """The goal pose [x, y, z, roll, pitch, yaw] in the world."""
+        return self._goal.copy()
+
+    # ---------------------------------------------------------------- gym API
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None:
+            self._env.random_state.seed(seed)
+        self._goal, self.goal_area = self._choose_goal(options or {})
+        timestep = self._env.reset()
+        self._raw = timestep.observation
+        self._steps = 0
+        frame = self._task.read_sonar(self._env.physics, self._env.random_state)
+        self._sonar_frames.clear()
+        self._sonar_frames.extend([frame] * self.config.sonar_stack)
+        obs = self._observation()
+        return obs, self._info(obs, subgoal=None)
+
+    def step(self, action):
+        subgoal = validate_action(action, self.action_space)
+        anchor = np.asarray(self._raw["auv/pose"], dtype=np.float64)
+        for _ in range(self.config.ll_steps_per_hl_step):
+            ll_obs = ll_observation(self._raw["auv/pose"], self._velocity(), self._raw["auv/linear_acceleration"],
+                                    anchor, subgoal)
+            timestep = self._env.step(self.controller.act(ll_obs))
+            self._raw = timestep.observation
+            if self._task.collided:
+                break
+        self._steps += 1
+        self._sonar_frames.append(self._task.read_sonar(self._env.physics, self._env.random_state))
+        obs = self._observation()
+        distance, heading_error = self._errors()
+        cfg = self.config
+        success = distance < cfg.success_radius
+        collided = self._task.collided
+        reward = -(cfg.distance_weight * distance + cfg.heading_weight * heading_error)
+        if success:
+            reward += cfg.success_bonus
+        if collided:
+            reward -= cfg.collision_penalty
+        terminated = bool(success or collided)
+        truncated = (not terminated) and self._steps >= cfg.max_episode_steps
+        info = self._info(obs, subgoal=subgoal)
+        return obs, float(cfg.reward_scale * reward), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._task.read_camera(self._env.physics)
+        return None
+
+    def close(self):
+        self._env.close()
+
+    # ---------------------------------------------------------------- internals
+
+    def _choose_goal(self, options: dict) -> tuple[np.ndarray, str | None]:
+        start = np.asarray(self.scenario.start_position)
+        if "goal" in options:
+            position = np.asarray(options["goal"], dtype=np.float64)
+            if position.shape != (3,) or not np.all(np.isfinite(position)):
+                raise ValueError(f"options['goal'] = {options['goal']!r} must be 3 finite numbers [x, y, z]")
+            area_name = None
+        else:
+            area_name = options.get("goal_area")
+            if area_name is None:
+                area_name = self.config.goal_areas[int(self.np_random.integers(len(self.config.goal_areas)))]
+            position = self.scenario.goal_area(area_name).sample(self.np_random)
+        bearing = float(np.arctan2(position[1] - start[1], position[0] - start[0]))
+        return np.array([*position, 0.0, 0.0, bearing]), area_name
+
+    def _velocity(self) -> np.ndarray:
+        return np.concatenate([self._raw["auv/body_velocity"], self._raw["auv/angular_velocity"]])
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        pose = np.asarray(self._raw["auv/pose"], dtype=np.float64)
+        goal_in_body = relative_pose(self._goal, pose)
+        state = np.concatenate([self._velocity(), self._raw["auv/linear_acceleration"], goal_in_body, np.zeros(6)])
+        return {
+            "camera": self._task.read_camera(self._env.physics, self._env.random_state),
+            "sonar": np.stack(self._sonar_frames, axis=-1).astype(np.float32),
+            "state": state.astype(np.float32),
+        }
+
+    def _errors(self) -> tuple[float, float]:
+        true_pose = self._task.auv.world_pose(self._env.physics)
+        distance = float(np.linalg.norm(self._goal[:3] - true_pose[:3]))
+        heading_error = float(abs(wrap_angle(self._goal[5] - true_pose[5])))
+        return distance, heading_error
+
+    def _info(self, obs, subgoal) -> dict[str, Any]:
+        distance, heading_error = self._errors()
+        return {
+            "pose": self._task.auv.world_pose(self._env.physics),
+            "goal": self._goal.copy(),
+            "goal_area": self.goal_area,
+            "distance": distance,
+            "heading_error": heading_error,
+            "is_success": distance < self.config.success_radius,
+            "collision": self._task.collided,
+            "collision_with": self._task.collision_with,
+            "subgoal": None if subgoal is None else np.asarray(subgoal, dtype=np.float64),
+            "steps": self._steps,
+        }
+
+
+def _with_conditions(config: HighLevelEnvConfig, fog_density, noise) -> HighLevelEnvConfig:
+    """Apply the fog and noise constructor options to a config."""
+    import dataclasses
+
+    sim = config.sim
+    if fog_density is not None:
+        sim = dataclasses.replace(sim, camera=dataclasses.replace(sim.camera, fog_density=float(fog_density)))
+    if noise is not None:
+        noise_config = NoiseConfig.preset(noise) if isinstance(noise, str) else noise
+        if not isinstance(noise_config, NoiseConfig):
+            raise ValueError(f"noise {noise!r} is not allowed: use a preset name or a NoiseConfig")
+        sim = dataclasses.replace(sim, noise=noise_config)
+    return dataclasses.replace(config, sim=sim)

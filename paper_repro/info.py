@@ -1,0 +1,89 @@
+"""``info``: what is installed, which scale is on and where outputs go.
+
+For bug reports and for the quickstart notebook. Versions are read from package metadata,
+so nothing heavy is imported unless ``devices=True`` asks torch and jax what they see.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import os
+import platform
+from pathlib import Path
+
+from paper_repro import __version__, config, paths
+
+# The distributions the kit is built on, in the order the data flows through them.
+DISTRIBUTIONS = (
+    "numpy", "mujoco", "dm-control", "gymnasium", "stable-baselines3", "torch", "jax", "jaxlib",
+    "flax", "optax", "opencv-python-headless", "rerun-sdk", "ompl", "tqdm",
+)
+
+
+def versions() -> dict[str, str]:
+    """Python, the kit and each dependency's installed version ("not installed" if absent)."""
+    found = {"python": platform.python_version(), "paper_repro": __version__}
+    for name in DISTRIBUTIONS:
+        try:
+            found[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            found[name] = "not installed"
+    return found
+
+
+def output_paths() -> dict[str, Path]:
+    """Every output location, from ``paths`` (asking for one creates it)."""
+    return {
+        "root": paths.root(),
+        "checkpoints": paths.checkpoints_dir(),
+        "results": paths.results_dir(),
+        "demos": paths.demos_dir(),
+        "runs": paths.runs_dir(),
+        "figures and tables": paths.figures_dir(),
+        "recordings": paths.recordings_dir(),
+        "executed notebooks": paths.notebook_outputs_dir(),
+        "benchmarks": paths.benchmarks_path(),
+    }
+
+
+def accelerators() -> dict[str, str]:
+    """The accelerators torch and jax see (imports both: a few seconds)."""
+    import jax
+    import torch
+
+    cuda = torch.cuda.is_available()
+    return {
+        "torch": f"cuda ({torch.cuda.get_device_name(0)})" if cuda else "cpu",
+        "jax": ", ".join(str(device) for device in jax.devices()),
+    }
+
+
+def collect(with_devices: bool = False) -> dict[str, dict[str, object]]:
+    """Everything ``info`` prints, as nested dicts (what a notebook can assert on)."""
+    report: dict[str, dict[str, object]] = {
+        "versions": dict(versions()),
+        "settings": {
+            "scale": config.scale(),
+            "MUJOCO_GL": os.environ.get("MUJOCO_GL", "(unset)"),
+        },
+        "paths": dict(output_paths()),
+    }
+    if with_devices:
+        report["devices"] = dict(accelerators())
+    return report
+
+
+def format_info(with_devices: bool = False) -> str:
+    """``collect()`` as aligned ``key  value`` lines under section headings."""
+    report = collect(with_devices)
+    width = max(len(key) for section in report.values() for key in section)
+    lines = []
+    for title, section in report.items():
+        lines.append(f"{title}:")
+        lines.extend(f"  {key:<{width}}  {value}" for key, value in section.items())
+    return "\n".join(lines)
+
+
+def main(devices: bool = False) -> None:
+    """``info`` command."""
+    print(format_info(with_devices=devices))

@@ -1,0 +1,107 @@
+"""Where everything lives. Every output location of the kit comes from this module.
+
+Directories are created on demand: calling a function makes sure its folder exists.
+The project root is the folder holding ``pyproject.toml`` above this package (a source
+checkout); ``PAPER_REPRO_ROOT`` overrides it (tests point it at a temporary folder).
+
+Layout under the root:
+  data/checkpoints/   shipped trained models (committed)
+  data/results/       raw per-episode records behind every table (committed)
+  data/demos/         generated demonstration datasets (ignored by git)
+  data/runs/          training run directories: config, progress CSV, checkpoints (ignored)
+  figures/            generated PNG figures and tables (.md/.csv/.tex)
+  build/notebooks/    executed notebooks with outputs (ignored)
+  build/recordings/   rerun .rrd episode recordings (ignored)
+  build/benchmarks.json  the last `make bench` figures (ignored)
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+ROOT_ENV_VAR = "PAPER_REPRO_ROOT"
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def _source_root() -> Path:
+    candidate = PACKAGE_DIR.parent
+    if (candidate / "pyproject.toml").exists():
+        return candidate
+    return Path.cwd()
+
+
+def root() -> Path:
+    """The project root (``PAPER_REPRO_ROOT`` if set, else the source checkout)."""
+    override = os.environ.get(ROOT_ENV_VAR)
+    return Path(override).resolve() if override else _source_root()
+
+
+def _ensure(path: Path) -> Path:
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def shipped_data_dir() -> Path:
+    """Read-only data shipped with the source checkout (checkpoints, results), never overridden."""
+    return _source_root() / "data"
+
+
+def data_dir() -> Path:
+    return _ensure(root() / "data")
+
+
+def checkpoints_dir() -> Path:
+    return _ensure(data_dir() / "checkpoints")
+
+
+def results_dir() -> Path:
+    return _ensure(data_dir() / "results")
+
+
+def demos_dir() -> Path:
+    return _ensure(data_dir() / "demos")
+
+
+def runs_dir() -> Path:
+    return _ensure(data_dir() / "runs")
+
+
+def figures_dir() -> Path:
+    return _ensure(root() / "figures")
+
+
+def tables_dir() -> Path:
+    """Tables sit beside the figures (``figures/table_*.md|csv|tex``)."""
+    return figures_dir()
+
+
+def build_dir() -> Path:
+    """Regenerable outputs that never go into git (``make clean`` removes it)."""
+    return _ensure(root() / "build")
+
+
+def recordings_dir() -> Path:
+    """Rerun ``.rrd`` recordings of episodes (ignored by git)."""
+    return _ensure(build_dir() / "recordings")
+
+
+def notebook_outputs_dir() -> Path:
+    """Executed copies of the notebooks, with outputs (``make notebooks``)."""
+    return _ensure(build_dir() / "notebooks")
+
+
+def benchmarks_path() -> Path:
+    """The JSON file ``make bench`` writes its figures to."""
+    return build_dir() / "benchmarks.json"
+
+
+def notebooks_dir() -> Path:
+    return _source_root() / "notebooks"
+
+
+def run_dir(name: str) -> Path:
+    """A named training run directory under ``data/runs``."""
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"run name {name!r} is not allowed: use a plain folder name")
+    return _ensure(runs_dir() / name)

@@ -1,0 +1,84 @@
+"""``python -m paper_repro``: lists its commands, runs them, and rejects unknown ones clearly."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from paper_repro import cli
+
+
+def kit(*args: str, **env: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "paper_repro", *args], capture_output=True,
+                          text=True, timeout=300, env=dict(os.environ, **env))
+
+
+def test_help_lists_every_command():
+    result = kit("--help")
+    assert result.returncode == 0, result.stderr
+    for name in cli.all_commands():
+        assert name in result.stdout
+
+
+def test_help_imports_neither_torch_nor_jax():
+    probe = ("import sys\nfrom paper_repro import cli\n"
+             "try:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
+             "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'torch', 'jax', 'flax'})\n"
+             "print('heavy:', heavy)\n")
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert "heavy: []" in result.stdout, result.stdout + result.stderr
+
+
+def test_every_built_command_resolves_to_a_function():
+    for name, command in cli.all_commands().items():
+        if cli.is_built(command):
+            assert callable(cli.resolve(command.target)), name
+
+
+def test_info_prints_versions_scale_and_paths():
+    result = kit("info")
+    assert result.returncode == 0, result.stderr
+    for text in ("mujoco", "dm-control", "torch", "jax", "scale", "smoke", "MUJOCO_GL", "figures"):
+        assert text in result.stdout
+
+
+def test_unknown_command_is_a_usage_error_listing_the_commands():
+    result = kit("no-such-command")
+    assert result.returncode == 2
+    assert "invalid choice: 'no-such-command'" in result.stderr
+    assert "info" in result.stderr
+
+
+def test_bad_scale_is_one_line_on_stderr():
+    result = kit("info", PAPER_REPRO_SCALE="huge")
+    assert result.returncode == 2
+    assert result.stderr.strip().count("\n") == 0
+    assert "'huge'" in result.stderr and "smoke, paper" in result.stderr
+
+
+def test_a_command_not_built_yet_says_so(monkeypatch, capsys):
+    monkeypatch.setitem(cli.COMMANDS, "future",
+                        cli.Command("paper_repro.not_written_yet:run", "later", issue=99))
+    assert cli.main(["future"]) == 1
+    assert "not built yet: future (issue 99)" in capsys.readouterr().err
+
+
+def test_options_reach_the_function_as_keywords(monkeypatch):
+    received = {}
+    monkeypatch.setattr(cli, "resolve", lambda target: lambda **kwargs: received.update(kwargs))
+    monkeypatch.setitem(cli.COMMANDS, "echo", cli.Command(
+        "paper_repro.config:scale", "records its arguments",
+        (cli.option("--count", type=int, default=1), cli.option("names", nargs="*"))))
+    assert cli.main(["echo", "--count", "3", "a", "b"]) == 0
+    assert received == {"count": 3, "names": ["a", "b"]}
+
+
+def test_module_exists_finds_files_without_importing():
+    assert cli.module_exists("paper_repro.cli")
+    assert cli.module_exists("paper_repro.experiments")
+    assert not cli.module_exists("paper_repro.experiments.not_written_yet")
+    with pytest.raises(AttributeError):
+        cli.resolve("paper_repro.config:no_such_function")

@@ -1,0 +1,136 @@
+"""The vehicle's physics: buoyancy, righting moment, thruster mixing and signs, damping."""
+
+import numpy as np
+import pytest
+
+import paper_repro  # noqa: F401  (headless GL before mujoco)
+from paper_repro import scenario
+from paper_repro.control.mixing import MIXING_MATRIX, mix
+from paper_repro.geometry import wrap_angle
+from paper_repro.sim import hydrodynamics, vehicle
+from paper_repro.sim.task import make_environment
+
+
+@pytest.fixture(scope="module")
+def env():
+    return make_environment(scenario.OPEN_WATER, seed=0)
+
+
+def _reset(env, pose=(0, 0, 4, 0, 0, 0)):
+    env.task.start_pose = np.asarray(pose, dtype=float)
+    return env.reset()
+
+
+def _run(env, command, steps):
+    timestep = None
+    for _ in range(steps):
+        timestep = env.step(np.asarray(command, dtype=float))
+    return timestep
+
+
+def test_neutrally_buoyant_at_rest(env):
+    _reset(env)
+    timestep = _run(env, np.zeros(4), 100)  # 10 s
+    drift = np.linalg.norm(timestep.observation["auv/pose"][:3] - [0, 0, 4])
+    assert drift < 0.05
+
+
+def test_without_buoyancy_it_sinks(env, monkeypatch):
+    """The buoyancy term is what holds it up: remove it and the vehicle sinks."""
+    monkeypatch.setattr(hydrodynamics, "_BUOYANCY", 0.0)
+    _reset(env)
+    timestep = _run(env, np.zeros(4), 30)
+    assert timestep.observation["auv/pose"][2] < 4.0 - 0.5
+
+
+def test_roll_rights_itself(env):
+    """The centre of buoyancy above the centre of mass makes a 20 degree roll decay."""
+    _reset(env, (0, 0, 4, np.deg2rad(20), 0, 0))
+    rolls = np.array([_run(env, np.zeros(4), 1).observation["auv/pose"][3] for _ in range(100)])
+    first, last = np.abs(rolls[:20]).max(), np.abs(rolls[-20:]).max()
+    assert last < 0.3 * first
+    assert np.abs(rolls[-20:]).max() < np.deg2rad(5)
+    assert np.any(np.sign(rolls[:-1]) != np.sign(rolls[1:]))  # it swings back through level
+
+
+@pytest.mark.parametrize(
+    "axis, index",
+    [(0, 0), (1, 1), (2, 2), (3, 5)],
+    ids=["+Tx forward", "+Ty left", "+Tz up", "+Tpsi counter-clockwise"],
+)
+def test_each_command_moves_the_flu_positive_way(env, axis, index):
+    _reset(env)
+    command = np.zeros(4)
+    command[axis] = 0.5
+    pose = _run(env, command, 5).observation["auv/pose"]  # 0.5 s
+    delta = pose - np.array([0, 0, 4, 0, 0, 0])
+    delta[3:] = wrap_angle(delta[3:])
+    assert delta[index] > 0.05
+    others = np.delete(np.abs(delta), index)
+    assert others.max() < 0.1 * delta[index]
+
+
+def test_full_surge_reaches_the_damping_limited_speed(env):
+    _reset(env)
+    speeds = [_run(env, [1.0, 0, 0, 0], 1).observation["auv/body_velocity"][0] for _ in range(200)]
+    thrust = 4 * vehicle.MAX_THRUST / np.sqrt(2)
+    expected = vehicle.steady_speed(thrust, vehicle.LINEAR_DAMPING[0], vehicle.QUADRATIC_DAMPING[0])
+    assert abs(speeds[-1] - speeds[-20]) < 1e-3  # steady
+    assert speeds[-1] == pytest.approx(expected, rel=0.02)
+    assert 0.5 < speeds[-1] < 1.5  # m/s: a hovering AUV of this class
+
+
+def test_paper_mixing_equation():
+    tx, ty, tz, tpsi = 0.1, 0.2, 0.3, 0.05
+    t = mix([tx, ty, tz, tpsi])
+    assert np.allclose(t[:4], tz)
+    assert np.allclose(t[4:], [tx - tpsi + ty, tx - tpsi - ty, tx + tpsi - ty, tx + tpsi + ty])
+    assert np.all(np.abs(mix([1, 1, 1, 1])) <= 1.0)  # clipped per thruster
+
+
+def _wrench_per_command(paper_to_physical):
+    routing = np.zeros((8, 8))
+    for paper_index, physical in enumerate(paper_to_physical):
+        routing[physical, paper_index] = 1.0
+    return vehicle.thrust_wrench_matrix() @ routing @ MIXING_MATRIX
+
+
+def test_paper_mixing_gives_pure_surge_sway_heave_yaw():
+    wrench = _wrench_per_command(vehicle.PAPER_TO_PHYSICAL)  # rows Fx Fy Fz Mx My Mz
+    expected_axes = {0: 0, 1: 1, 2: 2, 3: 5}
+    for command, axis in expected_axes.items():
+        column = wrench[:, command]
+        assert column[axis] > 0
+        assert np.allclose(np.delete(column, axis), 0.0, atol=1e-9)
+
+
+def test_holoocean_order_would_lose_sway():
+    """Read in HoloOcean's own thruster order, the paper's equation has rank 2 in the plane."""
+    wrench = _wrench_per_command(tuple(range(8)))
+    planar = wrench[[0, 1, 5]][:, [0, 1, 3]]
+    assert np.linalg.matrix_rank(planar) == 2
+
+
+def test_damping_opposes_motion():
+    for axis in range(6):
+        nu = np.zeros(6)
+        nu[axis] = 0.7
+        wrench = hydrodynamics.damping_wrench(nu)
+        assert wrench[axis] < 0 and np.allclose(np.delete(wrench, axis), 0)
+
+
+def test_hot_loop_force_matches_the_model():
+    """The substep's generalized force = Fossen damping + buoyancy and its righting moment."""
+    rng = np.random.default_rng(0)
+    yaw, roll = 0.7, 0.3
+    rotation = np.array(
+        [[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]]
+    ) @ np.array([[1, 0, 0], [0, np.cos(roll), -np.sin(roll)], [0, np.sin(roll), np.cos(roll)]])
+    v_world, w_body = rng.normal(size=3), rng.normal(size=3)
+    force = np.array(hydrodynamics.generalized_force(rotation, v_world, w_body))
+    damping = hydrodynamics.damping_wrench(np.concatenate([rotation.T @ v_world, w_body]))
+    buoyancy = hydrodynamics.buoyancy_force_world()
+    assert np.allclose(force[:3], rotation @ damping[:3] + buoyancy)
+    righting = np.cross(vehicle.CENTER_OF_BUOYANCY, rotation.T @ buoyancy)
+    assert np.allclose(force[3:], damping[3:] + righting)
+    assert righting[0] < 0  # a positive roll is pushed back
