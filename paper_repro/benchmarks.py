@@ -33,6 +33,9 @@ class Row(NamedTuple):
 
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
+    "sim-ll-env": "paper_repro.sim.benchmarks:low_level_env_rate",
+    "sim-hl-env": "paper_repro.sim.benchmarks:high_level_env_rate",
+    "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
 }
 
 

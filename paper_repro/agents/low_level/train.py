@@ -108,7 +108,7 @@ def _make_env(config: LowLevelTrainConfig):
     return LowLevelEnv(config.env)
 
 
-def _make_callback(config, run, state, eval_env, progress_bar, extra):
+def _make_callback(model, config, run, state, eval_env, progress_bar, extra):
     """The SB3 callback: progress bar, evaluations (at episode ends), checkpoints (between episodes)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -124,48 +124,56 @@ def _make_callback(config, run, state, eval_env, progress_bar, extra):
             self.stop = False
             self.episode_end = False
             self.recent = deque(maxlen=20)
-            self.clock = time.perf_counter()  # wall clock of training since the last row (evals excluded)
+            self.mark = time.perf_counter()  # state["wall_clock_s"] counts everything up to here
+            self.clock = self.mark  # start of the training stretch since the last evaluation
             self.steps_at_clock = state["num_timesteps"]
+
+        def tick(self) -> float:
+            """Bring state["wall_clock_s"] (training + evaluations, all sessions) up to now."""
+            now = time.perf_counter()
+            state["wall_clock_s"] += now - self.mark
+            self.mark = now
+            return now
 
         def _on_step(self) -> bool:
             progress_bar.update(1)
-            if extra is not None and not extra(self.model):
+            if extra is not None and not extra(model):
                 raise KeyboardInterrupt("stopped by the caller's callback")
             self.episode_end = bool(self.locals["dones"][0])
             if self.episode_end:
                 self.recent.append(bool(self.locals["infos"][0].get("is_success", False)))
-            if self.episode_end and self.num_timesteps >= state["next_eval"]:
+            if self.episode_end and model.num_timesteps >= state["next_eval"]:
                 self.evaluate()
             return not self.stop
 
         def _on_rollout_start(self) -> None:
             # Called after the last step's transition is stored and the learner has trained.
-            if self.episode_end and self.num_timesteps >= state["next_checkpoint"]:
-                save_checkpoint(self.model, run, state)
-                state["next_checkpoint"] = _next_multiple(self.num_timesteps, config.checkpoint_interval)
+            if self.episode_end and model.num_timesteps >= state["next_checkpoint"]:
+                self.tick()
+                save_checkpoint(model, run, state)
+                state["next_checkpoint"] = _next_multiple(model.num_timesteps, config.checkpoint_interval)
 
         def evaluate(self) -> None:
-            elapsed = time.perf_counter() - self.clock
-            steps_per_s = (self.num_timesteps - self.steps_at_clock) / max(elapsed, 1e-9)
-            state["wall_clock_s"] += elapsed
-            controller = LearnedController(*actor_layers(self.model))
+            now = self.tick()
+            steps_per_s = (model.num_timesteps - self.steps_at_clock) / max(now - self.clock, 1e-9)
+            controller = LearnedController(*actor_layers(model))
             row = evaluate_row(controller, eval_env, config, protocol, validation)
-            row.update(env_steps=int(self.model.num_timesteps), wall_clock_s=round(state["wall_clock_s"], 2),
+            row.update(env_steps=int(model.num_timesteps), wall_clock_s=round(state["wall_clock_s"], 2),
                        train_success_rate=float(np.mean(self.recent)) if self.recent else 0.0,
-                       episodes=int(self.model._episode_num), steps_per_s=round(steps_per_s, 2))
+                       episodes=int(model._episode_num), steps_per_s=round(steps_per_s, 2))
             append_progress(run / "progress.csv", row)
-            record_evaluation(self.model, run, state, config, row)
+            record_evaluation(model, run, state, config, row)
             progress_bar.set_postfix(success=f"{row['successes']}/{config.eval_episodes}",
                                      val=f"{row['val_success_rate']:.2f}",
                                      err_m=f"{row['mean_final_position_error_m']:.3f}")
-            state["next_eval"] = _next_multiple(self.num_timesteps, config.eval_interval)
-            state["last_eval_step"] = self.num_timesteps
+            state["next_eval"] = _next_multiple(model.num_timesteps, config.eval_interval)
+            state["last_eval_step"] = model.num_timesteps
             if config.stop_after_perfect_evals and state["perfect_streak"] >= config.stop_after_perfect_evals:
-                progress_bar.write(f"stopping early at {self.num_timesteps} steps: "
+                progress_bar.write(f"stopping early at {model.num_timesteps} steps: "
                                    f"{state['perfect_streak']} evaluations in a row reached every validation goal")
                 state["stopped_early"] = True
                 self.stop = True
-            self.clock, self.steps_at_clock = time.perf_counter(), self.num_timesteps
+            self.clock, self.steps_at_clock = time.perf_counter(), model.num_timesteps  # steps/s: training only
 
     return Tracker()
 
@@ -311,7 +319,7 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     interrupted = False
     with tqdm(total=config.total_steps, initial=start, desc=f"train-ll {run_name}", unit="step",
               dynamic_ncols=True, mininterval=1.0) as progress_bar:
-        tracker = _make_callback(config, run, state, eval_env, progress_bar, callback)
+        tracker = _make_callback(model, config, run, state, eval_env, progress_bar, callback)
         if remaining > 0 and not state.get("stopped_early"):
             try:
                 model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=tracker,
@@ -326,6 +334,7 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     else:
         if state.get("last_eval_step", 0) < model.num_timesteps:
             tracker.evaluate()  # the budget's last steps get an evaluation row too
+        tracker.tick()
         save_checkpoint(model, run, state)
     export_dir = None
     if out is not None and not interrupted and state["best"] is not None:
