@@ -47,6 +47,21 @@ def shipped_data_dir() -> Path:
     return _source_root() / "data"
 
 
+def shipped(relative: str | Path) -> Path:
+    """A shipped artifact under ``data/`` (e.g. ``"checkpoints/ll_sac_her"``), for reading.
+
+    Looks under the current root first (a retrained artifact there wins), then in the
+    source checkout, so tests and notebooks that write to a temporary root still find
+    the checkpoints and results that ship with the kit. Returns the root's path when
+    neither exists, so "not found" errors name where the artifact is expected.
+    """
+    candidate = root() / "data" / relative
+    if candidate.exists():
+        return candidate
+    source = shipped_data_dir() / relative
+    return source if source.exists() else candidate
+
+
 def data_dir() -> Path:
     return _ensure(root() / "data")
 

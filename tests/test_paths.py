@@ -57,3 +57,14 @@ def test_source_locations_ignore_the_override(root):
     assert paths.notebooks_dir() == paths.PACKAGE_DIR.parent / "notebooks"
     assert paths.shipped_data_dir() == paths.PACKAGE_DIR.parent / "data"
     assert root not in paths.notebooks_dir().parents
+
+
+def test_shipped_artifacts_are_found_from_a_temporary_root(monkeypatch, tmp_path):
+    """Outputs go to the root, but shipped data is still read from the checkout."""
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    shipped = paths.shipped_data_dir() / "checkpoints"
+    assert paths.shipped("checkpoints") == shipped
+    assert paths.shipped("checkpoints/does-not-exist") == tmp_path / "data" / "checkpoints" / "does-not-exist"
+    retrained = tmp_path / "data" / "checkpoints"
+    retrained.mkdir(parents=True)
+    assert paths.shipped("checkpoints") == retrained  # a retrained artifact under the root wins

@@ -24,8 +24,8 @@ class OceanArena(composer.Arena):
         root.visual.quality.offsamples = 0
         root.visual.quality.numslices = 16  # coarser round shapes: 2x faster frames
         root.visual.quality.numstacks = 10
-        getattr(root.visual, "global").offwidth = 640
-        getattr(root.visual, "global").offheight = 480
+        getattr(root.visual, "global").offwidth = 1280
+        getattr(root.visual, "global").offheight = 960
         root.visual.headlight.ambient = [0.35, 0.38, 0.4]
         root.visual.headlight.diffuse = [0.45, 0.45, 0.45]
         root.visual.headlight.specular = [0.05, 0.05, 0.05]
