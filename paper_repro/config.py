@@ -609,3 +609,112 @@ class ExpertEvalConfig:
         """The scale's size: 30 episodes per area (paper) or 2 (smoke)."""
         overrides.setdefault("episodes_per_area", by_scale(smoke=2, paper=30))
         return cls(**overrides)
+
+
+# --------------------------------------------------------------------------------------
+# High-level policy: RLPD as in SERL (paper_repro/agents/high_level)
+# --------------------------------------------------------------------------------------
+
+
+def _check_widths(obj: Any, name: str) -> None:
+    value = getattr(obj, name)
+    if not isinstance(value, tuple) or not value or not all(
+            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 4096 for n in value):
+        _fail(obj, name, "must be a non-empty tuple of layer widths, integers in [1, 4096]")
+
+
+@dataclasses.dataclass(frozen=True)
+class TrunkConfig:
+    """The frozen image trunk: SERL's ResNet-10 (stages 1-1-1-1, GroupNorm, 4.9M parameters).
+
+    ``reduce_channels`` > 0 appends a 1x1 convolution (no bias) that projects the 512-channel
+    map to fewer channels; it is part of the frozen trunk (trained only in pretraining), so
+    cached features are small and the heads cheap. 0 keeps SERL's 512 channels.
+    """
+
+    stage_sizes: tuple[int, ...] = (1, 1, 1, 1)
+    num_filters: int = 64
+    reduce_channels: int = 0
+
+    def __post_init__(self) -> None:
+        _check_widths(self, "stage_sizes")
+        check_number(self, "num_filters", low=4, high=512, integer=True)
+        check_number(self, "reduce_channels", low=0, high=4096, integer=True)
+
+
+@dataclasses.dataclass(frozen=True)
+class RLPDConfig:
+    """The HL agent: SERL's RLPD/DrQ image agent. Defaults are SERL's values (preset "serl").
+
+    ``RLPDConfig.preset("cpu")`` keeps the algorithm (10 critics, subset 2, LayerNorm, UTD,
+    symmetric sampling) with smaller heads and MLPs so an update is cheap on a 2-core CPU.
+    """
+
+    num_critics: int = 10
+    critic_subset: int = 2  # critics in the min of the TD target, drawn without replacement
+    critic_hidden: tuple[int, ...] = (256, 256)
+    actor_hidden: tuple[int, ...] = (256, 256)
+    activation: str = "tanh"  # SERL's image agents
+    image_bottleneck: int = 256  # Dense width of each camera/sonar head
+    spatial_features: int = 8  # learned spatial embeddings per channel
+    proprio_dim: int = 64
+    head_dropout: float = 0.1
+    discount: float = 0.96  # SERL's image launcher
+    tau: float = 0.005
+    critic_lr: float = 3e-4
+    actor_lr: float = 3e-4
+    temperature_lr: float = 3e-4
+    init_temperature: float = 0.01  # SERL (RLPD: 1.0)
+    target_entropy: float | None = None  # None: -|A| / 2
+    backup_entropy: bool = False  # SERL
+    utd: int = 4  # critic steps per update() (SERL's critic-actor ratio)
+    batch_size: int = 256  # rows per critic step; half demos, half online
+    end_to_end: bool = False  # True: images in the batch, DrQ shift + frozen trunk in each update
+    augment_views: int = 2  # cached path: trunk views stored per frame (1 = no augmentation)
+    drq_pad: int = 4  # DrQ padding in pixels
+    trunk: TrunkConfig = TrunkConfig()
+
+    def __post_init__(self) -> None:
+        check_number(self, "num_critics", low=1, high=100, integer=True)
+        check_number(self, "critic_subset", low=1, high=self.num_critics, integer=True)
+        _check_widths(self, "critic_hidden")
+        _check_widths(self, "actor_hidden")
+        check_choice(self, "activation", ("tanh", "relu", "swish", "elu", "gelu"))
+        check_number(self, "image_bottleneck", low=1, high=4096, integer=True)
+        check_number(self, "spatial_features", low=1, high=64, integer=True)
+        check_number(self, "proprio_dim", low=1, high=4096, integer=True)
+        check_number(self, "head_dropout", low=0.0, high=1.0, high_open=True)
+        check_number(self, "discount", low=0.0, low_open=True, high=1.0, high_open=True)
+        check_number(self, "tau", low=0.0, low_open=True, high=1.0)
+        for name in ("critic_lr", "actor_lr", "temperature_lr"):
+            check_number(self, name, low=0.0, low_open=True, high=1.0)
+        check_number(self, "init_temperature", low=0.0, low_open=True)
+        if self.target_entropy is not None:
+            check_number(self, "target_entropy")
+        check_choice(self, "backup_entropy", (True, False))
+        check_number(self, "utd", low=1, high=1000, integer=True)
+        check_number(self, "batch_size", low=2, high=65536, integer=True)
+        if self.batch_size % 2:
+            _fail(self, "batch_size", "must be even (half demos, half online)")
+        check_choice(self, "end_to_end", (True, False))
+        check_number(self, "augment_views", low=1, high=64, integer=True)
+        check_number(self, "drq_pad", low=0, high=32, integer=True)
+        if not isinstance(self.trunk, TrunkConfig):
+            _fail(self, "trunk", "must be a TrunkConfig")
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> "RLPDConfig":
+        """``"serl"`` (SERL's sizes) or ``"cpu"`` (sized for a 2-core CPU), with overrides."""
+        if name not in RLPD_PRESETS:
+            raise ConfigError(f"RLPD preset {name!r} is unknown; allowed: {', '.join(RLPD_PRESETS)}")
+        return dataclasses.replace(RLPD_PRESETS[name], **overrides)
+
+
+RLPD_PRESETS: dict[str, RLPDConfig] = {
+    "serl": RLPDConfig(),
+    # Same algorithm, sized so that an update at batch 256 is cheap on 2 CPU cores
+    # (paper_repro/benchmarks.py measures both): the trunk's 512 channels are projected to
+    # 32 (frozen, learned in pretraining), heads of 64, MLPs [128, 128].
+    "cpu": RLPDConfig(critic_hidden=(128, 128), actor_hidden=(128, 128), image_bottleneck=64,
+                      proprio_dim=32, trunk=TrunkConfig(reduce_channels=32)),
+}

@@ -1,0 +1,320 @@
+"""Running a demonstrator (the scripted expert, or a person through ``teleop``) in the HL env
+and recording its episodes in the dataset format, resumably and deterministically.
+
+Determinism: demo ``k``'s ``a``-th attempt draws its goal and env seed from
+``SeedSequence([config.seed, k, a])`` alone, and the simulation and the expert are
+deterministic, so the same config gives the same dataset, and a resumed recording continues
+exactly where an interrupted one stopped. Resuming: each kept demo is its own episode file
+(``episode_<k>.npz``, written atomically), so the recorder skips the demos already on disk;
+the folder's ``recording.json`` holds the settings, and a different setting refuses to mix.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from paper_repro import config as config_lib
+from paper_repro.config import DemoConfig, HighLevelEnvConfig
+from paper_repro.demos import dataset as ds
+from paper_repro.demos.expert import ScriptedExpert
+from paper_repro.demos.route import NoRouteError
+from paper_repro.scenario import GoalArea, Scenario
+
+RECORDING_FILE = "recording.json"
+
+
+class EpisodeBuilder:
+    """Collects one episode step by step: ``start(obs, info)``, ``add(...)`` per step, ``build(meta)``."""
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self) -> None:
+        self._obs: dict[str, list[np.ndarray]] = {key: [] for key in ds.OBSERVATION_KEYS}
+        self._poses: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.rewards: list[float] = []
+        self.terminated: list[bool] = []
+        self.truncated: list[bool] = []
+        self.last_info: dict[str, Any] | None = None
+
+    @property
+    def started(self) -> bool:
+        return bool(self._poses)
+
+    @property
+    def length(self) -> int:
+        return len(self.actions)
+
+    @property
+    def done(self) -> bool:
+        return bool(self.terminated and (self.terminated[-1] or self.truncated[-1]))
+
+    def start(self, observation: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> None:
+        self.clear()
+        self._append_observation(observation, info)
+
+    def add(self, action: np.ndarray, observation: Mapping[str, np.ndarray], reward: float, terminated: bool,
+            truncated: bool, info: Mapping[str, Any]) -> None:
+        if not self.started:
+            raise RuntimeError("EpisodeBuilder.add before start(): call start(obs, info) after env.reset()")
+        if self.done:
+            raise RuntimeError("EpisodeBuilder.add after the episode ended (terminated or truncated); "
+                               "start a new episode")
+        self.actions.append(np.asarray(action, dtype=np.float32).reshape(-1))
+        self.rewards.append(float(reward))
+        self.terminated.append(bool(terminated))
+        self.truncated.append(bool(truncated))
+        self._append_observation(observation, info)
+
+    def _append_observation(self, observation: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> None:
+        for key in ds.OBSERVATION_KEYS:
+            self._obs[key].append(np.array(observation[key]))
+        self._poses.append(np.asarray(info["pose"], dtype=np.float32))
+        self.last_info = dict(info)
+
+    def poses(self) -> np.ndarray:
+        return np.array(self._poses, dtype=np.float32)
+
+    def build(self, metadata: Mapping[str, Any]) -> ds.Episode:
+        if not self.started:
+            raise RuntimeError("EpisodeBuilder.build before start(): nothing was recorded")
+        return ds.Episode(
+            observations={key: np.stack(frames) for key, frames in self._obs.items()},
+            actions=np.array(self.actions, dtype=np.float32).reshape(-1, ds.ACTION_SIZE),
+            rewards=np.array(self.rewards, dtype=np.float32),
+            terminated=np.array(self.terminated, dtype=bool),
+            truncated=np.array(self.truncated, dtype=bool),
+            metadata=dict(metadata),
+            poses=self.poses(),
+        )
+
+
+def controller_name(controller: Any) -> str:
+    """A short name for the LL controller that executed the subgoals: ``pd``, ``learned`` or its class."""
+    from paper_repro.control import PDController
+
+    if isinstance(controller, PDController):
+        return "pd"
+    if type(controller).__name__ == "LearnedController":
+        return "learned"
+    return type(controller).__name__
+
+
+def controller_details(controller: Any) -> dict[str, Any]:
+    """JSON-able facts about a learned controller's checkpoint (empty for the PD controller)."""
+    meta = getattr(controller, "metadata", None)
+    if not isinstance(meta, Mapping):
+        return {}
+    keep = {}
+    for key, value in meta.items():
+        if isinstance(value, (str, int, float, bool)) or value is None:
+            keep[key] = value
+    return keep
+
+
+def make_env(controller: Any = "default", fog_density: float = 0.03, noise: str = "none",
+             env_config: HighLevelEnvConfig = HighLevelEnvConfig()):
+    """The HL env in the given conditions (training: fog 0.03, no noise)."""
+    from paper_repro.envs.high_level import HighLevelEnv
+
+    return HighLevelEnv(env_config, controller=controller, fog_density=fog_density, noise=noise)
+
+
+def termination_reason(info: Mapping[str, Any], truncated: bool) -> str:
+    if info.get("is_success"):
+        return "success"
+    if info.get("collision"):
+        return "collision"
+    return "time_limit" if truncated else "unfinished"
+
+
+def run_episode(env, policy: Any, goal: np.ndarray, seed: int, record: bool = True,
+                on_step: Callable[[dict], None] | None = None) -> tuple[EpisodeBuilder, dict[str, Any]]:
+    """Reset ``env`` to ``goal`` with ``seed``, run ``policy`` (``reset(pose, goal)``, ``act(obs, info)``)
+    to the episode's end; return the recorded steps and an outcome summary."""
+    obs, info = env.reset(seed=int(seed), options={"goal": np.asarray(goal, dtype=np.float64)[:3]})
+    builder = EpisodeBuilder()
+    builder.start(obs, info)
+    if hasattr(policy, "reset"):
+        policy.reset(info["pose"], info["goal"])
+    truncated = False
+    path_length = 0.0
+    while True:
+        action = policy.act(obs, info)
+        previous = np.asarray(info["pose"][:3])
+        obs, reward, terminated, truncated, info = env.step(action)
+        path_length += float(np.linalg.norm(np.asarray(info["pose"][:3]) - previous))
+        builder.add(action, obs, reward, terminated, truncated, info)
+        if on_step is not None:
+            on_step(info)
+        if terminated or truncated:
+            break
+    outcome = {
+        "success": bool(info["is_success"]),
+        "collision": bool(info["collision"]),
+        "collision_with": info["collision_with"],
+        "reason": termination_reason(info, truncated),
+        "steps": builder.length,
+        "final_distance": float(info["distance"]),
+        "path_length": path_length,
+    }
+    if not record:
+        builder.clear()
+    return builder, outcome
+
+
+# ---------------------------------------------------------------------- the demo schedule
+
+
+def nearby_goal(area: GoalArea, scenario: Scenario, rng: np.random.Generator, margin: float,
+                min_clearance: float, planner=None, tries: int = 1000) -> np.ndarray:
+    """A goal in open water near ``area``: in its box widened by ``margin`` (x, y), outside the area,
+    at least ``min_clearance`` from every footprint and reachable by ``planner`` (if given)."""
+    center, half = np.asarray(area.center, float), np.asarray(area.half_extents, float)
+    wide = half + np.array([margin, margin, 0.0])
+    for _ in range(tries):
+        goal = rng.uniform(center - wide, center + wide)
+        if np.all(np.abs(goal[:2] - center[:2]) <= half[:2]):
+            continue  # inside the area itself: not "near" it
+        if scenario.clearance(goal[None, :2])[0] < min_clearance:
+            continue
+        if planner is not None:
+            try:
+                planner.plan(scenario.start_position[:2], goal[:2])
+            except NoRouteError:
+                continue
+        return goal
+    raise RuntimeError(f"no open-water goal found near {area.name!r} within margin {margin} m and clearance "
+                       f">= {min_clearance} m after {tries} draws; lower DemoConfig.nearby_min_clearance")
+
+
+def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
+              planner=None) -> tuple[str, str, np.ndarray, int]:
+    """(goal area, goal kind "area"|"nearby", goal [x, y, z], env seed) of demo ``index``'s ``attempt``."""
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, int(index), int(attempt)]))
+    area = scenario.goal_area(config.goal_areas[index % len(config.goal_areas)])
+    nearby = config.nearby_every > 0 and index % config.nearby_every == config.nearby_every - 1
+    if nearby:
+        goal = nearby_goal(area, scenario, rng, config.nearby_margin, config.nearby_min_clearance, planner)
+    else:
+        goal = area.sample(rng)
+    env_seed = int(rng.integers(0, 2**31 - 1))
+    return area.name, "nearby" if nearby else "area", goal, env_seed
+
+
+def _settings(config: DemoConfig, controller: str) -> dict[str, Any]:
+    return {"format": ds.FORMAT, "config": config_lib.describe(config), "ll_controller": controller}
+
+
+def _check_settings(folder: Path, settings: dict[str, Any], overwrite: bool) -> None:
+    record = folder / RECORDING_FILE
+    files = ds.episode_files(folder) if folder.is_dir() else []
+    if overwrite:
+        for file in files:
+            file.unlink()
+        return
+    if not record.exists():
+        if files:
+            raise ds.DatasetError(f"{folder} holds {len(files)} episode files but no {RECORDING_FILE}: not a "
+                                  "recording this command made; pass overwrite=True (--overwrite) or another path")
+        return
+    old = json.loads(record.read_text())
+    old_settings = {key: old.get(key) for key in settings}
+    if old_settings != json.loads(json.dumps(settings)):
+        changed = sorted(_diff(old_settings, json.loads(json.dumps(settings))))
+        raise ds.DatasetError(f"{folder} was recorded with other settings ({', '.join(changed)}); resuming would "
+                              "mix them: pass overwrite=True (--overwrite) or choose another path")
+
+
+def _diff(a: Any, b: Any, prefix: str = "") -> list[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for key in sorted(set(a) | set(b)):
+            out += _diff(a.get(key), b.get(key), f"{prefix}{key}.")
+        return out
+    return [] if a == b else [f"{prefix[:-1] or 'value'}: {a!r} -> {b!r}"]
+
+
+def record_demos(config: DemoConfig | None = None, path: str | Path | None = None, overwrite: bool = False,
+                 progress: bool = True, env=None) -> dict[str, Any]:
+    """Record ``config.n_episodes`` successful expert demos into the folder ``path``; resumes.
+
+    Returns a summary: demos kept, attempts, failures, seconds spent in this call, bytes on disk.
+    """
+    from tqdm import tqdm
+
+    config = config or DemoConfig.for_scale()
+    folder = Path(path) if path is not None else ds.default_demo_path()
+    env = env or make_env(config.controller, config.fog_density, config.noise)
+    controller = controller_name(env.controller)
+    settings = _settings(config, controller)
+    _check_settings(folder, settings, overwrite)
+    folder.mkdir(parents=True, exist_ok=True)
+    state = {**settings, "failed_attempts": []}
+    if (folder / RECORDING_FILE).exists() and not overwrite:
+        state["failed_attempts"] = json.loads((folder / RECORDING_FILE).read_text()).get("failed_attempts", [])
+    expert = ScriptedExpert(env.scenario, config.expert)
+    started = time.perf_counter()
+    done = {int(f.stem.split("_")[-1]) for f in ds.episode_files(folder)}
+    todo = [k for k in range(config.n_episodes) if k not in done]
+    failed_attempts = 0
+    bar = tqdm(total=config.n_episodes, initial=config.n_episodes - len(todo), desc="expert demos", unit="demo",
+               disable=not progress)
+    for index in todo:
+        for attempt in range(config.max_attempts):
+            area, kind, goal, env_seed = demo_goal(config, env.scenario, index, attempt, expert.planner)
+            builder, outcome = run_episode(env, expert, goal, env_seed)
+            if outcome["success"]:
+                metadata = ds.make_metadata(
+                    scenario=env.scenario.name, goal_area=area, goal=env.goal.tolist(), seed=env_seed,
+                    source="expert", fog_density=config.fog_density, noise=config.noise, success=True,
+                    ll_controller=controller, goal_kind=kind, demo_index=index, attempt=attempt,
+                    demo_seed=config.seed, ll_controller_details=controller_details(env.controller),
+                    route_length=float(expert.route.length), **{k: outcome[k] for k in
+                                                                  ("reason", "final_distance", "path_length")},
+                )
+                ds.write_episode(ds.episode_path(folder, index), builder.build(metadata))
+                break
+            failed_attempts += 1
+            state["failed_attempts"].append({"demo_index": index, "attempt": attempt, "goal_area": area,
+                                             "goal_kind": kind, "goal": goal.tolist(), "env_seed": env_seed,
+                                             **outcome})
+        else:
+            bar.write(f"demo {index}: the expert failed all {config.max_attempts} attempts "
+                      f"(last: {state['failed_attempts'][-1]['reason']}); it is left out")
+        (folder / RECORDING_FILE).write_text(json.dumps(state, indent=2, default=_json_default) + "\n")
+        bar.update(1)
+        bar.set_postfix(failed_attempts=failed_attempts)
+    bar.close()
+    (folder / RECORDING_FILE).write_text(json.dumps(state, indent=2, default=_json_default) + "\n")
+    kept = ds.episode_files(folder)
+    kept_indices = {int(f.stem.split("_")[-1]) for f in kept}
+    return {
+        "path": str(folder),
+        "demos": len(kept),
+        "requested": config.n_episodes,
+        "recorded_now": len(todo),
+        "failed_attempts_now": failed_attempts,
+        "failed_attempts_total": len(state["failed_attempts"]),
+        "demos_missing": [k for k in range(config.n_episodes) if k not in kept_indices],
+        "seconds": time.perf_counter() - started,
+        "bytes": ds.dataset_size_bytes(folder),
+        "ll_controller": controller,
+    }
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if dataclasses.is_dataclass(value):
+        return dataclasses.asdict(value)
+    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
