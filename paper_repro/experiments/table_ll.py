@@ -1,0 +1,167 @@
+"""``table-ll``: the shipped low-level policy on the paper's 20-goal protocol, beside the paper's 20/20.
+
+Writes, from one evaluation of ``data/checkpoints/ll_sac_her/``:
+  figures/table_ll.md|csv|tex     successes (final pose; any step) and final position/heading errors
+  data/results/ll_eval.json       the per-goal records behind the table
+  figures/ll_learning_curve.png   success rate and final errors vs env steps (the shipped progress.csv)
+  figures/ll_reached_poses.png    goals vs final poses, top-down and side views
+
+The protocol (``agents/low_level/evaluation.py``): 20 goals from a fixed seed, uniform in the
+4x4x4 m cube around the start with a random yaw; success = the final pose within 20 cm and
+11 degrees. The same 20 goals at both scales: the evaluation takes seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.agents.low_level import evaluation
+from paper_repro.config import LowLevelTrainConfig
+from paper_repro.control import learned
+from paper_repro.report import plots, tables
+
+PAPER = {"successes": 20, "episodes": 20, "env_steps": 150_000}  # the paper's LL result and budget
+STEM = "table_ll"
+
+
+def protocol() -> LowLevelTrainConfig:
+    """The evaluation settings (goal seed, count, thresholds): the training config's defaults."""
+    return LowLevelTrainConfig()
+
+
+def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True) -> list[evaluation.EpisodeRecord]:
+    """Run the 20-goal protocol with a checkpoint (default: the shipped one)."""
+    controller = learned.load_controller(path)
+    cfg = protocol()
+    goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
+    return evaluation.evaluate(controller.act, goals, env_config=cfg.env, success_distance_m=cfg.success_distance_m,
+                               success_yaw_deg=cfg.success_yaw_deg, keep_path=keep_path)
+
+
+def read_progress(path: Path) -> list[dict[str, float]]:
+    from paper_repro.agents.low_level.train import read_progress as read
+
+    return read(path)
+
+
+def first_perfect_step(rows: list[dict[str, float]], episodes: int = 20) -> int | None:
+    """The first evaluation row at which every protocol goal was reached."""
+    for row in rows:
+        if row.get("successes", -1) >= episodes:
+            return int(row["env_steps"])
+    return None
+
+
+def table_rows(summary: dict[str, Any], trained_steps: int | None, first_perfect: int | None) -> list[list[Any]]:
+    n = summary["episodes"]
+    return [
+        ["Paper (HoloOcean, SB3 SAC+HER)", f"{PAPER['successes']}/{PAPER['episodes']}", None, None, None, None,
+         None, PAPER["env_steps"], None],
+        ["Ours (dm_control, SB3 SAC+HER)", f"{summary['successes']}/{n}", f"{summary['successes_any_step']}/{n}",
+         100 * summary["mean_final_position_error_m"], 100 * summary["max_final_position_error_m"],
+         summary["mean_final_yaw_error_deg"], summary["max_final_yaw_error_deg"], trained_steps, first_perfect],
+    ]
+
+
+HEADER = ["Source", "Reached (final pose)", "Reached (any step)", "Mean pos. error (cm)", "Max pos. error (cm)",
+          "Mean heading error (deg)", "Max heading error (deg)", "Training env steps", "First 20/20 at (env steps)"]
+
+
+def learning_curve(rows: list[dict[str, float]]) -> np.ndarray:
+    """Success rate and final errors vs env steps, three panels stacked."""
+    steps = [r["env_steps"] for r in rows]
+    S = plots.Series
+    success = plots.line_plot(
+        [S(steps, [r["success_rate"] for r in rows], "protocol: final pose", plots.BLUE),
+         S(steps, [r["success_any_step_rate"] for r in rows], "protocol: any step", plots.color(4), dashed=True),
+         S(steps, [r["val_success_rate"] for r in rows], "validation goals", plots.color(2), markers=False)],
+        title="Low-level SAC+HER: success on 20 goals (20 cm, 11 deg)", xlabel="env steps",
+        ylabel="success rate", ylim=(0.0, 1.05), size=(720, 320))
+    position = plots.line_plot(
+        [S(steps, [r["mean_final_position_error_m"] for r in rows], "mean", plots.BLUE),
+         S(steps, [r["max_final_position_error_m"] for r in rows], "max", plots.RED, dashed=True)],
+        title="Final position error", xlabel="env steps", ylabel="metres", ylog=True,
+        hlines=[(0.2, "20 cm")], size=(720, 280), legend="upper right")
+    yaw = plots.line_plot(
+        [S(steps, [max(r["mean_final_yaw_error_deg"], 1e-3) for r in rows], "mean", plots.BLUE),
+         S(steps, [max(r["max_final_yaw_error_deg"], 1e-3) for r in rows], "max", plots.RED, dashed=True)],
+        title="Final heading error", xlabel="env steps", ylabel="degrees", ylog=True,
+        hlines=[(11.0, "11 deg")], size=(720, 280), legend="upper right")
+    return plots.stack([success, position, yaw])
+
+
+def reached_poses(records: list[evaluation.EpisodeRecord], half_extent: float = 2.0) -> np.ndarray:
+    """Goals (rings of the 20 cm radius, heading ticks) vs final poses (discs, heading arrows);
+    green = reached, red = missed; thin lines are the paths. Top-down (x, y) and side (x, z)."""
+    lim = (-half_extent - 0.4, half_extent + 0.4)
+    panels = []
+    for title, axis, label in (("Top-down (x forward, y left)", 1, "y (m)"), ("Side (x forward, z up)", 2, "z (m)")):
+        image = plots.canvas(470, 470)
+        ax = plots.Axes(image, (0, 0, 470, 470), lim, lim, title=title, xlabel="x (m)", ylabel=label, equal=True)
+        ax.marker(0.0, 0.0, plots.BLACK, size=5, kind="s")
+        for r in records:
+            c = plots.GREEN if r.success else plots.RED
+            if r.path:
+                path = np.array(r.path)
+                ax.line(path[:, 0], path[:, axis], plots.LIGHT_GREY, thickness=1)
+        for r in records:
+            c = plots.GREEN if r.success else plots.RED
+            gx, gv, fx, fv = r.goal[0], r.goal[axis], r.final_pose[0], r.final_pose[axis]
+            ax.circle(gx, gv, 0.2, plots.GREY, 1)
+            if axis == 1:
+                ax.arrow(gx, gv, 0.35 * math.cos(r.goal[3]), 0.35 * math.sin(r.goal[3]), plots.GREY, 1)
+                ax.arrow(fx, fv, 0.3 * math.cos(r.final_pose[3]), 0.3 * math.sin(r.final_pose[3]), c, 2)
+            ax.marker(fx, fv, c, size=3)
+            ax.text(gx + 0.1, gv + 0.1, str(r.goal_index), plots.GREY, 0.35)
+        ax.legend([("start", plots.BLACK), ("reached", plots.GREEN), ("missed", plots.RED), ("goal (20 cm)", plots.GREY)],
+                  "lower right")
+        panels.append(image)
+    n, k = len(records), sum(r.success for r in records)
+    return plots.titled(plots.stack(panels, vertical=False), f"Low-level policy: {k}/{n} goals held at the end of 10 s")
+
+
+def run() -> dict[str, Any]:
+    """Evaluate the shipped checkpoint; write the table, the per-goal records and both figures."""
+    folder = learned.shipped_checkpoint_dir()
+    if not learned.shipped_checkpoint_exists():
+        raise SystemExit(f"table-ll: no shipped low-level policy in {folder}; {learned.HOW_TO_GET_ONE}")
+    records = evaluate_checkpoint(keep_path=True)
+    summary = evaluation.summarize(records)
+    progress = folder / "progress.csv"
+    rows = read_progress(progress) if progress.exists() else []
+    shipped = json.loads((folder / "summary.json").read_text()) if (folder / "summary.json").exists() else {}
+    trained = shipped.get("best", {}).get("env_steps")
+    first = first_perfect_step(rows, summary["episodes"])
+    cfg = protocol()
+    notes = [
+        f"Protocol: {summary['episodes']} goals from seed {cfg.eval_seed}, uniform in the 4x4x4 m cube around the "
+        f"start with a uniform random yaw; 10 s episodes (100 steps at 10 Hz) from rest.",
+        f"Reached = final pose within {100 * cfg.success_distance_m:.0f} cm and {cfg.success_yaw_deg:g} deg of the "
+        f"goal (the vehicle holds it); 'any step' = within both at some step. Errors are at the episode's end.",
+        "Training env steps: the step of the shipped policy (best on separate validation goals). "
+        "First 20/20: the first evaluation in the shipped progress.csv with every protocol goal reached.",
+    ]
+    written = tables.write_table(STEM, HEADER, table_rows(summary, trained, first),
+                                 caption="Low-level policy on 20 random goals (20 cm, 11 deg)", notes=notes)
+    result = {"checkpoint": str(folder), "protocol": {"episodes": cfg.eval_episodes, "seed": cfg.eval_seed,
+                                                      "success_distance_m": cfg.success_distance_m,
+                                                      "success_yaw_deg": cfg.success_yaw_deg},
+              "summary": summary, "first_perfect_step": first, "shipped": shipped,
+              "records": [{k: v for k, v in r.as_dict().items() if k != "path"} for r in records]}
+    results_path = paths.results_dir() / "ll_eval.json"
+    results_path.write_text(json.dumps(result, indent=2) + "\n")
+    figures = {"reached_poses": plots.save_png(reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")}
+    if rows:
+        figures["learning_curve"] = plots.save_png(learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")
+    print(f"table-ll: {summary['successes']}/{summary['episodes']} goals held at the end "
+          f"({summary['successes_any_step']}/{summary['episodes']} at some step); mean final error "
+          f"{100 * summary['mean_final_position_error_m']:.1f} cm, {summary['mean_final_yaw_error_deg']:.2f} deg")
+    for path in [*written.values(), results_path, *figures.values()]:
+        print(f"  wrote {path}")
+    return result
