@@ -155,6 +155,8 @@ def test_reaching_the_goal_area_succeeds(hl_env):
             break
     assert terminated and info["is_success"] and not info["collision"]
     assert info["distance"] < hl_env.config.success_radius
+    assert info["ll_poses"].shape == (hl_env.config.ll_steps_per_hl_step, 6)  # 10 Hz poses within the step
+    assert np.allclose(info["ll_poses"][-1], info["pose"])
 
 
 def test_state_holds_goal_relative_to_body(hl_env):

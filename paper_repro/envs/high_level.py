@@ -15,6 +15,10 @@ Reward (paper): minus the distance to the goal and minus the heading error, +1 o
 within 1.9 m of the goal (episode ends), a heavy penalty on collision (episode ends); all
 scaled by ``reward_scale``. The goal's desired heading is the bearing from the start to
 the goal (facing the way there).
+
+``info`` carries the true (noise-free) world pose, the goal, the distance and heading
+error, success and collision flags, the subgoal, and ``ll_poses``: the true poses after
+each LL step of the HL step (10 Hz), from which trajectory lengths are measured.
 """
 
 from __future__ import annotations
@@ -101,11 +105,13 @@ class HighLevelEnv(gym.Env):
     def step(self, action):
         subgoal = validate_action(action, self.action_space)
         anchor = np.asarray(self._raw["auv/pose"], dtype=np.float64)
+        ll_poses = []  # true poses at the 10 Hz LL rate, for trajectory lengths
         for _ in range(self.config.ll_steps_per_hl_step):
             ll_obs = ll_observation(self._raw["auv/pose"], self._velocity(), self._raw["auv/linear_acceleration"],
                                     anchor, subgoal)
             timestep = self._env.step(self.controller.act(ll_obs))
             self._raw = timestep.observation
+            ll_poses.append(self._task.auv.world_pose(self._env.physics))
             if self._task.collided:
                 break
         self._steps += 1
@@ -123,6 +129,7 @@ class HighLevelEnv(gym.Env):
         terminated = bool(success or collided)
         truncated = (not terminated) and self._steps >= cfg.max_episode_steps
         info = self._info(obs, subgoal=subgoal)
+        info["ll_poses"] = np.array(ll_poses)
         return obs, float(cfg.reward_scale * reward), terminated, truncated, info
 
     def render(self):
