@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info lock clean distclean
+.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -56,8 +56,23 @@ reproduce: $(VENV_STAMP) ## Regenerate every table and figure built so far (the 
 notebooks: $(VENV_STAMP) ## Execute every notebook at the current scale into build/notebooks/
 	$(PY) -m paper_repro notebooks $(ARGS)
 
+train-ll: $(VENV_STAMP) ## Train the low-level SAC+HER policy and ship it (ARGS="--resume" continues)
+	$(PY) -m paper_repro train-ll $(ARGS)
+
+table-ll: $(VENV_STAMP) ## Table: the shipped low-level policy on 20 random goals (paper: 20/20)
+	$(PY) -m paper_repro table-ll $(ARGS)
+
+table-trajectory: $(VENV_STAMP) ## Table: trajectory lengths, RRT* + PD and PF + PD vs ours (ARGS=--record: .rrd)
+	$(PY) -m paper_repro table-trajectory $(ARGS)
+
 bench: $(VENV_STAMP) ## Print benchmark figures (also build/benchmarks.json)
 	$(PY) -m paper_repro bench $(ARGS)
+
+demos: $(VENV_STAMP) ## Record the expert demonstrations (80; resumable) into data/demos/
+	$(PY) -m paper_repro demos $(ARGS)
+
+expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on the training goal areas
+	$(PY) -m paper_repro expert-success $(ARGS)
 
 info: $(VENV_STAMP) ## Print versions, the scale, MUJOCO_GL and output paths
 	$(PY) -m paper_repro info $(ARGS)

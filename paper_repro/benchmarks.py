@@ -33,9 +33,14 @@ class Row(NamedTuple):
 
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
+    "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
+    "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",
+    "ll-controller": "paper_repro.agents.low_level.benchmarks:controller_rate",
     "sim-ll-env": "paper_repro.sim.benchmarks:low_level_env_rate",
     "sim-hl-env": "paper_repro.sim.benchmarks:high_level_env_rate",
     "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
+    "rrt-star-5000": "paper_repro.planning.benchmarks:rrt_star_plan_time",
+    "waypoint-follower": "paper_repro.planning.benchmarks:follower_rate",
 }
 
 

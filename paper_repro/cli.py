@@ -82,6 +82,39 @@ COMMANDS: dict[str, Command] = {
         "regenerate every table and figure that is built so far, in order",
         (option("steps", nargs="*", metavar="STEP", help="steps to run (default: all)"),),
     ),
+    "train-ll": Command(
+        "paper_repro.agents.low_level.train:cli",
+        "train the low-level SAC+HER policy from scratch (or --resume) and ship it to data/checkpoints/ll_sac_her",
+        (option("--steps", type=int, default=None, help="env-step budget (default: the config's, 150000 at paper scale)"),
+         option("--seed", type=int, default=None, help="training seed (default 1)"),
+         option("--resume", action="store_true", help="continue the run from its last checkpoint"),
+         option("--run-name", default=None, help="run folder under data/runs (default LowLevel-v0__sac_her__seed<seed>)"),
+         option("--out", default=None, help="where to ship the best policy (default data/checkpoints/ll_sac_her; "
+                                            "smoke scale: <run>/export)")),
+    ),
+    "demos": Command(
+        "paper_repro.experiments.demos:record",
+        "record the scripted expert's demonstrations (paper: 80; resumable) + their figures",
+        (option("--n", type=int, default=None, help="number of demos (default: 80, smoke: 4)"),
+         option("--seed", type=int, default=None, help="recording seed (default 0)"),
+         option("--out", default=None, help="dataset folder (default data/demos/expert_demos)"),
+         option("--controller", choices=("default", "learned", "pd"), default=None,
+                help="LL controller executing the subgoals (default: the learned one when shipped)"),
+         option("--overwrite", action="store_true", help="discard demos already in the folder")),
+    ),
+    "table-trajectory": Command(
+        "paper_repro.experiments.table_trajectory:run",
+        "trajectory lengths: RRT* + PD waypoint follower and PF + PD vs ours, paper beside ours",
+        (option("--record", action="store_true",
+                help="also save a rerun recording of one RRT* execution per goal (build/recordings/)"),),
+    ),
+    "expert-success": Command(
+        "paper_repro.experiments.demos:expert_success",
+        "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",
+        (option("--episodes", type=int, default=None, help="episodes per goal area (default 30, smoke 2)"),
+         option("--controller", choices=("default", "learned", "pd"), default=None,
+                help="LL controller (default: the learned one when shipped)")),
+    ),
 }
 
 

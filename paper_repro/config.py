@@ -399,8 +399,8 @@ class TrajectoryTableConfig:
     """The paper's trajectory-length protocol (its Table: RRT* + PD vs. ours vs. PF).
 
     Per goal: ``paths_per_goal`` RRT* plans (different seeds), each executed
-    ``executions_per_path`` times (paper: 3 x 5 = 15); the potential field is deterministic, so
-    its one path per goal is executed the same number of times (15); the learned policy gets
+    ``executions_per_path`` times (paper: 3 x 5 = 15); the potential field gets the same counts
+    (its seeds only drive its random-walk escapes from local minima); the learned policy gets
     ``learned_runs_per_goal`` runs (paper: 10) once an HL evaluation exists.
     """
 

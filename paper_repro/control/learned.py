@@ -143,12 +143,20 @@ def _load_npz(path: Path) -> LearnedController:
     return LearnedController(hidden, head, meta)
 
 
+def load_sb3_model(path: str | Path):
+    """An SB3 SAC model zip for inference, without an env: HER's replay buffer (which needs the
+    env) is swapped for a one-slot plain buffer, since inference never samples it."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.buffers import DictReplayBuffer
+
+    return SAC.load(path, device="cpu", custom_objects={
+        "replay_buffer_class": DictReplayBuffer, "replay_buffer_kwargs": {}, "buffer_size": 1})
+
+
 def _load_sb3_zip(path: Path) -> LearnedController:
     """Copy the actor out of an SB3 SAC model zip (imports SB3 and torch)."""
     try:
-        from stable_baselines3 import SAC
-
-        model = SAC.load(path, device="cpu")
+        model = load_sb3_model(path)
     except Exception as error:  # noqa: BLE001
         raise CheckpointError(f"the SB3 model {path} is corrupt or unreadable ({type(error).__name__}: "
                               f"{error}); {HOW_TO_GET_ONE}") from error

@@ -66,8 +66,11 @@ class DatasetError(ValueError):
 
 
 def default_demo_path() -> Path:
-    """Where ``make demos`` records the expert dataset: ``data/demos/expert_demos/``."""
-    return paths.demos_dir() / DEFAULT_NAME
+    """Where ``make demos`` records the expert dataset: ``data/demos/expert_demos/``
+    (``expert_demos_smoke/`` at smoke scale, so a quick run never touches the paper's)."""
+    from paper_repro.config import by_scale
+
+    return paths.demos_dir() / (DEFAULT_NAME + by_scale(smoke="_smoke", paper=""))
 
 
 def quantise_sonar(sonar: np.ndarray) -> np.ndarray:

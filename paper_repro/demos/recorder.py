@@ -127,6 +127,17 @@ def make_env(controller: Any = "default", fog_density: float = 0.03, noise: str 
     return HighLevelEnv(env_config, controller=controller, fog_density=fog_density, noise=noise)
 
 
+def check_conditions(env, fog_density: float, noise: str) -> None:
+    """Refuse an env whose fog or noise differ from what the metadata will say."""
+    from paper_repro.config import NoiseConfig
+
+    sim = env.config.sim
+    if abs(sim.camera.fog_density - fog_density) > 1e-12 or sim.noise != NoiseConfig.preset(noise):
+        raise ValueError(f"the env has fog {sim.camera.fog_density} and noise {sim.noise}; the recording is "
+                         f"configured for fog {fog_density} and noise preset {noise!r}: make the env with "
+                         "recorder.make_env(controller, fog_density, noise)")
+
+
 def termination_reason(info: Mapping[str, Any], truncated: bool) -> str:
     if info.get("is_success"):
         return "success"
@@ -150,7 +161,7 @@ def run_episode(env, policy: Any, goal: np.ndarray, seed: int, record: bool = Tr
         action = policy.act(obs, info)
         previous = np.asarray(info["pose"][:3])
         obs, reward, terminated, truncated, info = env.step(action)
-        path_length += float(np.linalg.norm(np.asarray(info["pose"][:3]) - previous))
+        path_length += _path_length(previous, info)
         builder.add(action, obs, reward, terminated, truncated, info)
         if on_step is not None:
             on_step(info)
@@ -168,6 +179,16 @@ def run_episode(env, policy: Any, goal: np.ndarray, seed: int, record: bool = Tr
     if not record:
         builder.clear()
     return builder, outcome
+
+
+def _path_length(previous: np.ndarray, info: Mapping[str, Any]) -> float:
+    """Metres travelled in one HL step: along the 10 Hz LL poses when the env reports them."""
+    points = [np.asarray(previous, dtype=np.float64)[:3]]
+    if info.get("ll_poses") is not None and len(info["ll_poses"]):
+        points += [np.asarray(p, dtype=np.float64)[:3] for p in info["ll_poses"]]
+    else:
+        points.append(np.asarray(info["pose"], dtype=np.float64)[:3])
+    return float(np.sum(np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)))
 
 
 # ---------------------------------------------------------------------- the demo schedule
@@ -209,8 +230,13 @@ def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
     return area.name, "nearby" if nearby else "area", goal, env_seed
 
 
-def _settings(config: DemoConfig, controller: str) -> dict[str, Any]:
-    return {"format": ds.FORMAT, "config": config_lib.describe(config), "ll_controller": controller}
+def _settings(config: DemoConfig, controller: Any) -> dict[str, Any]:
+    """What must match to resume into a folder: the settings and the LL controller (for a learned
+    one, its checkpoint's facts); the number of demos may grow or shrink."""
+    described = config_lib.describe(config)
+    described.pop("n_episodes")
+    return {"format": ds.FORMAT, "config": described, "ll_controller": controller_name(controller),
+            "ll_controller_details": controller_details(controller)}
 
 
 def _check_settings(folder: Path, settings: dict[str, Any], overwrite: bool) -> None:
@@ -253,13 +279,17 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
     config = config or DemoConfig.for_scale()
     folder = Path(path) if path is not None else ds.default_demo_path()
     env = env or make_env(config.controller, config.fog_density, config.noise)
+    check_conditions(env, config.fog_density, config.noise)
     controller = controller_name(env.controller)
-    settings = _settings(config, controller)
+    settings = _settings(config, env.controller)
     _check_settings(folder, settings, overwrite)
     folder.mkdir(parents=True, exist_ok=True)
-    state = {**settings, "failed_attempts": []}
+    state = {**settings, "failed_attempts": [], "seconds": 0.0}
     if (folder / RECORDING_FILE).exists() and not overwrite:
-        state["failed_attempts"] = json.loads((folder / RECORDING_FILE).read_text()).get("failed_attempts", [])
+        previous = json.loads((folder / RECORDING_FILE).read_text())
+        state["failed_attempts"] = previous.get("failed_attempts", [])
+        state["seconds"] = float(previous.get("seconds", 0.0))
+    seconds_before = state["seconds"]
     expert = ScriptedExpert(env.scenario, config.expert)
     started = time.perf_counter()
     done = {int(f.stem.split("_")[-1]) for f in ds.episode_files(folder)}
@@ -289,6 +319,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
         else:
             bar.write(f"demo {index}: the expert failed all {config.max_attempts} attempts "
                       f"(last: {state['failed_attempts'][-1]['reason']}); it is left out")
+        state["seconds"] = seconds_before + time.perf_counter() - started
         (folder / RECORDING_FILE).write_text(json.dumps(state, indent=2, default=_json_default) + "\n")
         bar.update(1)
         bar.set_postfix(failed_attempts=failed_attempts)
@@ -305,6 +336,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
         "failed_attempts_total": len(state["failed_attempts"]),
         "demos_missing": [k for k in range(config.n_episodes) if k not in kept_indices],
         "seconds": time.perf_counter() - started,
+        "seconds_total": state["seconds"],  # over every call that recorded into this folder
         "bytes": ds.dataset_size_bytes(folder),
         "ll_controller": controller,
     }

@@ -74,7 +74,7 @@ def draw_pad(size: int = PAD_SIZE, last_action: np.ndarray | None = None, pendin
     cv2.putText(image, "forward", (c - 28, 14), FONT, 0.4, FG, 1, cv2.LINE_AA)
     cv2.putText(image, "left", (4, c - 6), FONT, 0.4, FG, 1, cv2.LINE_AA)
     dz, dpsi = pending
-    cv2.putText(image, f"next: dz {dz:+.1f} m  dyaw {math.degrees(dpsi):+.0f} deg", (4, size - 8), FONT, 0.38,
+    cv2.putText(image, f"next: dz {round(dz, 1) + 0.0:+.1f} m  dyaw {round(math.degrees(dpsi)) + 0:+d} deg", (4, size - 8), FONT, 0.38,
                 ACCENT if (dz or dpsi) else FG, 1, cv2.LINE_AA)
     return image
 
@@ -105,7 +105,7 @@ def draw_goal_cue(goal_in_body: np.ndarray, size: int = CUE_SIZE, range_m: float
     cv2.putText(image, "goal", (6, 14), FONT, 0.42, FG, 1, cv2.LINE_AA)
     cv2.putText(image, f"{distance:.1f} m  {math.degrees(angle):+.0f} deg", (6, size - 22), FONT, 0.4, FG, 1,
                 cv2.LINE_AA)
-    cv2.putText(image, f"depth {gz:+.1f} m", (6, size - 7), FONT, 0.4, FG, 1, cv2.LINE_AA)
+    cv2.putText(image, f"depth {round(gz, 1) + 0.0:+.1f} m", (6, size - 7), FONT, 0.4, FG, 1, cv2.LINE_AA)
     return image
 
 

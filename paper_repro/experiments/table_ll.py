@@ -22,6 +22,7 @@ import numpy as np
 
 from paper_repro import paths
 from paper_repro.agents.low_level import evaluation
+from paper_repro.agents.low_level.train import read_progress
 from paper_repro.config import LowLevelTrainConfig
 from paper_repro.control import learned
 from paper_repro.report import plots, tables
@@ -42,12 +43,6 @@ def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True) 
     goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
     return evaluation.evaluate(controller.act, goals, env_config=cfg.env, success_distance_m=cfg.success_distance_m,
                                success_yaw_deg=cfg.success_yaw_deg, keep_path=keep_path)
-
-
-def read_progress(path: Path) -> list[dict[str, float]]:
-    from paper_repro.agents.low_level.train import read_progress as read
-
-    return read(path)
 
 
 def first_perfect_step(rows: list[dict[str, float]], episodes: int = 20) -> int | None:

@@ -66,9 +66,8 @@ class PotentialField:
         repulsive = np.zeros(len(points))
         for shapes in self._groups:  # one term per obstacle: its nearest inflated shape
             distance = np.min([shape.signed_distance(points) for shape in shapes], axis=0)
-            with np.errstate(divide="ignore"):
-                term = np.where(distance <= 0, np.inf,
-                                0.5 * cfg.repulsive_gain * (1.0 / np.maximum(distance, 1e-12) - 1.0 / cfg.influence) ** 2)
+            inverse = 1.0 / np.maximum(distance, 1e-12)
+            term = np.where(distance <= 0, np.inf, 0.5 * cfg.repulsive_gain * (inverse - 1.0 / cfg.influence) ** 2)
             repulsive += np.where(distance < cfg.influence, term, 0.0)
         return attractive + factor * repulsive
 

@@ -59,13 +59,14 @@ def nice_ticks(low: float, high: float, target: int = 6) -> list[float]:
         return [low]
     raw = (high - low) / max(target - 1, 1)
     power = 10 ** math.floor(math.log10(raw))
-    step = next(m * power for m in (1, 2, 2.5, 5, 10) if m * power >= raw)
-    first = math.ceil(low / step - 1e-9) * step
-    ticks, value = [], first
-    while value <= high + 1e-9 * step:
-        ticks.append(round(value, 12))
-        value += step
-    return ticks
+
+    def ticks_for(step: float) -> list[float]:
+        first = math.ceil(low / step - 1e-9) * step
+        count = int(math.floor((high - first) / step + 1e-9)) + 1
+        return [round(first + i * step, 12) for i in range(count)]
+
+    candidates = [ticks_for(m * power) for m in (1, 2, 2.5, 5, 10)]
+    return min(candidates, key=lambda ticks: abs(len(ticks) - target))
 
 
 def _tick_label(value: float) -> str:

@@ -106,11 +106,13 @@ class TopDown:
     def draw_shape(self, shape: Shape2D, color=OBSTACLE_EDGE, thickness: int = 2,
                    fill=None, dashed: bool = False) -> "TopDown":
         """A footprint rectangle or circle: filled with ``fill`` (if given), outlined in ``color``."""
-        outline = self.to_pixels(_shape_outline(shape))
+        world = _shape_outline(shape)
+        outline = self.to_pixels(world)
         if fill is not None:
             cv2.fillPoly(self.image, [outline], fill, cv2.LINE_AA)
-        if dashed:
-            closed = np.concatenate([outline, outline[:1]])
+        if dashed:  # dashes of ~0.25 m along the closed outline
+            dashes = self.to_pixels(_resample_closed(world, 0.25))
+            closed = np.concatenate([dashes, dashes[:1]])
             for i in range(0, len(closed) - 1, 2):
                 cv2.line(self.image, tuple(map(int, closed[i])), tuple(map(int, closed[i + 1])), color,
                          thickness, cv2.LINE_AA)
@@ -119,9 +121,12 @@ class TopDown:
         return self
 
     def draw_scenario(self, scenario: Scenario, inflate: float = 0.0, goal_areas: bool = True,
-                      include_unseen: bool = False, labels: bool = True) -> "TopDown":
-        """Obstacle footprints (filled), their ``inflate``-m outlines (dashed), start and goal areas."""
-        for obstacle in scenario.obstacles:
+                      include_unseen: bool = False, labels: bool = True, obstacles: bool = True) -> "TopDown":
+        """Obstacle footprints (filled), their ``inflate``-m outlines (dashed), start and goal areas.
+
+        ``obstacles=False`` draws only the start and goal areas (e.g. again, on top of paths).
+        """
+        for obstacle in scenario.obstacles if obstacles else ():
             shapes = obstacle_footprint(obstacle)
             rgba = obstacle.rgba
             fill = tuple(int(255 * (0.45 + 0.55 * v)) for v in (rgba[2], rgba[1], rgba[0]))
@@ -178,6 +183,8 @@ class TopDown:
         return self
 
     def draw_title(self, text: str, color=BLACK) -> "TopDown":
+        """One line of text on a white band at the top."""
+        cv2.rectangle(self.image, (0, 0), (self.width - 1, 28), WHITE, -1)
         cv2.putText(self.image, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, color, 1, cv2.LINE_AA)
         return self
 
@@ -206,6 +213,16 @@ class TopDown:
         if not cv2.imwrite(str(path), self.image):
             raise OSError(f"OpenCV could not write {path}")
         return path
+
+
+def _resample_closed(outline: np.ndarray, spacing: float) -> np.ndarray:
+    """Points every ``spacing`` metres along a closed outline (for dashed lines)."""
+    closed = np.concatenate([outline, outline[:1]])
+    lengths = np.linalg.norm(np.diff(closed, axis=0), axis=1)
+    cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+    n = max(4, int(round(cumulative[-1] / spacing)))
+    s = np.linspace(0.0, cumulative[-1], n, endpoint=False)
+    return np.stack([np.interp(s, cumulative, closed[:, k]) for k in range(2)], axis=-1)
 
 
 def _shape_outline(shape: Shape2D, segments: int = 64) -> np.ndarray:

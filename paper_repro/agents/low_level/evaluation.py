@@ -53,9 +53,11 @@ class EpisodeRecord:
 
 def run_episode(env, act: Callable[[Mapping[str, np.ndarray]], np.ndarray], goal: np.ndarray, goal_index: int = 0,
                 success_distance_m: float = 0.2, success_yaw_deg: float = 11.0,
-                keep_path: bool = False) -> EpisodeRecord:
-    """Drive one full episode toward ``goal`` with ``act`` (no early stop) and record the outcome."""
-    obs, _ = env.reset(options={"goal": np.asarray(goal, dtype=np.float64)})
+                keep_path: bool = False, seed: int | None = None) -> EpisodeRecord:
+    """Drive one full episode toward ``goal`` with ``act`` (no early stop) and record the outcome.
+
+    ``seed`` reseeds the env first, so an episode never depends on what the env did before."""
+    obs, _ = env.reset(seed=seed, options={"goal": np.asarray(goal, dtype=np.float64)})
     yaw_limit = math.radians(success_yaw_deg)
     path, first, min_distance, collided = [], None, math.inf, False
     for step in range(1, env.config.max_episode_steps + 1):
@@ -90,15 +92,16 @@ def run_episode(env, act: Callable[[Mapping[str, np.ndarray]], np.ndarray], goal
 
 def evaluate(act: Callable[[Mapping[str, np.ndarray]], np.ndarray], goals: np.ndarray, env=None,
              env_config: LowLevelEnvConfig = LowLevelEnvConfig(), success_distance_m: float = 0.2,
-             success_yaw_deg: float = 11.0, keep_path: bool = False) -> list[EpisodeRecord]:
-    """One episode per goal with the controller function ``act``; the env is made if not given."""
+             success_yaw_deg: float = 11.0, keep_path: bool = False, seed: int = 0) -> list[EpisodeRecord]:
+    """One episode per goal with the controller function ``act``; episode i is reset with ``seed + i``;
+    the env is made if not given."""
     own_env = env is None
     if own_env:
         from paper_repro.envs.low_level import LowLevelEnv
 
         env = LowLevelEnv(env_config)
     try:
-        return [run_episode(env, act, goal, i, success_distance_m, success_yaw_deg, keep_path)
+        return [run_episode(env, act, goal, i, success_distance_m, success_yaw_deg, keep_path, seed + i)
                 for i, goal in enumerate(np.asarray(goals, dtype=np.float64))]
     finally:
         if own_env:

@@ -256,12 +256,13 @@ def has_checkpoint(run: Path) -> bool:
 
 
 def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = None, resume: bool = False,
-          out: str | Path | None = None, callback=None) -> TrainResult:
+          out: str | Path | None = None, callback=None, fresh: bool = False) -> TrainResult:
     """Train (or resume) SAC + HER on the LL env; evaluate, checkpoint, and ship the best policy to ``out``.
 
     ``callback(model) -> bool`` is called every env step; returning False interrupts the run as
     Ctrl-C would (tests use it to check that a resumed run continues where the checkpoint was).
     ``out=None`` ships nowhere; the ``train-ll`` command passes the shipped folder.
+    ``fresh=True`` deletes an existing run of the same name first (notebooks rerun this way).
     """
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
@@ -270,6 +271,9 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     config = config or default_config()
     run_name = run_name or run_name_for(config)
     run = paths.run_dir(run_name)
+    if fresh and not resume:
+        shutil.rmtree(run)
+        run = paths.run_dir(run_name)
 
     if resume:
         if not has_checkpoint(run):

@@ -1,0 +1,157 @@
+"""``demos`` and ``expert-success``: record the expert demonstration dataset, measure the expert.
+
+``demos`` (``make demos``) records ``DemoConfig.for_scale()`` demonstrations (paper: 80,
+smoke: 4) into ``dataset.default_demo_path()`` (resuming an interrupted recording), draws
+``demo_trajectories.png`` and ``demo_tool_view.png``, and writes the recording's summary
+(time, size on disk, counts) to ``data/results/demos_summary.json``.
+
+``expert-success`` flies the expert to ``episodes_per_area`` goals in each training goal area
+(paper: 30, smoke: 2) with the LL controller the demos use, and writes
+``table_expert_success.{md,csv,tex}`` and ``data/results/expert_success.json``.
+
+At smoke scale the data files get a ``_smoke`` suffix so a quick run never overwrites the
+paper-scale dataset or results.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+import numpy as np
+
+from paper_repro import config as config_lib
+from paper_repro import paths
+from paper_repro.config import DemoConfig, ExpertEvalConfig
+from paper_repro.demos import dataset as ds
+from paper_repro.demos import figures, recorder
+from paper_repro.demos.expert import ScriptedExpert
+
+TABLE_STEM = "table_expert_success"
+
+
+def _suffix() -> str:
+    return config_lib.by_scale(smoke="_smoke", paper="")
+
+
+def summary_path():
+    return paths.results_dir() / f"demos_summary{_suffix()}.json"
+
+
+def expert_results_path():
+    return paths.results_dir() / f"expert_success{_suffix()}.json"
+
+
+def record(n: int | None = None, seed: int | None = None, out: str | None = None, controller: str | None = None,
+           overwrite: bool = False, figures_too: bool = True, progress: bool = True) -> dict[str, Any]:
+    """Record the demo dataset (resumable), then its figures and summary. Returns the summary."""
+    overrides: dict[str, Any] = {}
+    if n is not None:
+        overrides["n_episodes"] = n
+    if seed is not None:
+        overrides["seed"] = seed
+    if controller is not None:
+        overrides["controller"] = controller
+    config = DemoConfig.for_scale(**overrides)
+    folder = paths_from(out)
+    summary = recorder.record_demos(config, folder, overwrite=overwrite, progress=progress)
+    episodes = ds.load_dataset(folder)
+    summary["statistics"] = ds.statistics(episodes)
+    summary["scale"] = config_lib.scale()
+    if summary["demos_missing"]:
+        print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
+    if figures_too:
+        summary["figures"] = {
+            "trajectories": str(figures.trajectories_figure(episodes)),
+            "tool_view": str(figures.tool_view_figure(controller=config.controller)),
+        }
+    path = summary_path()
+    path.write_text(json.dumps(summary, indent=2) + "\n")
+    stats = summary["statistics"]
+    print(f"demos: {stats['episodes']} demonstrations, {stats['transitions']} transitions, lengths "
+          f"{stats['length_min']}-{stats['length_max']} (mean {stats['length_mean']:.1f}) HL steps, LL controller "
+          f"{summary['ll_controller']}; {summary['bytes'] / 1e6:.1f} MB in {folder}; recording took "
+          f"{summary['seconds_total']:.0f} s in all ({summary['seconds']:.0f} s now)")
+    print(f"  wrote {path}")
+    return summary
+
+
+def paths_from(out: str | None):
+    from pathlib import Path
+
+    return Path(out) if out else ds.default_demo_path()
+
+
+def evaluate_expert(config: ExpertEvalConfig | None = None, progress: bool = True) -> dict[str, Any]:
+    """Fly the expert to ``episodes_per_area`` goals in each area; per-episode records and per-area counts."""
+    from tqdm import tqdm
+
+    config = config or ExpertEvalConfig.for_scale()
+    env = recorder.make_env(config.controller, config.fog_density, config.noise)
+    controller = recorder.controller_name(env.controller)
+    expert = ScriptedExpert(env.scenario, config.expert)
+    records = []
+    started = time.perf_counter()
+    total = config.episodes_per_area * len(config.goal_areas)
+    with tqdm(total=total, desc="expert success", unit="episode", disable=not progress) as bar:
+        for a, name in enumerate(config.goal_areas):
+            area = env.scenario.goal_area(name)
+            for i in range(config.episodes_per_area):
+                rng = np.random.default_rng(np.random.SeedSequence([config.seed, a, i]))
+                goal, env_seed = area.sample(rng), int(rng.integers(0, 2**31 - 1))
+                _, outcome = recorder.run_episode(env, expert, goal, env_seed, record=False)
+                records.append({"goal_area": name, "episode": i, "goal": goal.tolist(), "env_seed": env_seed,
+                                **outcome})
+                bar.update(1)
+    env.close()
+    per_area = {}
+    for name in config.goal_areas:
+        rows = [r for r in records if r["goal_area"] == name]
+        per_area[name] = {
+            "episodes": len(rows),
+            "successes": sum(r["success"] for r in rows),
+            "collisions": sum(r["collision"] for r in rows),
+            "time_limits": sum(r["reason"] == "time_limit" for r in rows),
+            "mean_steps": float(np.mean([r["steps"] for r in rows])),
+            "mean_path_length_m": float(np.mean([r["path_length"] for r in rows])),
+        }
+    successes = sum(v["successes"] for v in per_area.values())
+    return {"config": config_lib.describe(config), "ll_controller": controller,
+            "ll_controller_details": recorder.controller_details(env.controller),
+            "successes": successes, "episodes": len(records), "success_rate": successes / max(len(records), 1),
+            "per_area": per_area, "seconds": time.perf_counter() - started, "records": records}
+
+
+def expert_success(episodes: int | None = None, controller: str | None = None) -> dict[str, Any]:
+    """``expert-success`` command: measure, then write the table and the JSON records."""
+    from paper_repro.report import tables
+
+    overrides: dict[str, Any] = {}
+    if episodes is not None:
+        overrides["episodes_per_area"] = episodes
+    if controller is not None:
+        overrides["controller"] = controller
+    result = evaluate_expert(ExpertEvalConfig.for_scale(**overrides))
+    header = ["Goal area", "Successes", "Success rate", "Collisions", "Time limits", "Mean HL steps",
+              "Mean path length (m)"]
+    rows = [[name, f"{v['successes']}/{v['episodes']}", v["successes"] / v["episodes"], v["collisions"],
+             v["time_limits"], v["mean_steps"], v["mean_path_length_m"]] for name, v in result["per_area"].items()]
+    rows.append(["all", f"{result['successes']}/{result['episodes']}", result["success_rate"],
+                 sum(v["collisions"] for v in result["per_area"].values()),
+                 sum(v["time_limits"] for v in result["per_area"].values()), None, None])
+    cfg = result["config"]
+    notes = [f"Scripted expert (privileged map and pose) on the training goal areas, fog {cfg['fog_density']}, "
+             f"noise '{cfg['noise']}', LL controller: {result['ll_controller']}. Goals uniform in each area "
+             f"(seed {cfg['seed']}); success = within 1.9 m of the goal (the HL env's success), before 100 HL "
+             "steps, without collision. Target: >= 95 %."]
+    written = tables.write_table(TABLE_STEM + _suffix(), header, rows,
+                                 caption="Scripted expert's success rate on the training goal areas", notes=notes)
+    path = expert_results_path()
+    path.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
+          f"the {result['ll_controller']} LL controller; " + ", ".join(
+              f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))
+    for file in [*written.values(), path]:
+        print(f"  wrote {file}")
+    return result

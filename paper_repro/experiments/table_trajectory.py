@@ -1,0 +1,443 @@
+"""``table-trajectory``: the paper's trajectory-length table (RRT* + PD vs. ours vs. PF + PD).
+
+Protocol (the paper's "RRT* Sampling Based Planner" section): four goals,
+``scenario.TRAJECTORY_GOALS`` (behind cone, cone-cylinder, cube-cone, far behind cone). For each
+goal, 3 RRT* paths (OMPL, 5000 iterations, different seeds) on the 2D footprint map inflated by
+1 m, each executed 5 times by the PD waypoint follower on the simulated vehicle: 15 runs per goal.
+The potential-field planner gets the same map, follower and counts: 3 plans per goal (its descent
+is deterministic; the seed only drives the random walks that escape local minima, so plans that
+need no escape are identical), each executed 5 times; a plan that stays stuck counts its 5 runs
+as not reached. Trajectories are the true 10 Hz positions; length is 2D (see
+``planning/follower.py``). Statistics (avg, std, min, max) are over the runs that reached the
+goal; success and collision counts are reported beside them.
+
+The learned policy's rows ("our method", 10 runs per goal) are filled by a *learned source*: a
+function ``source(goal_name, goal_xyz, n_runs, seed)`` returning runs with 10 Hz ``positions``
+(T, 3), ``success`` and ``collided`` (an :class:`Execution` or a dict with those keys). Pass it to
+:func:`run` or name it in ``LEARNED_SOURCE``; until then the rows say "pending". For a
+like-for-like length, a learned run should start at the scenario's start and end by the
+follower's rule (within ``FollowerConfig.goal_tolerance`` = 0.2 m of the goal): the HL env's own
+success radius (1.9 m) would cut almost 2 m off every trajectory.
+
+Outputs: ``figures/table_trajectory_length.{md,csv,tex}`` (the paper's numbers beside ours),
+``data/results/trajectory_runs.json`` (every plan and run, with its trajectory) and
+``figures/rrt_star_planner.png``. Work is checkpointed per run in ``build/`` and resumed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import json
+import platform
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from paper_repro import config as config_lib, paths
+from paper_repro.config import TrajectoryTableConfig
+from paper_repro.experiments import paper_numbers
+from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
+
+STEM = "table_trajectory_length"
+RESULTS_NAME = "trajectory_runs.json"
+FIGURE_NAME = "rrt_star_planner.png"
+PENDING = "pending (HL policy not trained yet)"
+
+# "module:function" of the learned-policy source; set it once an HL evaluation exists.
+LEARNED_SOURCE: str | None = None
+
+LearnedSource = Callable[[str, np.ndarray, int, int], Sequence[Any]]
+
+METHODS = ("rrt_star", "learned", "potential_field")
+METHOD_LABELS = {"rrt_star": "RRT* + PD", "learned": "Ours (HL + LL policy)", "potential_field": "PF + PD"}
+GOAL_LABELS = {"behind_cone": "Behind Cone", "cone_cylinder": "Cone Cylinder", "cube_cone": "Cube Cone",
+               "far_behind_cone": "Far Behind Cone"}
+
+# The paper's Table "trajectory length" (m): its own row label and (avg, std, min, max) from
+# ``paper_numbers`` (the kit's one transcription of the paper).
+PAPER: dict[str, dict[str, tuple[str, tuple[float, float, float, float]]]] = {
+    "rrt_star": {
+        "behind_cone": ("Behind Cone Rrt Star", paper_numbers.TRAJECTORY_RRT_STAR["behind_cone"]),
+        "cone_cylinder": ("Cone Cylinder Rrt Star Level", paper_numbers.TRAJECTORY_RRT_STAR["cone_cylinder"]),
+        "cube_cone": ("Cube Cone Rrt Star Level", paper_numbers.TRAJECTORY_RRT_STAR["cube_cone"]),
+        "far_behind_cone": ("Far Behind Cone Rrt Star", paper_numbers.TRAJECTORY_RRT_STAR["far_behind_cone"]),
+    },
+    "learned": {
+        "behind_cone": ("Behind Cone", paper_numbers.TRAJECTORY_LEARNED["behind_cone"]),
+        "cone_cylinder": ("Cone Cylinder", paper_numbers.TRAJECTORY_LEARNED["cone_cylinder"]),
+        "cube_cone": ("Cube Cone", paper_numbers.TRAJECTORY_LEARNED["cube_cone"]),
+        "far_behind_cone": ("Far Behind Cone", paper_numbers.TRAJECTORY_LEARNED["far_behind_cone"]),
+    },
+    "potential_field": {
+        "behind_cone": ("Behind Cone PF Placeholder", paper_numbers.TRAJECTORY_POTENTIAL_FIELD["behind_cone"]),
+        "cone_cylinder": ("Cone Cylinder PF", paper_numbers.TRAJECTORY_POTENTIAL_FIELD["cone_cylinder"]),
+        "cube_cone": ("Cube Cone PF", paper_numbers.TRAJECTORY_POTENTIAL_FIELD["cube_cone"]),
+        "far_behind_cone": ("Far Behind Cone PF placeholder",
+                            paper_numbers.TRAJECTORY_POTENTIAL_FIELD["far_behind_cone"]),
+    },
+}
+
+HEADER = ["Scenario", "Method", "Paper row", "Paper avg", "Paper std", "Paper min", "Paper max",
+          "Ours avg", "Ours std", "Ours min", "Ours max", "Reached", "Collisions", "Planned (mean)",
+          "Shortest inflated path"]
+
+
+# ---------------------------------------------------------------------------------- protocol
+
+
+def default_config() -> TrajectoryTableConfig:
+    """The protocol at the current scale (paper: 3 paths x 5 executions, 5000 iterations)."""
+    return TrajectoryTableConfig.for_scale()
+
+
+def goal_point(name: str) -> np.ndarray:
+    try:
+        return np.asarray(TRAJECTORY_GOALS[name], dtype=np.float64)
+    except KeyError:
+        raise ValueError(f"unknown trajectory goal {name!r}; known: {', '.join(TRAJECTORY_GOALS)}") from None
+
+
+def plan_seed(config: TrajectoryTableConfig, goal_index: int, path_index: int) -> int:
+    """Seed of one plan (OMPL needs > 0; readable: seed * 1000 + goal * 10 + path + 1)."""
+    return config.seed * 1000 + goal_index * 10 + path_index + 1
+
+
+def run_seed(config: TrajectoryTableConfig, method: str, goal_index: int, path_index: int, execution: int) -> int:
+    """Seed of one follower run (start offset and actuation noise), distinct per unit."""
+    sequence = np.random.SeedSequence([config.seed, METHODS.index(method), goal_index, path_index, execution])
+    return int(sequence.generate_state(1)[0])
+
+
+def fingerprint(config: TrajectoryTableConfig) -> str:
+    """A short hash of the protocol, so a checkpoint is resumed only by the same protocol."""
+    text = json.dumps(config_lib.describe(config), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class _Checkpoint:
+    """Per-unit results in ``build/``, saved after every unit, resumed when the protocol matches."""
+
+    def __init__(self, config: TrajectoryTableConfig, path: Path | None = None):
+        self.path = path or paths.build_dir() / f"table_trajectory_checkpoint_{config_lib.scale()}.json"
+        self.key = fingerprint(config)
+        self.plans: dict[str, dict] = {}
+        self.runs: dict[str, dict] = {}
+        if self.path.exists():
+            try:
+                saved = json.loads(self.path.read_text())
+            except json.JSONDecodeError:
+                saved = {}
+            if saved.get("fingerprint") == self.key:
+                self.plans, self.runs = saved.get("plans", {}), saved.get("runs", {})
+
+    def save(self) -> None:
+        tmp = self.path.with_suffix(".tmp")
+        tmp.write_text(json.dumps({"fingerprint": self.key, "plans": self.plans, "runs": self.runs}))
+        tmp.replace(self.path)
+
+    def remove(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+
+def measure(config: TrajectoryTableConfig | None = None, learned: LearnedSource | None = None,
+            record: bool = False, checkpoint: bool = True, progress: bool = True) -> dict[str, Any]:
+    """Plan and execute the whole protocol; return the records (nothing is written but the checkpoint).
+
+    ``learned``: the learned-policy source (else ``LEARNED_SOURCE``, else pending rows).
+    ``record``: also save a rerun recording of the first RRT* execution of each goal.
+    """
+    from tqdm import tqdm
+
+    from paper_repro.planning import potential_field, rrt_star
+    from paper_repro.planning.follower import WaypointFollower
+    from paper_repro.planning.map2d import ObstacleMap
+
+    config = config or default_config()
+    for name in config.goals:
+        goal_point(name)  # clear error for unknown goals
+    learned = learned or _resolve_learned_source()
+    store = _Checkpoint(config) if checkpoint else None
+    plans: dict[str, dict] = dict(store.plans) if store else {}
+    runs: dict[str, dict] = dict(store.runs) if store else {}
+    if plans or runs:
+        print(f"table-trajectory: resuming {len(plans)} plans and {len(runs)} runs from {store.path}")
+
+    scene = TRAINING
+    rrt_map = ObstacleMap.from_scenario(scene, config.rrt.inflate, config.rrt.bounds_margin)
+    pf_map = ObstacleMap.from_scenario(scene, config.potential_field.inflate, config.potential_field.bounds_margin)
+    start = np.asarray(scene.start_position, dtype=np.float64)
+    runs_per_goal = config.paths_per_goal * config.executions_per_path
+    total = len(config.goals) * (2 * config.paths_per_goal + 2 * runs_per_goal
+                                 + (config.learned_runs_per_goal if learned else 0))
+    optimum = {name: rrt_map.shortest_path(start, goal_point(name))[1] for name in config.goals}
+
+    def save():
+        if store:
+            store.plans, store.runs = plans, runs
+            store.save()
+
+    with WaypointFollower(scene, config.follower) as follower, \
+            tqdm(total=total, desc="table-trajectory", unit="unit", disable=not progress) as bar:
+        bar.update(len(plans) + len(runs))
+        for g, name in enumerate(config.goals):
+            goal = goal_point(name)
+            work = [(m, p) for m in ("rrt_star", "potential_field") for p in range(config.paths_per_goal)]
+            for method, p in work:
+                key = f"{method}/{name}/{p}"
+                if key not in plans:
+                    bar.set_postfix_str(f"plan {key}")
+                    if method == "rrt_star":
+                        result = rrt_star.plan(rrt_map, start, goal, config.rrt, plan_seed(config, g, p))
+                        plans[key] = {**result.as_record(), "success": True, "reason": "exact solution"}
+                    else:
+                        result = potential_field.plan(pf_map, start, goal, config.potential_field,
+                                                      seed=plan_seed(config, g, p))
+                        plans[key] = {**result.as_record(), "iterations": result.steps}
+                    plans[key].update(method=method, goal=name, path_index=p)
+                    save()
+                    bar.update(1)
+                for e in range(config.executions_per_path):
+                    run_key = f"{key}/{e}"
+                    if run_key in runs:
+                        continue
+                    bar.set_postfix_str(f"run {run_key}")
+                    plan = plans[key]
+                    seed = run_seed(config, method, g, p, e)
+                    if not plan["success"]:
+                        runs[run_key] = _no_path_run(method, name, p, e, seed, plan["reason"])
+                    else:
+                        recorder = _RunRecorder(f"trajectory_{method}_{name}", scene) if (
+                            record and method == "rrt_star" and p == 0 and e == 0) else None
+                        execution = follower.run(np.asarray(plan["waypoints"]), seed,
+                                                 on_step=recorder.on_step if recorder else None)
+                        if recorder:
+                            recorder.close()
+                        runs[run_key] = {**_run_record(execution), "method": method, "goal": name,
+                                         "path_index": p, "execution": e}
+                    save()
+                    bar.update(1)
+            if learned is not None:
+                pending = [e for e in range(config.learned_runs_per_goal) if f"learned/{name}/0/{e}" not in runs]
+                if pending:
+                    bar.set_postfix_str(f"learned {name}")
+                    produced = list(learned(name, goal, config.learned_runs_per_goal,
+                                            run_seed(config, "learned", g, 0, 0)))
+                    if len(produced) != config.learned_runs_per_goal:
+                        raise ValueError(f"the learned source returned {len(produced)} runs for {name!r}; "
+                                         f"expected learned_runs_per_goal = {config.learned_runs_per_goal}")
+                    for e, item in enumerate(produced):
+                        runs[f"learned/{name}/0/{e}"] = {**_run_record(item), "method": "learned", "goal": name,
+                                                          "path_index": 0, "execution": e}
+                    save()
+                    bar.update(len(pending))
+
+    records = {
+        "scale": config_lib.scale(),
+        "when": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "machine": f"{platform.platform()} ({platform.processor() or platform.machine()})",
+        "config": config_lib.describe(config),
+        "fingerprint": fingerprint(config),
+        "goals": {name: goal_point(name).tolist() for name in config.goals},
+        "start": start.tolist(),
+        "shortest_inflated_path": optimum,
+        "learned_source": _source_name(learned),
+        "plans": [plans[k] for k in sorted(plans)],
+        "runs": [runs[k] for k in sorted(runs, key=_run_order)],
+    }
+    if store:
+        store.remove()
+    return records
+
+
+def _run_order(key: str) -> tuple:
+    method, goal, path_index, execution = key.split("/")
+    return METHODS.index(method), goal, int(path_index), int(execution)
+
+
+def _run_record(item: Any) -> dict:
+    """A follower :class:`Execution` or a learned source's run as a plain record."""
+    from paper_repro.planning.map2d import polyline_length
+
+    if hasattr(item, "as_record"):
+        record = item.as_record()
+    elif isinstance(item, Mapping):
+        record = dict(item)
+    else:
+        raise TypeError(f"a run must be an Execution or a dict with positions/success/collided; got {type(item)}")
+    missing = [k for k in ("positions", "success", "collided") if k not in record]
+    if missing:
+        raise ValueError(f"a run record lacks {missing}; it needs 10 Hz positions (T, 3), success and collided")
+    positions = np.asarray(record["positions"], dtype=np.float64)
+    if positions.ndim != 2 or positions.shape[1] < 2:
+        raise ValueError(f"run positions must be (T, 2 or 3) at 10 Hz; got shape {positions.shape}")
+    record["length"] = polyline_length(positions[:, :2])
+    record["positions"] = positions.round(2).tolist()  # cm: keeps the shipped JSON small
+    record["success"], record["collided"] = bool(record["success"]), bool(record["collided"])
+    return record
+
+
+def _no_path_run(method: str, goal: str, path_index: int, execution: int, seed: int, reason: str) -> dict:
+    return {"method": method, "goal": goal, "path_index": path_index, "execution": execution, "seed": seed,
+            "success": False, "collided": False, "collision_with": None, "reason": f"no path: {reason}",
+            "length": None, "positions": []}
+
+
+def _resolve_learned_source() -> LearnedSource | None:
+    if not LEARNED_SOURCE:
+        return None
+    module, _, function = LEARNED_SOURCE.partition(":")
+    return getattr(importlib.import_module(module), function)
+
+
+def _source_name(source: LearnedSource | None) -> str | None:
+    if source is None:
+        return None
+    return f"{getattr(source, '__module__', '?')}:{getattr(source, '__qualname__', repr(source))}"
+
+
+class _RunRecorder:
+    """A rerun recording of one follower run (``build/recordings/<name>.rrd``)."""
+
+    def __init__(self, name: str, scene):
+        from paper_repro.report.recording import EpisodeRecording
+
+        self._recording = EpisodeRecording(name, scene)
+        self.path = self._recording.path
+
+    def on_step(self, step: int, pose: np.ndarray, target_xy: np.ndarray) -> None:
+        from paper_repro.scenario import TRAVEL_ALTITUDE
+
+        self._recording.log_step((step + 1) * 0.1, pose, goal=np.array([*target_xy, TRAVEL_ALTITUDE]))
+
+    def close(self) -> None:
+        print(f"  wrote {self._recording.close()}")
+
+
+# ---------------------------------------------------------------------------------- summary
+
+
+def summarize(records: Mapping[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
+    """(method, goal) -> runs, reached, collisions and length statistics of the reached runs."""
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    goals = list(records["goals"])
+    for method in METHODS:
+        for goal in goals:
+            chosen = [r for r in records["runs"] if r["method"] == method and r["goal"] == goal]
+            plans = [p for p in records["plans"] if p["method"] == method and p["goal"] == goal]
+            lengths = np.array([r["length"] for r in chosen if r["success"]], dtype=np.float64)
+            out[(method, goal)] = {
+                "runs": len(chosen),
+                "reached": sum(r["success"] for r in chosen),
+                "collisions": sum(r["collided"] for r in chosen),
+                "avg": float(lengths.mean()) if lengths.size else None,
+                "std": float(lengths.std()) if lengths.size else None,  # population std over the runs
+                "min": float(lengths.min()) if lengths.size else None,
+                "max": float(lengths.max()) if lengths.size else None,
+                "planned": float(np.mean([p["length"] for p in plans if p["success"]]))
+                if any(p["success"] for p in plans) else None,
+                "plan_failures": [p["reason"] for p in plans if not p["success"]],
+            }
+    return out
+
+
+def table_rows(records: Mapping[str, Any]) -> list[list[Any]]:
+    """One row per (goal, method): the paper's avg/std/min/max beside ours."""
+    stats = summarize(records)
+    rows = []
+    for goal in records["goals"]:
+        for method in METHODS:
+            paper_label, paper = PAPER[method][goal]
+            s = stats[(method, goal)]
+            if s["runs"] == 0 and method == "learned":
+                ours = [PENDING, None, None, None, None, None]
+            elif s["avg"] is None:
+                reason = "no plan reached the goal" if s["plan_failures"] else "no run reached the goal"
+                ours = [reason, None, None, None, f"0/{s['runs']}", s["collisions"]]
+            else:
+                ours = [*(_mm(s[k]) for k in ("avg", "std", "min", "max")), f"{s['reached']}/{s['runs']}",
+                        s["collisions"]]
+            rows.append([GOAL_LABELS.get(goal, goal), METHOD_LABELS[method], paper_label, *paper, *ours,
+                         _mm(s["planned"]), _mm(records["shortest_inflated_path"].get(goal))])
+    return rows
+
+
+def _mm(value: float | None) -> float | None:
+    return None if value is None else round(float(value), 3)
+
+
+def plan_failures(records: Mapping[str, Any]) -> list[str]:
+    """One line per plan that failed (method, goal, seed and the planner's reason)."""
+    return [f"{METHOD_LABELS[p['method']]}, {p['goal']}, plan {p['path_index'] + 1} (seed {p['seed']}): {p['reason']}"
+            for p in records["plans"] if not p["success"]]
+
+
+def notes(records: Mapping[str, Any]) -> list[str]:
+    cfg = records["config"]
+    follower, rrt = cfg["follower"], cfg["rrt"]
+    times = [p["planning_time"] for p in records["plans"] if p["method"] == "rrt_star"]
+    return [
+        f"Scale: {records['scale']}. Per goal: {cfg['paths_per_goal']} RRT* paths and {cfg['paths_per_goal']} "
+        f"potential-field paths (seeds differ), each executed {cfg['executions_per_path']} times; the learned policy "
+        f"{cfg['learned_runs_per_goal']} runs. A plan that failed counts its executions as not reached.",
+        f"RRT*: OMPL {rrt['iterations']} iterations, obstacles inflated by {rrt['inflate']:g} m, exact segment "
+        f"collision checks, path {'simplified' if rrt['simplify'] else 'not simplified'}; mean planning time "
+        f"{np.mean(times):.2f} s per plan on {records['machine']}." if times else "RRT*: no plans.",
+        f"Follower: PD controller on the simulated vehicle at 10 Hz, waypoints every "
+        f"{follower['waypoint_spacing']:g} m, acceptance radius {follower['acceptance_radius']:g} m, done within "
+        f"{follower['goal_tolerance']:g} m of the goal; runs differ by a seeded start offset "
+        f"({follower['start_position_sigma']:g} m) and actuation noise ({follower['command_noise']:g}).",
+        "Lengths: 2D, summed over the 10 Hz true positions from the start to the goal; avg/std (population)/min/max "
+        "over the runs that reached the goal. Planned = mean planned path length; shortest inflated path = "
+        "visibility-graph optimum on the 1 m inflated map.",
+        "Paper row: the paper's own label; it calls its two PF rows behind the cone 'placeholder'.",
+        *(f"Failed plan: {line}." for line in plan_failures(records)),
+    ]
+
+
+# ---------------------------------------------------------------------------------- outputs
+
+
+def write(records: Mapping[str, Any], folder: Path | None = None, results_path: Path | None = None,
+          figure: bool = True) -> dict[str, Path]:
+    """Write the table (md/csv/tex), the raw records (JSON) and the top-down figure."""
+    from paper_repro.report import tables
+
+    written = dict(tables.write_table(STEM, HEADER, table_rows(records),
+                                      caption="Trajectory length (m): RRT* + PD, ours, PF + PD; paper beside ours",
+                                      notes=notes(records), digits=6, folder=folder))
+    results_path = results_path or paths.results_dir() / RESULTS_NAME
+    results_path.parent.mkdir(parents=True, exist_ok=True)
+    results_path.write_text(json.dumps(records, separators=(",", ":")) + "\n")
+    written["results"] = results_path
+    if figure:
+        from paper_repro.experiments import figure_rrt_star
+
+        out = (Path(folder) if folder else paths.figures_dir()) / FIGURE_NAME
+        written["figure"] = figure_rrt_star.save(records, out)
+    return written
+
+
+def read_records(path: Path | None = None) -> dict[str, Any] | None:
+    """The shipped records (``data/results/trajectory_runs.json``; the root's first), if any."""
+    path = path or paths.shipped(f"results/{RESULTS_NAME}")
+    return json.loads(Path(path).read_text()) if Path(path).exists() else None
+
+
+def run(learned: LearnedSource | None = None, record: bool = False) -> dict[str, Any]:
+    """``table-trajectory``: measure the protocol at the current scale and write every output."""
+    records = measure(default_config(), learned=learned, record=record)
+    written = write(records)
+    stats = summarize(records)
+    print(f"table-trajectory ({records['scale']} scale):")
+    for (method, goal), s in stats.items():
+        if s["runs"]:
+            avg = "-" if s["avg"] is None else f"{s['avg']:.2f} m (std {s['std']:.2f})"
+            print(f"  {METHOD_LABELS[method]:<22} {goal:<16} {avg:<22} reached {s['reached']}/{s['runs']}, "
+                  f"collisions {s['collisions']}")
+    for path in written.values():
+        print(f"  wrote {path}")
+    return records
