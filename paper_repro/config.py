@@ -528,9 +528,22 @@ class ExpertConfig:
     hard_clearance: float = 0.6  # m from a footprint: blocked (hull half-diagonal is ~0.43 m)
     preferred_clearance: float = 1.5  # m: nearer than this costs extra
     clearance_weight: float = 4.0  # extra route cost per metre of missing clearance
+    # Turn (or change depth) first, then go: the carrot shrinks while the heading or depth
+    # error is large, as an operator would do, and as the learned LL needs (it tracks a
+    # yaw or depth change poorly while also asked for a long translation).
+    yaw_tolerance: float = 0.15  # rad of heading error before the carrot shrinks
+    yaw_slowdown: float = 0.45  # rad more of error shrink it to min_carrot
+    depth_tolerance: float = 0.3  # m of depth error before the carrot shrinks
+    depth_slowdown: float = 0.7  # m more of error shrink it to min_carrot
+    min_carrot: float = 0.25  # the smallest carrot, as a fraction of the full one
 
     def __post_init__(self) -> None:
         check_number(self, "lookahead", low=0.1, high=1.9)
+        for name in ("yaw_tolerance", "depth_tolerance"):
+            check_number(self, name, low=0.0)
+        for name in ("yaw_slowdown", "depth_slowdown"):
+            check_number(self, name, low=0.0, low_open=True)
+        check_number(self, "min_carrot", low=0.0, high=1.0)
         check_number(self, "heading_lookahead", low=0.1, high=20.0)
         check_number(self, "progress_window", low=0.1)
         check_number(self, "min_heading_distance", low=0.0)
@@ -713,8 +726,61 @@ class RLPDConfig:
 RLPD_PRESETS: dict[str, RLPDConfig] = {
     "serl": RLPDConfig(),
     # Same algorithm, sized so that an update at batch 256 is cheap on 2 CPU cores
-    # (paper_repro/benchmarks.py measures both): the trunk's 512 channels are projected to
-    # 32 (frozen, learned in pretraining), heads of 64, MLPs [128, 128].
-    "cpu": RLPDConfig(critic_hidden=(128, 128), actor_hidden=(128, 128), image_bottleneck=64,
+    # (`make bench` measures both): the trunk's 512 channels projected to 32 (frozen, learned
+    # in pretraining), heads of 32, MLPs [64, 64]: 0.27 GFLOP per critic step against SERL's 9.7.
+    "cpu": RLPDConfig(critic_hidden=(64, 64), actor_hidden=(64, 64), image_bottleneck=32,
                       proprio_dim=32, trunk=TrunkConfig(reduce_channels=32)),
 }
+
+
+@dataclasses.dataclass(frozen=True)
+class PretrainConfig:
+    """``make pretrain-encoder``: the trunks' pretext task on simulator imagery (``pretrain.py``).
+
+    Frames come from random free poses in the training scenario and in open water, fog drawn
+    uniformly in ``fog_range`` (training 0.03, test 0.1); ``frames * epochs`` samples are what
+    fits in about 20 minutes on the 2-core CPU.
+    """
+
+    frames: int = 3000
+    epochs: int = 3
+    batch_size: int = 32
+    learning_rate: float = 1e-3
+    validation_fraction: float = 0.05
+    open_water_fraction: float = 0.25
+    fog_range: tuple[float, float] = (0.0, 0.12)
+    x_range: tuple[float, float] = (-3.0, 28.0)  # m, world box the poses are drawn from
+    y_range: tuple[float, float] = (-12.0, 14.0)
+    z_range: tuple[float, float] = (0.6, 5.0)
+    min_clearance: float = 0.8  # m from every obstacle footprint (below the tallest top)
+    seed: int = 0
+    trunk: TrunkConfig = RLPD_PRESETS["cpu"].trunk
+
+    def __post_init__(self) -> None:
+        check_number(self, "frames", low=2, high=1_000_000, integer=True)
+        check_number(self, "epochs", low=1, high=1000, integer=True)
+        check_number(self, "batch_size", low=1, high=4096, integer=True)
+        check_number(self, "learning_rate", low=0.0, low_open=True, high=1.0)
+        check_number(self, "validation_fraction", low=0.0, high=0.5)
+        check_number(self, "open_water_fraction", low=0.0, high=1.0)
+        for name in ("fog_range", "x_range", "y_range", "z_range"):
+            check_shape(self, name, 2)
+            low, high = getattr(self, name)
+            if not low <= high:
+                _fail(self, name, "must be (low, high) with low <= high")
+        if self.fog_range[0] < 0:
+            _fail(self, "fog_range", "fog densities must be >= 0")
+        check_number(self, "min_clearance", low=0.0)
+        check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
+        if not isinstance(self.trunk, TrunkConfig):
+            _fail(self, "trunk", "must be a TrunkConfig")
+        if self.frames * (1 - self.validation_fraction) < self.batch_size:
+            _fail(self, "batch_size", f"must fit in the training frames ({self.frames} x (1 - validation_fraction))")
+
+    @classmethod
+    def for_scale(cls, **overrides: Any) -> "PretrainConfig":
+        """Paper scale: 3000 frames x 3 epochs; smoke: 12 frames, 1 epoch, batch 4."""
+        overrides.setdefault("frames", by_scale(smoke=12, paper=3000))
+        overrides.setdefault("epochs", by_scale(smoke=1, paper=3))
+        overrides.setdefault("batch_size", by_scale(smoke=4, paper=32))
+        return cls(**overrides)

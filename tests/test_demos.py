@@ -242,6 +242,20 @@ def test_expert_actions_are_in_bounds_and_turn_toward_the_travel_direction():
         assert np.dot(subgoal_world, ahead) > 0
 
 
+def test_expert_turns_first_then_goes():
+    expert = ScriptedExpert(TRAINING)
+    cfg = expert.config
+    assert expert.carrot_fraction(0.0, 0.0) == 1.0
+    assert expert.carrot_fraction(np.pi, 0.0) == cfg.min_carrot == expert.carrot_fraction(0.0, -1.9)
+    fractions = [expert.carrot_fraction(psi, 0.0) for psi in np.linspace(0.0, np.pi, 20)]
+    assert all(a >= b for a, b in zip(fractions, fractions[1:]))
+    goal = np.array([*TRAINING.goal_area("near_cube").center, 0.0, 0.0, 0.0])
+    aligned = expert.action(np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.37]), goal)
+    backwards = expert.action(np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.37 + np.pi]), goal)
+    assert np.linalg.norm(aligned[:2]) == pytest.approx(1.9, abs=1e-5)
+    assert np.linalg.norm(backwards[:2]) == pytest.approx(1.9 * cfg.min_carrot, abs=1e-5)
+
+
 def test_expert_reaches_one_goal_of_each_training_area_without_collision():
     from paper_repro.experiments.demos import evaluate_expert
 

@@ -61,15 +61,17 @@ class LearnedController:
         if self.head[0].shape[0] != 4:
             raise CheckpointError(f"the policy outputs {self.head[0].shape[0]} numbers, not the 4 of "
                                   f"[Tx, Ty, Tz, Tpsi]; {HOW_TO_GET_ONE}")
+        # Transposed, contiguous copies: one observation is then a chain of vector @ matrix products.
+        self._layers = [(np.ascontiguousarray(w.T), b) for w, b in self.hidden]
+        self._head = (np.ascontiguousarray(self.head[0].T), self.head[1])
 
     def flatten(self, observation: Mapping[str, Any]) -> np.ndarray:
         """The policy's input: the Dict observation's parts concatenated in SB3's key order."""
         try:
-            parts = [np.asarray(observation[key], np.float32).reshape(-1) for key in OBSERVATION_KEYS]
+            flat = np.concatenate([np.ravel(observation[key]) for key in OBSERVATION_KEYS]).astype(np.float32, copy=False)
         except KeyError as error:
             raise ValueError(f"LL observation lacks {error.args[0]!r}; it needs the keys "
                              f"{', '.join(OBSERVATION_KEYS)}") from None
-        flat = np.concatenate(parts)
         if flat.shape != (self.input_size,):
             raise ValueError(f"LL observation has {flat.size} numbers; the policy expects {self.input_size}")
         return flat
@@ -83,7 +85,14 @@ class LearnedController:
 
     def act(self, observation: Mapping[str, Any]) -> np.ndarray:
         """Deterministic action [Tx, Ty, Tz, Tpsi] in [-1, 1]^4 (float64, shape (4,))."""
-        return self.act_batch(self.flatten(observation)[None])[0].astype(np.float64)
+        x = self.flatten(observation)
+        for w, b in self._layers:
+            x = x @ w
+            x += b
+            np.maximum(x, 0.0, out=x)
+        y = x @ self._head[0]
+        y += self._head[1]
+        return np.tanh(y).astype(np.float64)
 
 
 def save_policy(path: Path, hidden: Sequence[tuple[np.ndarray, np.ndarray]],

@@ -7,7 +7,8 @@ At reset it plans a route at travel depth beside the obstacles (``route.GridPlan
 every HL step it emits the HL action [dx, dy, dz, dpsi] in the vehicle's heading frame:
 
 * (dx, dy): the carrot, the route point ``lookahead`` m past the vehicle's progress along
-  the route, scaled into the 1.9 m action bound;
+  the route, scaled into the 1.9 m action bound, and shortened while a large turn or depth
+  change is under way (turn first, then go; ``ExpertConfig.yaw_tolerance`` and friends);
 * dz: toward the goal's depth (routes are flat; the goal areas are at travel depth);
 * dpsi: toward the route point ``heading_lookahead`` m ahead, so the camera and sonar look
   along the direction of travel, as a human operator would turn to see where they go.
@@ -84,9 +85,18 @@ class ScriptedExpert:
         else:
             dpsi = 0.0
         dz = float(np.clip(goal[2] - pose[2], -self.max_subgoal, self.max_subgoal))
+        offset *= self.carrot_fraction(dpsi, dz)
         action = np.array([offset[0], offset[1], dz, dpsi], dtype=np.float64)
         bound = np.array([self.max_subgoal] * 3 + [np.pi])
         return np.clip(action, -bound, bound).astype(np.float32)
+
+    def carrot_fraction(self, dpsi: float, dz: float) -> float:
+        """How much of the carrot to send: all of it when heading and depth are near right, down to
+        ``min_carrot`` while a large turn or depth change is under way (turn first, then go)."""
+        cfg = self.config
+        yaw_excess = max(0.0, abs(dpsi) - cfg.yaw_tolerance) / cfg.yaw_slowdown
+        depth_excess = max(0.0, abs(dz) - cfg.depth_tolerance) / cfg.depth_slowdown
+        return float(np.clip(1.0 - max(yaw_excess, depth_excess), cfg.min_carrot, 1.0))
 
     @property
     def progress(self) -> float:

@@ -235,6 +235,7 @@ def _settings(config: DemoConfig, controller: Any) -> dict[str, Any]:
     one, its checkpoint's facts); the number of demos may grow or shrink."""
     described = config_lib.describe(config)
     described.pop("n_episodes")
+    described.pop("controller")  # the spec ("default"): the controller it resolves to is compared
     return {"format": ds.FORMAT, "config": described, "ll_controller": controller_name(controller),
             "ll_controller_details": controller_details(controller)}
 

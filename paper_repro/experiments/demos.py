@@ -55,7 +55,10 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
         overrides["controller"] = controller
     config = DemoConfig.for_scale(**overrides)
     folder = paths_from(out)
-    summary = recorder.record_demos(config, folder, overwrite=overwrite, progress=progress)
+    try:
+        summary = recorder.record_demos(config, folder, overwrite=overwrite, progress=progress)
+    except ds.DatasetError as error:  # e.g. the folder holds demos recorded with another LL controller
+        raise SystemExit(f"demos: {error}") from None
     episodes = ds.load_dataset(folder)
     summary["statistics"] = ds.statistics(episodes)
     summary["scale"] = config_lib.scale()
@@ -63,9 +66,10 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
         print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
     if figures_too:
         summary["figures"] = {
-            "trajectories": str(figures.trajectories_figure(episodes)),
-            "tool_view": str(figures.tool_view_figure(controller=config.controller)),
+            "trajectories": _relative(figures.trajectories_figure(episodes)),
+            "tool_view": _relative(figures.tool_view_figure(controller=config.controller)),
         }
+    summary["path"] = _relative(folder)
     path = summary_path()
     path.write_text(json.dumps(summary, indent=2) + "\n")
     stats = summary["statistics"]
@@ -75,6 +79,16 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
           f"{summary['seconds_total']:.0f} s in all ({summary['seconds']:.0f} s now)")
     print(f"  wrote {path}")
     return summary
+
+
+def _relative(path) -> str:
+    """A path relative to the project root when it lies inside it (results files are committed)."""
+    from pathlib import Path
+
+    try:
+        return str(Path(path).resolve().relative_to(paths.root()))
+    except ValueError:
+        return str(path)
 
 
 def paths_from(out: str | None):

@@ -99,9 +99,7 @@ def reached_poses(records: list[evaluation.EpisodeRecord], half_extent: float = 
     for title, axis, label in (("Top-down (x forward, y left)", 1, "y (m)"), ("Side (x forward, z up)", 2, "z (m)")):
         image = plots.canvas(470, 470)
         ax = plots.Axes(image, (0, 0, 470, 470), lim, lim, title=title, xlabel="x (m)", ylabel=label, equal=True)
-        ax.marker(0.0, 0.0, plots.BLACK, size=5, kind="s")
         for r in records:
-            c = plots.GREEN if r.success else plots.RED
             if r.path:
                 path = np.array(r.path)
                 ax.line(path[:, 0], path[:, axis], plots.LIGHT_GREY, thickness=1)
@@ -114,11 +112,14 @@ def reached_poses(records: list[evaluation.EpisodeRecord], half_extent: float = 
                 ax.arrow(fx, fv, 0.3 * math.cos(r.final_pose[3]), 0.3 * math.sin(r.final_pose[3]), c, 2)
             ax.marker(fx, fv, c, size=3)
             ax.text(gx + 0.1, gv + 0.1, str(r.goal_index), plots.GREY, 0.35)
-        ax.legend([("start", plots.BLACK), ("reached", plots.GREEN), ("missed", plots.RED), ("goal (20 cm)", plots.GREY)],
-                  "lower right")
+        ax.marker(0.0, 0.0, plots.BLACK, size=5, kind="s")
         panels.append(image)
     n, k = len(records), sum(r.success for r in records)
-    return plots.titled(plots.stack(panels, vertical=False), f"Low-level policy: {k}/{n} goals held at the end of 10 s")
+    figure = plots.stack(panels, vertical=False)
+    legend = plots.legend_band([("start", plots.BLACK), ("final pose: held", plots.GREEN),
+                                ("final pose: missed", plots.RED), ("goal, 20 cm ring", plots.GREY),
+                                ("path", plots.LIGHT_GREY)], figure.shape[1], kinds=["s", "o", "o", "O", "line"])
+    return plots.titled(plots.stack([figure, legend]), f"Low-level policy: {k}/{n} goals held at the end of 10 s")
 
 
 def run() -> dict[str, Any]:

@@ -69,10 +69,11 @@ def nice_ticks(low: float, high: float, target: int = 6) -> list[float]:
     return min(candidates, key=lambda ticks: abs(len(ticks) - target))
 
 
-def _tick_label(value: float) -> str:
+def _tick_label(value: float, thousands: bool = False) -> str:
+    """A tick's text; ``thousands`` writes 25000 as 25k (used when the axis reaches 10,000)."""
     if value == 0:
         return "0"
-    if abs(value) >= 10_000:
+    if thousands and abs(value) >= 1000:
         return f"{value / 1000:g}k"
     return f"{value:g}"
 
@@ -158,18 +159,21 @@ class Axes:
                       if self.ylim[0] <= 10.0 ** k <= self.ylim[1] * (1 + 1e-9)]
         else:
             yticks = nice_ticks(*self.ylim)
-        for value in nice_ticks(*self.xlim):
+        xticks = nice_ticks(*self.xlim)
+        x_thousands = max(abs(v) for v in xticks) >= 10_000
+        y_thousands = max(abs(v) for v in yticks) >= 10_000
+        for value in xticks:
             u = int(self.to_px(value, self.ylim[0])[0, 0])
             if grid:
                 cv2.line(self.image, (u, y0), (u, y1), LIGHT_GREY, 1)
             cv2.line(self.image, (u, y1), (u, y1 + 4), BLACK, 1)
-            put_text(self.image, _tick_label(value), (u, y1 + 17), scale=0.4, anchor="center")
+            put_text(self.image, _tick_label(value, x_thousands), (u, y1 + 17), scale=0.4, anchor="center")
         for value in yticks:
             v = int(self.to_px(self.xlim[0], value)[0, 1])
             if grid:
                 cv2.line(self.image, (x0, v), (x1, v), LIGHT_GREY, 1)
             cv2.line(self.image, (x0 - 4, v), (x0, v), BLACK, 1)
-            put_text(self.image, _tick_label(value), (x0 - 7, v + 4), scale=0.4, anchor="right")
+            put_text(self.image, _tick_label(value, y_thousands), (x0 - 7, v + 4), scale=0.4, anchor="right")
         cv2.rectangle(self.image, (x0, y0), (x1, y1), BLACK, 1)
         if title:
             put_text(self.image, title, ((x0 + x1) // 2, y0 - 9), scale=0.5, anchor="center", thickness=1)
@@ -318,6 +322,30 @@ def stack(images: Sequence[np.ndarray], vertical: bool = True, gap: int = 0) -> 
     padded = [cv2.copyMakeBorder(img, 0, height - img.shape[0], 0, gap, cv2.BORDER_CONSTANT, value=WHITE)
               for img in images]
     return np.hstack(padded)
+
+
+def legend_band(entries: Sequence[tuple[str, tuple[int, int, int]]], width: int, height: int = 30,
+                kinds: Sequence[str] | None = None) -> np.ndarray:
+    """A one-row legend as its own image (stack it under a figure so it never hides data).
+
+    ``kinds`` gives each entry's swatch: "line" (default) or a marker kind of :meth:`Axes.marker`."""
+    band = canvas(width, height)
+    widths = [text_size(label)[0] + 44 for label, _ in entries]
+    x = max((width - sum(widths)) // 2, 4)
+    v = height // 2 + 5
+    for i, ((label, color_), w) in enumerate(zip(entries, widths)):
+        kind = (kinds[i] if kinds else "line")
+        if kind == "line":
+            cv2.line(band, (x, v - 4), (x + 20, v - 4), color_, 2, cv2.LINE_AA)
+        elif kind == "O":
+            cv2.circle(band, (x + 10, v - 4), 7, color_, 1, cv2.LINE_AA)
+        elif kind == "s":
+            cv2.rectangle(band, (x + 5, v - 9), (x + 15, v + 1), color_, -1)
+        else:
+            cv2.circle(band, (x + 10, v - 4), 4, color_, -1, cv2.LINE_AA)
+        put_text(band, label, (x + 26, v))
+        x += w
+    return band
 
 
 def titled(image: np.ndarray, title: str, height: int = 34) -> np.ndarray:

@@ -121,6 +121,29 @@ class SpatialLearnedEmbeddings(nn.Module):
         return out.reshape(*features.shape[:-3], c * self.num_features)
 
 
+class ByteDropout(nn.Module):
+    """Dropout whose keep mask comes from random *bytes*, four per 32-bit random word.
+
+    XLA's CPU random-number generator costs ~20 ns per 32-bit word, so ``nn.Dropout`` on the
+    heads' 256-4096 features per image was a fifth of a CPU update. Comparing bytes with
+    ``round(256 (1 - rate))`` needs a quarter of the words; the realised rate is quantised to
+    1/256 (0.1 -> 0.1016). Kept units are scaled by 1 / keep probability, as in ``nn.Dropout``.
+    """
+
+    rate: float = 0.1
+
+    @nn.compact
+    def __call__(self, x, deterministic: bool = True):
+        if deterministic or self.rate == 0.0:
+            return x
+        threshold = int(round(256 * (1.0 - self.rate)))
+        size = int(np.prod(x.shape))
+        words = jax.random.bits(self.make_rng("dropout"), (-(-size // 4),), jnp.uint32)
+        random_bytes = jax.lax.bitcast_convert_type(words, jnp.uint8).reshape(-1)[:size].reshape(x.shape)
+        keep = random_bytes < threshold
+        return jnp.where(keep, x * (256.0 / threshold), 0.0).astype(x.dtype)
+
+
 class ImageHead(nn.Module):
     """SERL's trainable head over a frozen feature map: embeddings -> dropout -> Dense -> LN -> tanh."""
 
@@ -131,7 +154,7 @@ class ImageHead(nn.Module):
     @nn.compact
     def __call__(self, features, train: bool = False):
         x = SpatialLearnedEmbeddings(self.num_features)(features.astype(jnp.float32))
-        x = nn.Dropout(self.dropout, deterministic=not train)(x)
+        x = ByteDropout(self.dropout)(x, deterministic=not train)
         x = nn.Dense(self.bottleneck)(x)
         return nn.tanh(nn.LayerNorm()(x))
 

@@ -1,0 +1,279 @@
+"""The frozen trunk outside the updates: feature extraction, saving, loading, SERL's weights.
+
+Two ResNet-10 trunks, one for the camera and one for the sonar (SERL gives each image key its
+own encoder, both started from ImageNet weights). Features are computed once per frame,
+``views`` at a time (view 0 unshifted, the rest DrQ-shifted, see ``augment``), and stored
+as float16 in the buffers.
+
+Where trunk weights come from, in order of preference:
+  * ``--encoder-weights PATH`` to SERL's pickled ImageNet ResNet-10 (``resnet10_params.pkl``;
+    a pickle, so only load files you trust): its names match ``networks.ResNetTrunk``, the
+    same parameters go into both trunks, and a ``reduce`` projection (not in SERL) is a fixed
+    random orthogonal 1x1 convolution, a Johnson-Lindenstrauss projection of the 512 channels;
+  * the kit's own pretrained trunk (``make pretrain-encoder``, ``pretrain.py``), shipped as
+    ``data/checkpoints/hl_rlpd/encoder.npz`` (float16);
+  * random initialisation (only for tests).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+from pathlib import Path
+from typing import Any, Mapping
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from paper_repro import config as config_lib
+from paper_repro import paths
+from paper_repro.agents.high_level import augment
+from paper_repro.agents.high_level.networks import ResNetTrunk, trunk_output_shape
+from paper_repro.config import TrunkConfig
+
+IMAGE_KEYS = ("camera", "sonar")
+IMAGE_SHAPES = {"camera": (84, 84, 3), "sonar": (100, 100, 3)}
+ENCODER_FILE = "encoder.npz"
+SHIPPED_DIR = "hl_rlpd"
+
+
+class EncoderError(ValueError):
+    """Trunk weights that do not fit, or images of the wrong shape."""
+
+
+def make_trunk(config: TrunkConfig) -> ResNetTrunk:
+    return ResNetTrunk(tuple(config.stage_sizes), config.num_filters, config.reduce_channels)
+
+
+def feature_shapes(config: TrunkConfig, image_shapes: Mapping[str, tuple[int, ...]] = IMAGE_SHAPES) -> dict:
+    """{camera: (h, w, c), sonar: (h, w, c)}: what the trunk makes of the env's images."""
+    return {k: trunk_output_shape(image_shapes[k], config.stage_sizes, config.reduce_channels, config.num_filters)
+            for k in IMAGE_KEYS}
+
+
+def init_trunk_params(config: TrunkConfig, seed: int = 0) -> dict:
+    """Randomly initialised parameters for both trunks."""
+    trunk = make_trunk(config)
+    keys = jax.random.split(jax.random.PRNGKey(seed), len(IMAGE_KEYS))
+    return {k: trunk.init(key, jnp.zeros((1, *IMAGE_SHAPES[k]), jnp.float32))["params"]
+            for k, key in zip(IMAGE_KEYS, keys)}
+
+
+# ---------------------------------------------------------------------- feature extraction
+
+
+class FeatureExtractor:
+    """Frozen-trunk features of camera and sonar frames, ``views`` per frame, float16."""
+
+    def __init__(self, config: TrunkConfig, params: Mapping[str, Any], views: int = 1, pad: int = 4,
+                 seed: int = 0):
+        self.config = config
+        self.views = int(views)
+        self.pad = int(pad)
+        self.shapes = feature_shapes(config)
+        self.rng = np.random.default_rng(seed)
+        self.params = {k: jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params[k])
+                       for k in IMAGE_KEYS}
+        trunk = make_trunk(config)
+        pad_ = self.pad
+
+        def features(params, images, offsets):
+            # images (B, H, W, C); offsets (B, V, 2) -> (B, V, h, w, c) float16
+            b, v = offsets.shape[:2]
+            repeated = jnp.repeat(images, v, axis=0)
+            shifted = augment.shift(repeated, offsets.reshape(b * v, 2), pad_) if pad_ else repeated
+            out = trunk.apply({"params": params}, shifted)
+            return out.reshape(b, v, *out.shape[1:]).astype(jnp.float16)
+
+        self._features = jax.jit(features)
+
+    def check_images(self, images: Mapping[str, np.ndarray]) -> int:
+        """The batch size, after checking that each image key has the env's shape."""
+        rows = None
+        for key in IMAGE_KEYS:
+            if key not in images:
+                raise EncoderError(f"observation lacks {key!r}; the HL observation has {list(IMAGE_SHAPES)} + 'state'")
+            shape = tuple(np.shape(images[key]))
+            if len(shape) != 4 or shape[1:] != IMAGE_SHAPES[key]:
+                raise EncoderError(f"observation[{key!r}] has shape {shape}; expected (N, {', '.join(map(str, IMAGE_SHAPES[key]))})"
+                                   f" as the HL env makes it")
+            if rows is not None and shape[0] != rows:
+                raise EncoderError(f"camera and sonar batches differ in length: {rows} vs {shape[0]}")
+            rows = shape[0]
+        return int(rows)
+
+    def __call__(self, images: Mapping[str, np.ndarray], views: int | None = None) -> dict:
+        """{camera: (N, V, h, w, c), sonar: ...} float16 for N frames (V = ``views``)."""
+        rows = self.check_images(images)
+        views = self.views if views is None else int(views)
+        out = {}
+        for key in IMAGE_KEYS:
+            offsets = np.stack([augment.view_offsets(self.rng, views, self.pad) for _ in range(rows)])
+            out[key] = np.asarray(self._features(self.params[key], jnp.asarray(images[key]), jnp.asarray(offsets)))
+        return out
+
+    def batched(self, images: Mapping[str, np.ndarray], batch: int = 32, progress: str | None = None) -> dict:
+        """Features of many frames, ``batch`` at a time (constant shapes: one compilation)."""
+        from tqdm import tqdm
+
+        rows = self.check_images(images)
+        parts: dict[str, list] = {k: [] for k in IMAGE_KEYS}
+        starts = range(0, rows, batch)
+        for start in tqdm(starts, desc=progress, unit="batch", disable=progress is None, leave=False):
+            chunk = {k: np.asarray(images[k][start:start + batch]) for k in IMAGE_KEYS}
+            n = len(chunk["camera"])
+            if n < batch:  # pad the last chunk to the compiled size
+                chunk = {k: np.concatenate([v, np.repeat(v[-1:], batch - n, axis=0)]) for k, v in chunk.items()}
+            feats = self(chunk)
+            for k in IMAGE_KEYS:
+                parts[k].append(feats[k][:n])
+        return {k: np.concatenate(parts[k]) if parts[k] else np.zeros((0, self.views, *self.shapes[k]), np.float16)
+                for k in IMAGE_KEYS}
+
+
+# ---------------------------------------------------------------------- saving and loading
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, np.ndarray]:
+    out = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, name + "/"))
+        else:
+            out[name] = np.asarray(value)
+    return out
+
+
+def unflatten(flat: Mapping[str, np.ndarray]) -> dict:
+    tree: dict = {}
+    for name, value in flat.items():
+        node = tree
+        *parents, leaf = name.split("/")
+        for part in parents:
+            node = node.setdefault(part, {})
+        node[leaf] = value
+    return tree
+
+
+def config_hash(config: Any) -> str:
+    """A short stable hash of a (dataclass) configuration."""
+    text = json.dumps(config_lib.describe(config), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def save_trunk(path: str | Path, params: Mapping[str, Any], config: TrunkConfig, **metadata: Any) -> Path:
+    """Both trunks as float16 ``.npz`` with their config (and anything in ``metadata``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    flat = {k: v.astype(np.float16) for k, v in flatten({k: params[k] for k in IMAGE_KEYS}).items()}
+    meta = {"trunk": config_lib.describe(config), "trunk_hash": config_hash(config), **metadata}
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "wb") as handle:
+        np.savez(handle, __metadata__=np.array(json.dumps(meta, default=str)), **flat)
+    temporary.replace(path)
+    return path
+
+
+def load_trunk(path: str | Path, config: TrunkConfig) -> tuple[dict, dict]:
+    """(params, metadata) of a trunk file; an :class:`EncoderError` if it is for another trunk."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no trunk weights at {path}; run `make pretrain-encoder` or pass "
+                                "--encoder-weights PATH to SERL's resnet10_params.pkl")
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["__metadata__"]))
+        flat = {k: np.asarray(data[k], np.float32) for k in data.files if k != "__metadata__"}
+    if meta.get("trunk_hash") != config_hash(config):
+        raise EncoderError(f"{path} holds a trunk for {meta.get('trunk')}; this configuration needs "
+                           f"{config_lib.describe(config)} (hash {config_hash(config)} vs {meta.get('trunk_hash')})")
+    params = unflatten(flat)
+    check_params(params, config, str(path))
+    return params, meta
+
+
+def check_params(params: Mapping[str, Any], config: TrunkConfig, where: str) -> None:
+    """Every trunk has exactly the names and shapes ``config``'s ResNetTrunk expects."""
+    expected = flatten(jax.tree_util.tree_map(lambda x: np.zeros(x.shape, np.float32),
+                                              jax.eval_shape(lambda: init_trunk_params(config))))
+    found = flatten({k: params[k] for k in IMAGE_KEYS if k in params})
+    missing = sorted(set(expected) - set(found))
+    extra = sorted(set(found) - set(expected))
+    wrong = sorted(k for k in set(expected) & set(found) if expected[k].shape != found[k].shape)
+    if missing or extra or wrong:
+        raise EncoderError(f"{where}: trunk parameters do not fit {config}: missing {missing[:4]}, "
+                           f"unexpected {extra[:4]}, wrong shapes "
+                           f"{[(k, found[k].shape, expected[k].shape) for k in wrong[:4]]}")
+
+
+def shipped_encoder_path() -> Path:
+    """The shipped pretrained trunk (read from the source checkout)."""
+    return paths.shipped_data_dir() / "checkpoints" / SHIPPED_DIR / ENCODER_FILE
+
+
+def output_encoder_path() -> Path:
+    """Where ``make pretrain-encoder`` writes the trunk."""
+    return paths.checkpoints_dir() / SHIPPED_DIR / ENCODER_FILE
+
+
+# ---------------------------------------------------------------------- SERL's ImageNet ResNet-10
+
+SERL_KEYS = ("conv_init", "norm_init", "ResNetBlock_0", "ResNetBlock_1", "ResNetBlock_2", "ResNetBlock_3")
+
+
+def _plain(tree: Any) -> Any:
+    """FrozenDicts and other mappings to plain dicts of numpy arrays."""
+    if isinstance(tree, Mapping) or hasattr(tree, "items"):
+        return {str(k): _plain(v) for k, v in tree.items()}
+    return np.asarray(tree, np.float32)
+
+
+def load_serl_params(path: str | Path, config: TrunkConfig, seed: int = 0) -> dict:
+    """Trunk parameters for both image keys from SERL's pickled ImageNet ResNet-10 parameters.
+
+    SERL's file is the ``pretrained_encoder`` sub-tree of its ResNetEncoder (keys
+    ``conv_init``, ``norm_init``, ``ResNetBlock_0..3``); wrappers ``params`` /
+    ``pretrained_encoder`` are unwrapped. Only a trusted file should be loaded (pickle).
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"--encoder-weights {path}: no such file (SERL's resnet10_params.pkl)")
+    if tuple(config.stage_sizes) != (1, 1, 1, 1) or config.num_filters != 64:
+        raise EncoderError(f"SERL's ImageNet weights are a ResNet-10 with stages (1, 1, 1, 1) and 64 filters; "
+                           f"this trunk is {config}")
+    with open(path, "rb") as handle:
+        try:
+            raw = pickle.load(handle)  # noqa: S301 - a user-supplied file of SERL's format
+        except Exception as error:  # noqa: BLE001 - any unpickling failure is a bad file
+            raise EncoderError(f"{path}: cannot unpickle SERL's parameter file: {type(error).__name__}: {error}") from None
+    tree = _plain(raw)
+    for wrapper in ("params", "pretrained_encoder"):
+        if wrapper in tree and not any(k in tree for k in SERL_KEYS):
+            tree = tree[wrapper]
+    missing = [k for k in SERL_KEYS if k not in tree]
+    if missing:
+        raise EncoderError(f"{path}: not SERL's ResNet-10 parameters: missing {missing}; found keys {sorted(tree)[:8]}")
+    trunk = {k: tree[k] for k in SERL_KEYS}
+    reference = init_trunk_params(config, seed)["camera"]
+    if config.reduce_channels:
+        trunk["reduce"] = {"kernel": np.asarray(reference["reduce"]["kernel"], np.float32)}
+    params = {k: jax.tree_util.tree_map(np.array, trunk) for k in IMAGE_KEYS}
+    check_params(params, config, str(path))
+    return params
+
+
+def resolve_trunk(config: TrunkConfig, encoder_weights: str | Path | None = None,
+                  allow_random: bool = False, seed: int = 0) -> tuple[dict, dict]:
+    """(params, description) from SERL's file, else the kit's pretrained trunk, else (if allowed) random."""
+    if encoder_weights:
+        return load_serl_params(encoder_weights, config, seed), {"source": "serl-imagenet", "path": str(encoder_weights)}
+    for candidate in (output_encoder_path(), shipped_encoder_path()):
+        if candidate.exists():
+            params, meta = load_trunk(candidate, config)
+            return params, {"source": meta.get("source", "pretrained"), "path": str(candidate)}
+    if allow_random:
+        return init_trunk_params(config, seed), {"source": "random", "path": None}
+    raise FileNotFoundError(f"no pretrained trunk at {output_encoder_path()}: run `make pretrain-encoder`, or pass "
+                            "--encoder-weights PATH to SERL's resnet10_params.pkl")
