@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success lock clean distclean
+.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl table-tests lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -73,6 +73,15 @@ demos: $(VENV_STAMP) ## Record the expert demonstrations (80; resumable) into da
 
 expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on the training goal areas
 	$(PY) -m paper_repro expert-success $(ARGS)
+
+pretrain-encoder: $(VENV_STAMP) ## Pretrain the HL camera/sonar ResNet-10 trunks on simulator imagery (~20 min)
+	$(PY) -m paper_repro pretrain-encoder $(ARGS)
+
+train-hl: $(VENV_STAMP) ## Train the HL RLPD policy from the demos and ship it (resumes; ARGS="--fresh" restarts)
+	$(PY) -m paper_repro train-hl $(ARGS)
+
+table-tests: $(VENV_STAMP) ## Table: HL success rates, seen and unseen goal areas (paper beside ours)
+	$(PY) -m paper_repro table-tests $(ARGS)
 
 info: $(VENV_STAMP) ## Print versions, the scale, MUJOCO_GL and output paths
 	$(PY) -m paper_repro info $(ARGS)

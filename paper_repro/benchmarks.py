@@ -33,6 +33,8 @@ class Row(NamedTuple):
 
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
+    "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
+    "hl-env-steps": "paper_repro.agents.high_level.benchmarks:env_step_rate",
     "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
     "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",
     "ll-controller": "paper_repro.agents.low_level.benchmarks:controller_rate",

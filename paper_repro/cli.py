@@ -108,6 +108,27 @@ COMMANDS: dict[str, Command] = {
         (option("--record", action="store_true",
                 help="also save a rerun recording of one RRT* execution per goal (build/recordings/)"),),
     ),
+    "pretrain-encoder": Command(
+        "paper_repro.agents.high_level.pretrain:main",
+        "pretrain the HL camera and sonar ResNet-10 trunks on simulator imagery (pretext task, ~20 min)",
+        (option("--frames", type=int, default=None, help="pretext frames (default 3000, smoke 12)"),
+         option("--epochs", type=int, default=None, help="epochs (default 3, smoke 1)")),
+    ),
+    "train-hl": Command(
+        "paper_repro.agents.high_level.train:main",
+        "train the HL RLPD policy from the demos (resumes) and ship it to data/checkpoints/hl_rlpd",
+        (option("--fresh", action="store_true", help="discard the run's checkpoints and start over"),
+         option("--encoder-weights", default=None, metavar="PATH",
+                help="SERL's ImageNet ResNet-10 parameters (resnet10_params.pkl) instead of the kit's trunk"),
+         option("--demos", default=None, metavar="PATH", help="demo dataset folder (default data/demos/expert_demos)"),
+         option("--record", action="store_true", help="rerun recordings of evaluation episodes (build/recordings/)"),
+         option("--max-minutes", type=float, default=None, help="wall-clock budget (default 120)")),
+    ),
+    "table-tests": Command(
+        "paper_repro.experiments.table_tests:run",
+        "HL success rates to seen and unseen goal areas, paper beside ours, + trajectory figures",
+        (option("--record", action="store_true", help="rerun recordings of the first episode per area"),),
+    ),
     "expert-success": Command(
         "paper_repro.experiments.demos:expert_success",
         "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",

@@ -452,18 +452,18 @@ class LowLevelTrainConfig:
 
     total_steps: int = 150_000  # env steps (10 Hz control steps); the paper's LL budget
     seed: int = 1
-    net_arch: tuple[int, ...] = (256, 256)  # actor and critic hidden layers
+    net_arch: tuple[int, ...] = (128, 128)  # actor and critic hidden layers
     learning_rate: float = 1e-3
     batch_size: int = 256
     buffer_size: int = 200_000  # transitions; > total_steps, so nothing is ever dropped
     gamma: float = 0.95  # horizon ~20 steps (2 s) inside a 100-step episode
     tau: float = 0.05  # target-network Polyak rate
-    train_freq: int = 1  # env steps between learner phases
-    gradient_steps: int = 1  # gradient steps per learner phase
+    train_freq: int = 2  # env steps between learner phases
+    gradient_steps: int = 1  # gradient steps per learner phase (1 per 2 env steps: UTD 0.5)
     learning_starts: int = 1_000  # random-action steps first; must exceed one episode
     n_sampled_goal: int = 4  # HER: relabelled goals per real transition ("future")
     ent_coef: str = "auto"  # SAC temperature: "auto" (learned) or "auto_<init>"
-    eval_interval: int = 5_000  # env steps between evaluations
+    eval_interval: int = 2_500  # env steps between evaluations
     eval_episodes: int = 20  # the paper's 20 test goals
     eval_seed: int = 20_260  # seed of the protocol's goals (fixed for every run)
     validation_seed: int = 7_777  # seed of the validation goals (model selection, early stop)
@@ -783,4 +783,70 @@ class PretrainConfig:
         overrides.setdefault("frames", by_scale(smoke=12, paper=3000))
         overrides.setdefault("epochs", by_scale(smoke=1, paper=3))
         overrides.setdefault("batch_size", by_scale(smoke=4, paper=32))
+        return cls(**overrides)
+
+
+@dataclasses.dataclass(frozen=True)
+class HLTrainConfig:
+    """``make train-hl``: RLPD from the demos in the training scenario (fog 0.03, no noise).
+
+    Every env step: act (stochastic policy), cache the next frame's trunk features, then one
+    ``update`` (``agent.utd`` critic steps + one actor step) once ``learning_starts`` online
+    transitions exist. Evaluation (deterministic, ``eval_episodes_per_area`` per seen area) and
+    checkpoints happen at the first episode end after every ``eval_every`` /
+    ``checkpoint_every`` env steps. Training stops at ``total_env_steps``, at
+    ``max_wall_clock_s`` (the issue's 2 hours), or after ``stop_after_target_evals``
+    consecutive evaluations at ``success_target`` or better (0 = never stop early).
+    """
+
+    agent: RLPDConfig = RLPD_PRESETS["cpu"]
+    env: HighLevelEnvConfig = HighLevelEnvConfig()
+    controller: str = "default"  # the LL controller: the trained SAC+HER policy once shipped
+    seed: int = 0
+    total_env_steps: int = 60_000
+    max_wall_clock_s: float = 7200.0
+    learning_starts: int = 500
+    buffer_capacity: int = 100_000
+    eval_every: int = 2_000
+    eval_episodes_per_area: int = 5
+    eval_seed: int = 50_000  # differs from the table's seed: the reported goals never pick the policy
+    checkpoint_every: int = 2_000
+    success_target: float = 0.95
+    stop_after_target_evals: int = 2
+    record_eval: bool = False  # rerun .rrd of the first evaluation episode per area, each evaluation
+    demo_batch: int = 32  # frames per trunk call when caching demo features
+    run_name: str = "hl_rlpd"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.agent, RLPDConfig):
+            _fail(self, "agent", "must be an RLPDConfig")
+        if not isinstance(self.env, HighLevelEnvConfig):
+            _fail(self, "env", "must be a HighLevelEnvConfig")
+        check_choice(self, "controller", ("default", "learned", "pd"))
+        check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
+        check_number(self, "total_env_steps", low=1, integer=True)
+        check_number(self, "max_wall_clock_s", low=0.0, low_open=True)
+        check_number(self, "learning_starts", low=1, integer=True)
+        check_number(self, "buffer_capacity", low=self.learning_starts, integer=True)
+        check_number(self, "eval_every", low=1, integer=True)
+        check_number(self, "eval_episodes_per_area", low=1, high=1000, integer=True)
+        check_number(self, "eval_seed", low=0, integer=True)
+        check_number(self, "checkpoint_every", low=1, integer=True)
+        check_number(self, "success_target", low=0.0, high=1.0)
+        check_number(self, "stop_after_target_evals", low=0, integer=True)
+        check_choice(self, "record_eval", (True, False))
+        check_number(self, "demo_batch", low=1, high=4096, integer=True)
+        if not self.run_name or "/" in self.run_name or self.run_name.startswith("."):
+            _fail(self, "run_name", "must be a plain folder name")
+
+    @classmethod
+    def for_scale(cls, **overrides: Any) -> "HLTrainConfig":
+        """Paper scale: the defaults. Smoke: a few env steps and updates of a tiny batch."""
+        if is_smoke():
+            overrides.setdefault("agent", RLPDConfig.preset("cpu", batch_size=8, utd=2))
+            overrides.setdefault("env", dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=6))
+            for name, value in (("total_env_steps", 16), ("learning_starts", 4), ("buffer_capacity", 1000),
+                                ("eval_every", 8), ("eval_episodes_per_area", 1), ("checkpoint_every", 8),
+                                ("demo_batch", 8), ("run_name", "hl_rlpd_smoke")):
+                overrides.setdefault(name, value)
         return cls(**overrides)

@@ -46,8 +46,10 @@ def test_tiny_training_run_writes_config_progress_checkpoints(tiny_run, root):
                    "steps_per_s"):
         assert all(column in row for row in rows), column
     assert rows[1]["wall_clock_s"] > rows[0]["wall_clock_s"] > 0
-    for name in ("model.zip", "replay_buffer.pkl", "state.json"):
-        assert (run / "checkpoints" / name).is_file(), name
+    model_file, buffer_file = ll_train.checkpoint_files(run)
+    assert model_file.name == "model_400.zip" and buffer_file.name == "replay_buffer_400.pkl"
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
+        "model_400.zip", "replay_buffer_400.pkl", "state.json"]  # older checkpoints are removed
     assert tiny_run.num_timesteps == 400 and tiny_run.replay_buffer_size == 400
     for name in ("policy.npz", "model.zip", "config.json", "progress.csv", "summary.json"):
         assert (root / "export" / name).is_file(), name
@@ -65,7 +67,7 @@ def test_interrupted_run_resumes_with_model_and_replay_buffer_intact(root):
     run = interrupted.run_dir
     state = json.loads((run / "checkpoints" / "state.json").read_text())
     assert state["num_timesteps"] == 200  # the checkpoint taken at the end of the second episode
-    with open(run / "checkpoints" / "replay_buffer.pkl", "rb") as handle:
+    with open(ll_train.checkpoint_files(run)[1], "rb") as handle:
         saved = pickle.load(handle)
     assert saved.size() == 200
 
@@ -74,7 +76,7 @@ def test_interrupted_run_resumes_with_model_and_replay_buffer_intact(root):
                              callback=lambda model: seen.append(model.num_timesteps) or True)
     assert seen[0] == 201  # the step counter continues from the checkpoint
     assert resumed.num_timesteps == 400 and resumed.replay_buffer_size == 400
-    with open(run / "checkpoints" / "replay_buffer.pkl", "rb") as handle:
+    with open(ll_train.checkpoint_files(run)[1], "rb") as handle:
         final = pickle.load(handle)
     for key in ("observation", "achieved_goal", "desired_goal"):  # the first 200 transitions are kept as they were
         np.testing.assert_array_equal(final.observations[key][:200], saved.observations[key][:200])
@@ -93,7 +95,7 @@ def test_same_seed_gives_the_same_first_evaluation(root):
     for name in ("det_a", "det_b"):
         ll_train.train(config, run_name=name)
         firsts.append(ll_train.read_progress(paths.runs_dir() / name / "progress.csv")[0])
-    ignore = {"wall_clock_s", "steps_per_s"}
+    ignore = {"wall_clock_s", "steps_per_s", "load_avg_1m"}  # measurements of the machine, not of the run
     a, b = ({k: v for k, v in row.items() if k not in ignore} for row in firsts)
     assert a == b
 

@@ -35,8 +35,9 @@ class CheckpointError(RuntimeError):
 
 
 def shipped_checkpoint_dir() -> Path:
-    """Where the trained low-level policy is shipped (in the source checkout, never overridden)."""
-    return paths.shipped_data_dir() / "checkpoints" / CHECKPOINT_NAME
+    """Where the trained low-level policy is shipped: ``data/checkpoints/ll_sac_her`` under the current
+    root if one was retrained there, else the one in the source checkout (``paths.shipped``)."""
+    return paths.shipped(f"checkpoints/{CHECKPOINT_NAME}")
 
 
 def shipped_checkpoint_exists() -> bool:

@@ -143,6 +143,15 @@ def run() -> dict[str, Any]:
         "Training env steps: the step of the shipped policy (best on separate validation goals). "
         "First 20/20: the first evaluation in the shipped progress.csv with every protocol goal reached.",
     ]
+    if first is not None:
+        upto = [row for row in rows if row["env_steps"] <= first]
+        machine = shipped.get("machine") or {}
+        where = f"{machine['cpus']} CPU cores, " if machine.get("cpus") else ""
+        load = [row["load_avg_1m"] for row in upto if "load_avg_1m" in row]
+        busy = f"mean 1-min load average {sum(load) / len(load):.1f}" if load else "load not recorded"
+        notes.append(f"Wall clock to the first 20/20: {upto[-1]['wall_clock_s'] / 60.0:.1f} min of training "
+                     f"(evaluations included) on the machine that trained the shipped policy ({where}{busy}); "
+                     f"training ran at {sum(r['steps_per_s'] for r in upto) / len(upto):.0f} env steps/s on average.")
     written = tables.write_table(STEM, HEADER, table_rows(summary, trained, first),
                                  caption="Low-level policy on 20 random goals (20 cm, 11 deg)", notes=notes)
     result = {"checkpoint": str(folder), "protocol": {"episodes": cfg.eval_episodes, "seed": cfg.eval_seed,

@@ -17,6 +17,7 @@ Where trunk weights come from, in order of preference:
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import pickle
@@ -54,14 +55,62 @@ def feature_shapes(config: TrunkConfig, image_shapes: Mapping[str, tuple[int, ..
 
 
 def init_trunk_params(config: TrunkConfig, seed: int = 0) -> dict:
-    """Randomly initialised parameters for both trunks."""
+    """Randomly initialised parameters for both trunks (numpy; cached per config and seed)."""
+    return jax.tree_util.tree_map(np.copy, _init_trunk_params(config, seed))
+
+
+@functools.lru_cache(maxsize=8)
+def _init_trunk_params(config: TrunkConfig, seed: int) -> dict:
+    """He-normal convolutions, unit GroupNorm scales, zero biases, an orthogonal ``reduce``:
+    the distributions of ``ResNetTrunk``'s initialisers, drawn with numpy from the abstract
+    parameter shapes (Flax's eager init compiles hundreds of tiny kernels, ~30 s on this CPU)."""
     trunk = make_trunk(config)
-    keys = jax.random.split(jax.random.PRNGKey(seed), len(IMAGE_KEYS))
-    return {k: trunk.init(key, jnp.zeros((1, *IMAGE_SHAPES[k]), jnp.float32))["params"]
-            for k, key in zip(IMAGE_KEYS, keys)}
+    rng = np.random.default_rng(seed)
+    out = {}
+    for key in IMAGE_KEYS:
+        shapes = jax.eval_shape(trunk.init, jax.random.PRNGKey(0), jnp.zeros((1, *IMAGE_SHAPES[key]), jnp.float32))
+        flat = {}
+        for name, leaf in flatten_shapes(shapes["params"]).items():
+            if name.endswith("reduce/kernel"):
+                flat[name] = random_projection(leaf[2], leaf[3], int(rng.integers(2**31)))
+            elif name.endswith("kernel"):
+                fan_in = int(np.prod(leaf[:-1]))
+                flat[name] = (rng.standard_normal(leaf) * np.sqrt(2.0 / fan_in)).astype(np.float32)
+            elif name.endswith("scale"):
+                flat[name] = np.ones(leaf, np.float32)
+            else:
+                flat[name] = np.zeros(leaf, np.float32)
+        out[key] = unflatten(flat)
+    return out
+
+
+def flatten_shapes(tree: Mapping[str, Any], prefix: str = "") -> dict[str, tuple[int, ...]]:
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, Mapping):
+            out.update(flatten_shapes(value, f"{prefix}{key}/"))
+        else:
+            out[f"{prefix}{key}"] = tuple(value.shape)
+    return out
+
+
+def random_projection(channels: int, reduced: int, seed: int = 0) -> np.ndarray:
+    """A fixed orthogonal 1x1 projection (1, 1, channels, reduced): Johnson-Lindenstrauss style."""
+    q, _ = np.linalg.qr(np.random.default_rng(seed).standard_normal((channels, reduced)))
+    return q.astype(np.float32)[None, None]
 
 
 # ---------------------------------------------------------------------- feature extraction
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def _trunk_views(config: TrunkConfig, pad: int, params: Any, images: jnp.ndarray, offsets: jnp.ndarray) -> jnp.ndarray:
+    """images (B, H, W, C), offsets (B, V, 2) -> features (B, V, h, w, c) float16 (one compile per shape)."""
+    b, v = offsets.shape[:2]
+    repeated = jnp.repeat(images, v, axis=0)
+    shifted = augment.shift(repeated, offsets.reshape(b * v, 2), pad) if pad else repeated
+    out = make_trunk(config).apply({"params": params}, shifted)
+    return out.reshape(b, v, *out.shape[1:]).astype(jnp.float16)
 
 
 class FeatureExtractor:
@@ -76,18 +125,6 @@ class FeatureExtractor:
         self.rng = np.random.default_rng(seed)
         self.params = {k: jax.tree_util.tree_map(lambda x: jnp.asarray(x, jnp.float32), params[k])
                        for k in IMAGE_KEYS}
-        trunk = make_trunk(config)
-        pad_ = self.pad
-
-        def features(params, images, offsets):
-            # images (B, H, W, C); offsets (B, V, 2) -> (B, V, h, w, c) float16
-            b, v = offsets.shape[:2]
-            repeated = jnp.repeat(images, v, axis=0)
-            shifted = augment.shift(repeated, offsets.reshape(b * v, 2), pad_) if pad_ else repeated
-            out = trunk.apply({"params": params}, shifted)
-            return out.reshape(b, v, *out.shape[1:]).astype(jnp.float16)
-
-        self._features = jax.jit(features)
 
     def check_images(self, images: Mapping[str, np.ndarray]) -> int:
         """The batch size, after checking that each image key has the env's shape."""
@@ -111,7 +148,8 @@ class FeatureExtractor:
         out = {}
         for key in IMAGE_KEYS:
             offsets = np.stack([augment.view_offsets(self.rng, views, self.pad) for _ in range(rows)])
-            out[key] = np.asarray(self._features(self.params[key], jnp.asarray(images[key]), jnp.asarray(offsets)))
+            out[key] = np.asarray(_trunk_views(self.config, self.pad, self.params[key], jnp.asarray(images[key]),
+                                               jnp.asarray(offsets)))
         return out
 
     def batched(self, images: Mapping[str, np.ndarray], batch: int = 32, progress: str | None = None) -> dict:
@@ -159,8 +197,9 @@ def unflatten(flat: Mapping[str, np.ndarray]) -> dict:
 
 
 def config_hash(config: Any) -> str:
-    """A short stable hash of a (dataclass) configuration."""
-    text = json.dumps(config_lib.describe(config), sort_keys=True, default=str)
+    """A short stable hash of a (dataclass or dict) configuration."""
+    described = config if isinstance(config, dict) else config_lib.describe(config)
+    text = json.dumps(described, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -186,7 +225,13 @@ def load_trunk(path: str | Path, config: TrunkConfig) -> tuple[dict, dict]:
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data["__metadata__"]))
         flat = {k: np.asarray(data[k], np.float32) for k in data.files if k != "__metadata__"}
-    if meta.get("trunk_hash") != config_hash(config):
+    saved = meta.get("trunk", {})
+    without_reduce = (config.reduce_channels == 0 and saved.get("reduce_channels", 0) > 0
+                      and list(saved.get("stage_sizes", [])) == list(config.stage_sizes)
+                      and saved.get("num_filters") == config.num_filters)
+    if without_reduce:  # SERL's 512 channels: the same trunk without its projection
+        flat = {k: v for k, v in flat.items() if "/reduce/" not in k}
+    elif meta.get("trunk_hash") != config_hash(config):
         raise EncoderError(f"{path} holds a trunk for {meta.get('trunk')}; this configuration needs "
                            f"{config_lib.describe(config)} (hash {config_hash(config)} vs {meta.get('trunk_hash')})")
     params = unflatten(flat)
@@ -196,8 +241,7 @@ def load_trunk(path: str | Path, config: TrunkConfig) -> tuple[dict, dict]:
 
 def check_params(params: Mapping[str, Any], config: TrunkConfig, where: str) -> None:
     """Every trunk has exactly the names and shapes ``config``'s ResNetTrunk expects."""
-    expected = flatten(jax.tree_util.tree_map(lambda x: np.zeros(x.shape, np.float32),
-                                              jax.eval_shape(lambda: init_trunk_params(config))))
+    expected = flatten(_init_trunk_params(config, 0))
     found = flatten({k: params[k] for k in IMAGE_KEYS if k in params})
     missing = sorted(set(expected) - set(found))
     extra = sorted(set(found) - set(expected))
@@ -256,9 +300,8 @@ def load_serl_params(path: str | Path, config: TrunkConfig, seed: int = 0) -> di
     if missing:
         raise EncoderError(f"{path}: not SERL's ResNet-10 parameters: missing {missing}; found keys {sorted(tree)[:8]}")
     trunk = {k: tree[k] for k in SERL_KEYS}
-    reference = init_trunk_params(config, seed)["camera"]
     if config.reduce_channels:
-        trunk["reduce"] = {"kernel": np.asarray(reference["reduce"]["kernel"], np.float32)}
+        trunk["reduce"] = {"kernel": random_projection(config.num_filters * 8, config.reduce_channels, seed)}
     params = {k: jax.tree_util.tree_map(np.array, trunk) for k in IMAGE_KEYS}
     check_params(params, config, str(path))
     return params
@@ -269,11 +312,18 @@ def resolve_trunk(config: TrunkConfig, encoder_weights: str | Path | None = None
     """(params, description) from SERL's file, else the kit's pretrained trunk, else (if allowed) random."""
     if encoder_weights:
         return load_serl_params(encoder_weights, config, seed), {"source": "serl-imagenet", "path": str(encoder_weights)}
+    mismatch: EncoderError | None = None
     for candidate in (output_encoder_path(), shipped_encoder_path()):
         if candidate.exists():
-            params, meta = load_trunk(candidate, config)
+            try:
+                params, meta = load_trunk(candidate, config)
+            except EncoderError as error:
+                mismatch = error
+                continue
             return params, {"source": meta.get("source", "pretrained"), "path": str(candidate)}
     if allow_random:
         return init_trunk_params(config, seed), {"source": "random", "path": None}
+    if mismatch is not None:
+        raise mismatch
     raise FileNotFoundError(f"no pretrained trunk at {output_encoder_path()}: run `make pretrain-encoder`, or pass "
                             "--encoder-weights PATH to SERL's resnet10_params.pkl")

@@ -8,6 +8,7 @@ action box [-1.9, 1.9]^3 x [-pi, pi]. ``stochastic=True`` samples instead (train
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -48,6 +49,15 @@ def check_state(observation: Mapping[str, np.ndarray]) -> np.ndarray:
     return state
 
 
+@functools.partial(jax.jit, static_argnums=0)
+def _act(config: RLPDConfig, params: Any, features: dict, key: jax.Array):
+    """(tanh(mean), a sample) of the policy for a batch of features; compiled once per config."""
+    modules = build_modules(config, 4)
+    encoding = modules.encoder.apply({"params": params["encoder"]}, features)
+    mean, log_std = modules.actor.apply({"params": params["actor"]}, encoding)
+    return jnp.tanh(mean), tanh_gaussian_sample(key, mean, log_std)[0]
+
+
 class HLPolicy:
     """Trunk features -> encoder heads -> actor -> env action."""
 
@@ -61,15 +71,6 @@ class HLPolicy:
         self.stochastic = stochastic
         self.key = jax.random.PRNGKey(seed)
         self.metadata = dict(metadata or {})
-        modules = build_modules(rlpd, 4)
-
-        def act(params, features, key):
-            encoding = modules.encoder.apply({"params": params["encoder"]}, features)
-            mean, log_std = modules.actor.apply({"params": params["actor"]}, encoding)
-            sampled = tanh_gaussian_sample(key, mean, log_std)[0]
-            return jnp.tanh(mean), sampled
-
-        self._act = jax.jit(act)
 
     def features(self, observation: Mapping[str, np.ndarray]) -> dict:
         """Unshifted trunk features (view 0) and the state, batched: what the heads read."""
@@ -79,7 +80,7 @@ class HLPolicy:
 
     def act_normalised(self, observation: Mapping[str, np.ndarray]) -> np.ndarray:
         self.key, sub = jax.random.split(self.key)
-        mean, sampled = self._act(self.params, self.features(observation), sub)
+        mean, sampled = _act(self.config, self.params, self.features(observation), sub)
         return np.asarray(sampled if self.stochastic else mean)[0]
 
     def act(self, observation: Mapping[str, np.ndarray], info: Any = None) -> np.ndarray:

@@ -103,15 +103,8 @@ class RLPDAgent(struct.PyTreeNode):
             raise ValueError("RLPDConfig.end_to_end=True needs trunk_params (the frozen ResNet-10 parameters)")
         features = {k: jnp.asarray(v)[None] for k, v in example_observation.items()}
         if config.end_to_end:
-            features = _trunk_features(modules.trunk, trunk_params, features)
-        rng = jax.random.PRNGKey(seed)
-        rng, k_enc, k_q, k_actor = jax.random.split(rng, 4)
-        encoder_params = modules.encoder.init(k_enc, features)["params"]
-        encoding = modules.encoder.apply({"params": encoder_params}, features)
-        action = jnp.zeros((1, action_dim), jnp.float32)
-        ensemble_params = modules.ensemble.init(k_q, encoding, action)["params"]
-        actor_params = modules.actor.init(k_actor, encoding)["params"]
-        critic_params = {"encoder": encoder_params, "ensemble": ensemble_params}
+            features = jax.jit(functools.partial(_trunk_features, modules.trunk))(trunk_params, features)
+        rng, critic_params, actor_params = _init_params(config, action_dim, jax.random.PRNGKey(seed), features)
         log_temp = jnp.asarray(np.log(config.init_temperature), jnp.float32)
         return cls(
             critic=Optimised(critic_params, _adam(config.critic_lr).init(critic_params)),
@@ -166,10 +159,24 @@ class RLPDAgent(struct.PyTreeNode):
 
     def target_values(self, batch: dict, key: jax.Array) -> tuple[jax.Array, jax.Array]:
         """The TD target of one minibatch and the critic indices it used (for tests)."""
-        return _target_values(self, batch, key)
+        return jax.jit(_target_values)(self, batch, key)
 
 
 # ---------------------------------------------------------------------- pure functions
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1))
+def _init_params(config: RLPDConfig, action_dim: int, rng: jax.Array, features: dict):
+    """Initial critic (encoder + ensemble) and actor parameters, in one compiled call."""
+    modules = build_modules(config, action_dim)
+    rng, k_enc, k_q, k_actor = jax.random.split(rng, 4)
+    encoder_params = modules.encoder.init(k_enc, features)["params"]
+    encoding = modules.encoder.apply({"params": encoder_params}, features)
+    action = jnp.zeros((1, action_dim), jnp.float32)
+    ensemble_params = modules.ensemble.init(k_q, encoding, action)["params"]
+    actor_params = modules.actor.init(k_actor, encoding)["params"]
+    return rng, {"encoder": encoder_params, "ensemble": ensemble_params}, actor_params
+
 
 
 def _adam(learning_rate: float) -> optax.GradientTransformation:

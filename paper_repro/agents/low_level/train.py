@@ -6,7 +6,8 @@ directory named after env/algo/seed, and everything a run produces inside it::
     data/runs/<run name>/
       config.json              the LowLevelTrainConfig, as a dict
       progress.csv             one row per evaluation (env steps, wall clock, success, errors, steps/s)
-      checkpoints/             the latest resumable state: SB3 model + replay buffer + state.json
+      checkpoints/             the latest resumable state: state.json naming model_<step>.zip and
+                               replay_buffer_<step>.pkl (SB3 save / save_replay_buffer)
       best/                    the policy with the best validation result (policy.npz + model.zip)
 
 Every ``eval_interval`` env steps the current actor is exported to the NumPy controller that
@@ -19,9 +20,27 @@ termination), so a resumed run starts a fresh episode and its replay buffer hold
 episodes; ``--resume`` continues with model, optimiser, temperature, replay buffer and step
 counter intact.
 
-The paper leaves everything but SAC, HER and the budget open. Our choices, measured on this
-kit's 2-core CPU (the learner, not the ~1,200 steps/s env, sets the pace), are the defaults of
-:class:`paper_repro.config.LowLevelTrainConfig`; the README of the issue note lists the tuning runs.
+Hyperparameters. The paper fixes SAC, HER ("future" goals), the MDP and the 150k-step budget;
+the rest is ours, chosen by tuning runs on this kit's 2-core CPU, shared with other jobs (seed 1
+unless noted; env steps at the first evaluation, every 2.5k, where all 20 protocol goals were held):
+
+  [64, 64],   UTD 1            27.5k    [128, 128], UTD 1                        20k
+  [128, 128], UTD 1, gamma .98 no (7/20 at 20k)   [128, 128], UTD 0.5 (train_freq 2)  25k; seed 2: 25k
+  [128, 128], UTD 0.25         no (11/20 at 35k)
+
+* ``net_arch=(128, 128)``: [64, 64] needs more steps; [256, 256] costs twice the time per
+  gradient step (~31 vs ~15 ms measured under load) for a 39-number input and 4 outputs.
+* ``train_freq=2, gradient_steps=1`` (one gradient step per two env steps): about as sample
+  efficient as one per step here (25k vs 20k steps) for 60% of the gradient steps, so less wall
+  clock; one per four steps was clearly worse. The learner sets the pace: the env alone runs
+  ~1,200 steps/s, an SB3 gradient step with HER sampling takes ~10 ms or more.
+* ``gamma=0.95``: the horizon (~20 steps, 2 s) of the HER papers; 0.98 learned more slowly.
+* ``learning_rate=1e-3, batch_size=256, n_sampled_goal=4, learning_starts=1000``: rl-baselines3-
+  zoo's SAC+HER settings for FetchReach (1000 random steps = ten whole episodes, more than the one
+  HER needs). ``tau=0.05``: faster target tracking than SB3's 0.005, usual for HER; not tuned.
+* ``torch_threads=1``: two threads made a gradient step 10-20 times slower on the shared cores.
+* Early stop after 3 evaluations in a row with every *validation* goal held; ``total_steps``
+  (the paper's 150k) is only the ceiling.
 """
 
 from __future__ import annotations
@@ -29,8 +48,8 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
-import math
 import os
+import platform
 import random
 import shutil
 import time
@@ -53,7 +72,7 @@ PROGRESS_FIELDS = (
     "mean_final_position_error_m", "max_final_position_error_m",
     "mean_final_yaw_error_deg", "max_final_yaw_error_deg",
     "val_success_rate", "val_mean_final_position_error_m", "val_mean_final_yaw_error_deg",
-    "train_success_rate", "episodes", "steps_per_s",
+    "train_success_rate", "episodes", "steps_per_s", "load_avg_1m",
 )
 
 
@@ -160,7 +179,8 @@ def _make_callback(model, config, run, state, eval_env, progress_bar, extra):
             row = evaluate_row(controller, eval_env, config, protocol, validation)
             row.update(env_steps=int(model.num_timesteps), wall_clock_s=round(state["wall_clock_s"], 2),
                        train_success_rate=float(np.mean(self.recent)) if self.recent else 0.0,
-                       episodes=int(model._episode_num), steps_per_s=round(steps_per_s, 2))
+                       episodes=int(model._episode_num), steps_per_s=round(steps_per_s, 2),
+                       load_avg_1m=round(os.getloadavg()[0], 2))  # other jobs on the CPU slow steps/s
             append_progress(run / "progress.csv", row)
             record_evaluation(model, run, state, config, row)
             progress_bar.set_postfix(success=f"{row['successes']}/{config.eval_episodes}",
@@ -239,16 +259,28 @@ def _truncate_progress(path: Path, num_timesteps: int) -> None:
 
 
 def save_checkpoint(model, run: Path, state: dict) -> None:
-    """Model + replay buffer + trainer state; state.json is written last, so it only names whole files."""
+    """Model + replay buffer + trainer state, under step-numbered names; ``state.json`` is replaced
+    last and names the pair, so an interruption at any moment leaves the previous checkpoint whole."""
     folder = run / "checkpoints"
     folder.mkdir(exist_ok=True)
-    model.save(folder / "model_tmp.zip")
-    model.save_replay_buffer(folder / "replay_buffer_tmp.pkl")
-    os.replace(folder / "model_tmp.zip", folder / "model.zip")
-    os.replace(folder / "replay_buffer_tmp.pkl", folder / "replay_buffer.pkl")
-    state = {**state, "num_timesteps": int(model.num_timesteps)}
+    step = int(model.num_timesteps)
+    files = {"model": f"model_{step}.zip", "replay_buffer": f"replay_buffer_{step}.pkl"}
+    model.save(folder / files["model"])
+    model.save_replay_buffer(folder / files["replay_buffer"])
+    state = {**state, "num_timesteps": step, "checkpoint": files}
     (folder / "state_tmp.json").write_text(json.dumps(state, indent=2) + "\n")
     os.replace(folder / "state_tmp.json", folder / "state.json")
+    for old in [*folder.glob("model_*.zip"), *folder.glob("replay_buffer_*.pkl")]:
+        if old.name not in files.values():
+            old.unlink()
+
+
+def checkpoint_files(run: Path) -> tuple[Path, Path]:
+    """The (model, replay buffer) files of a run's last checkpoint, as named by its state.json."""
+    folder = run / "checkpoints"
+    files = json.loads((folder / "state.json").read_text()).get(
+        "checkpoint", {"model": "model.zip", "replay_buffer": "replay_buffer.pkl"})
+    return folder / files["model"], folder / files["replay_buffer"]
 
 
 def has_checkpoint(run: Path) -> bool:
@@ -292,7 +324,9 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
                              f"or --run-name NAME for a new one")
         state = {"num_timesteps": 0, "wall_clock_s": 0.0, "next_eval": config.eval_interval,
                  "next_checkpoint": config.checkpoint_interval, "first_perfect_step": None,
-                 "first_perfect_wall_clock_s": None, "perfect_streak": 0, "best": None, "stopped_early": False}
+                 "first_perfect_wall_clock_s": None, "perfect_streak": 0, "best": None, "stopped_early": False,
+                 "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
+                             "processor": platform.processor() or platform.machine()}}
     (run / "config.json").write_text(json.dumps(describe(config), indent=2) + "\n")
 
     # Seeding block. A resumed run reseeds from (seed, step) so it is reproducible from its checkpoint.
@@ -305,8 +339,9 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     env = _make_env(config)
     eval_env = _make_env(config)
     if resume:
-        model = SAC.load(run / "checkpoints" / "model.zip", env=env, device="cpu")
-        model.load_replay_buffer(run / "checkpoints" / "replay_buffer.pkl")  # HER: env is set from the model
+        model_file, buffer_file = checkpoint_files(run)
+        model = SAC.load(model_file, env=env, device="cpu")
+        model.load_replay_buffer(buffer_file)  # HER: the buffer gets the env from the model
         model.set_random_seed(seed)
     else:
         model = SAC(
@@ -346,6 +381,7 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
             "run": run_name, "best": state["best"], "first_perfect_step": state["first_perfect_step"],
             "first_perfect_wall_clock_s": state["first_perfect_wall_clock_s"],
             "num_timesteps": int(model.num_timesteps), "stopped_early": bool(state["stopped_early"]),
+            "machine": state.get("machine"),
         })
     env.close()
     eval_env.close()

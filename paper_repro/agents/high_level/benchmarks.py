@@ -1,0 +1,129 @@
+"""Benchmarks of the HL agent (``make bench ARGS="hl-rlpd-updates hl-env-steps"``).
+
+``update_rate``: critic gradient steps per second at batch 256 for the CPU and SERL presets,
+from jitted ``update`` calls on cached features (each call: ``utd`` critic steps + one actor
+and temperature step; the actor step's cost is included, spread over the critic steps), and
+the compiled FLOPs of one critic step, so the two presets compare by arithmetic too.
+``env_step_rate``: HL env steps per second with the frozen trunk in the loop (both trunks,
+``augment_views`` views per frame) and the learned LL controller when shipped, without and
+with one RLPD update per env step (the training loop's pace).
+"""
+
+from __future__ import annotations
+
+import time
+
+import jax
+import numpy as np
+
+from paper_repro.benchmarks import Row
+from paper_repro.config import RLPDConfig, by_scale
+
+
+def _batch(config: RLPDConfig, shapes: dict, rows: int, seed: int = 0) -> dict:
+    r = np.random.default_rng(seed)
+    obs = lambda: {"camera": r.standard_normal((rows, *shapes["camera"])).astype(np.float16),  # noqa: E731
+                   "sonar": r.standard_normal((rows, *shapes["sonar"])).astype(np.float16),
+                   "state": r.standard_normal((rows, 21)).astype(np.float32)}
+    return {"observations": obs(), "next_observations": obs(), "actions": r.uniform(-1, 1, (rows, 4)).astype(np.float32),
+            "rewards": r.standard_normal(rows).astype(np.float32), "masks": np.ones(rows, np.float32)}
+
+
+def critic_step_gflop(config: RLPDConfig) -> float:
+    """Compiled FLOPs of one critic step at the config's batch size (XLA's cost analysis)."""
+    from paper_repro.agents.high_level import encoder, rlpd
+
+    shapes = encoder.feature_shapes(config.trunk)
+    one = RLPDConfig.preset("serl", **{**_fields(config), "utd": 1})
+    example = {k: v[0] for k, v in _batch(one, shapes, 1)["observations"].items()}
+    agent = rlpd.RLPDAgent.create(one, example)
+    batch = jax.device_put(_batch(one, shapes, one.batch_size))
+    cost = jax.jit(rlpd._critic_step).lower(agent, batch).compile().cost_analysis()
+    cost = cost[0] if isinstance(cost, list) else cost
+    return float(cost.get("flops", float("nan"))) / 1e9
+
+
+def _fields(config: RLPDConfig) -> dict:
+    import dataclasses
+
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
+
+
+def measure_updates(config: RLPDConfig, calls: int) -> float:
+    """Critic steps per second of jitted ``update`` calls (after one compiling call)."""
+    from paper_repro.agents.high_level import encoder, rlpd
+
+    shapes = encoder.feature_shapes(config.trunk)
+    rows = config.utd * config.batch_size
+    example = {k: v[0] for k, v in _batch(config, shapes, 1)["observations"].items()}
+    agent = rlpd.RLPDAgent.create(config, example)
+    batch = jax.device_put(_batch(config, shapes, rows))
+    agent, info = agent.update(batch)
+    jax.block_until_ready(info)
+    start = time.perf_counter()
+    for _ in range(calls):
+        agent, info = agent.update(batch)
+    jax.block_until_ready(info)
+    return calls * config.utd / (time.perf_counter() - start)
+
+
+def update_rate() -> list[Row]:
+    rows = []
+    for name, calls in (("cpu", by_scale(smoke=2, paper=60)), ("serl", by_scale(smoke=1, paper=4))):
+        config = RLPDConfig.preset(name)
+        rate = measure_updates(config, calls)
+        gflop = critic_step_gflop(config)
+        label = (f"HL critic steps/s, {name} preset (batch {config.batch_size}, {config.num_critics} critics "
+                 f"{list(config.critic_hidden)}, heads {config.image_bottleneck}, trunk channels "
+                 f"{config.trunk.reduce_channels or 512}, utd {config.utd})")
+        rows.append(Row(label, rate, "steps/s", 200.0 if name == "cpu" else None))
+        rows.append(Row(f"HL critic step cost, {name} preset", gflop, "GFLOP"))
+    return rows
+
+
+def env_step_rate() -> list[Row]:
+    from paper_repro.agents.high_level import buffers, encoder, train
+    from paper_repro.agents.high_level import policy as policy_lib
+    from paper_repro.agents.high_level.rlpd import RLPDAgent
+    from paper_repro.agents.high_level.evaluate import make_env
+
+    config = RLPDConfig.preset("cpu")
+    params, info = encoder.resolve_trunk(config.trunk, allow_random=True)
+    extractor = encoder.FeatureExtractor(config.trunk, params, views=config.augment_views, pad=config.drq_pad)
+    env = make_env()
+    shapes = extractor.shapes
+    example = {"camera": np.zeros(shapes["camera"], np.float16), "sonar": np.zeros(shapes["sonar"], np.float16),
+               "state": np.zeros(21, np.float32)}
+    agent = RLPDAgent.create(config, example)
+    demos = buffers.FeatureBuffer(1024, shapes, config.augment_views)
+    online = buffers.FeatureBuffer(4096, shapes, config.augment_views)
+    rng = np.random.default_rng(0)
+    steps = by_scale(smoke=4, paper=150)
+    rates = {}
+    for with_updates in (False, True):
+        obs, _ = env.reset(seed=0)
+        features = train._features_of(extractor, obs)
+        count, start = 0, None
+        while count < steps + 3:
+            if count == 3:  # the first steps compile
+                start = time.perf_counter()
+            key = jax.random.PRNGKey(count)
+            action = np.asarray(agent.sample_actions(train._acting_batch(features), key))[0]
+            obs, reward, terminated, truncated, _ = env.step(policy_lib.to_env_action(action))
+            next_features = train._features_of(extractor, obs)
+            for buffer in (demos, online):  # stand-ins: only the sampling cost matters here
+                buffer.add(features, action, reward, terminated, next_features)
+            features = next_features
+            if with_updates and len(online):
+                agent, _ = agent.update(buffers.symmetric_batch(demos, online, rng, config.utd * config.batch_size))
+            count += 1
+            if terminated or truncated:
+                obs, _ = env.reset(seed=count)
+                features = train._features_of(extractor, obs)
+        jax.block_until_ready(agent.critic.params)
+        rates[with_updates] = steps / (time.perf_counter() - start)
+    controller = type(env.controller).__name__
+    env.close()
+    trunk = f"trunk {info['source']}, {config.augment_views} views"
+    return [Row(f"HL env steps/s, encoder in the loop ({trunk}, LL {controller})", rates[False], "steps/s"),
+            Row(f"HL env steps/s in training (+1 update of utd {config.utd} per step)", rates[True], "steps/s")]

@@ -1,0 +1,144 @@
+"""``table-tests``: the shipped HL policy to seen and unseen goal areas, beside the paper's table.
+
+The paper's protocol (its Table "tests"): 20 episodes to each of the three training (seen)
+goal areas, near the cube, behind the cone and near the cylinder, and 20 to each of three
+areas further away that training never visited (behind the cube, far behind the cone,
+behind the cylinder), in the training conditions (fog 0.03, no sensor noise). Writes
+
+  figures/table_tests.md|csv|tex       successes per area with 95 % Wilson intervals, paper beside ours
+  data/results/table_tests.json        the per-episode records behind the table (paths at 10 Hz)
+  figures/trajectories_seen.png        top-down paths to the seen goal areas
+  figures/trajectories_unseen.png      top-down paths to the unseen goal areas
+
+``success_rows`` / ``write_success_table`` / ``trajectory_figure`` are generic over the
+conditions, for the noise and fog tables.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.config import by_scale
+from paper_repro.experiments import paper_numbers
+from paper_repro.report import tables
+from paper_repro.report.stats import wilson_interval
+from paper_repro.scenario import TRAINING
+
+STEM = "table_tests"
+SEED = 70_000  # differs from training's evaluation seed: the table's goals never selected the policy
+SEEN = ("near_cube", "behind_cone", "near_cylinder")
+UNSEEN = ("behind_cube", "far_behind_cone", "behind_cylinder")
+COLUMN = {"near_cube": "Near Cube", "behind_cone": "Behind Cone", "near_cylinder": "Near Cylinder",
+          "behind_cube": "Near Cube", "far_behind_cone": "Behind Cone", "behind_cylinder": "Near Cylinder"}
+SUCCESS_BGR, FAILURE_BGR, GOAL_BGR = (60, 160, 40), (40, 40, 220), (20, 20, 20)
+
+
+def cell(successes: int, episodes: int) -> str:
+    """``"19/20 (76-99 %)"``: a count with its 95 % Wilson score interval."""
+    low, high = wilson_interval(int(successes), int(episodes))
+    return f"{successes}/{episodes} ({100 * low:.0f}-{100 * high:.0f} %)"
+
+
+def counts(records: Sequence[Any]) -> dict[str, tuple[int, int]]:
+    """{goal area: (successes, episodes)} of evaluation records (objects or dicts)."""
+    out: dict[str, list[int]] = {}
+    for r in records:
+        r = r if isinstance(r, Mapping) else r.as_dict()
+        entry = out.setdefault(r["goal_area"], [0, 0])
+        entry[0] += int(bool(r["success"]))
+        entry[1] += 1
+    return {k: (v[0], v[1]) for k, v in out.items()}
+
+
+def success_rows(records: Sequence[Any], paper: Mapping[str, Mapping[str, tuple[int, int]]]) -> list[list[Any]]:
+    """Rows (goals, source, Near Cube, Behind Cone, Near Cylinder) for seen and unseen, paper then ours."""
+    ours = counts(records)
+    rows = []
+    for kind, areas in (("seen", SEEN), ("unseen", UNSEEN)):
+        label = "Seen goals" if kind == "seen" else "Unseen goals"
+        rows.append([label, "paper"] + [cell(*paper[kind][COLUMN[a]]) for a in areas])
+        rows.append([label, "ours"] + [cell(*ours[a]) if a in ours else None for a in areas])
+    return rows
+
+
+def write_success_table(stem: str, records: Sequence[Any], paper: Mapping[str, Mapping[str, tuple[int, int]]],
+                        caption: str, notes: Sequence[str] = ()) -> dict[str, Path]:
+    header = ["Area type", "Source", *paper_numbers.AREAS]
+    notes = [*notes, "Cells: successes/episodes (95 % Wilson score interval). Unseen columns: behind the cube, "
+                     "far behind the cone, behind the cylinder (the paper's table labels them by the nearby obstacle)."]
+    return tables.write_table(stem, header, success_rows(records, paper), caption=caption, notes=notes)
+
+
+def trajectory_figure(records: Sequence[Any], areas: Sequence[str], title: str, path: Path) -> Path:
+    """Top-down paths (green: success, red: failure), goals as black dots, over the scenario."""
+    from paper_repro.report.topdown import TopDown
+
+    chosen = [r if isinstance(r, Mapping) else r.as_dict() for r in records]
+    chosen = [r for r in chosen if r["goal_area"] in areas]
+    points = np.concatenate([np.asarray(r["path"])[:, :2] for r in chosen]) if chosen else None
+    canvas = TopDown.around(TRAINING, points=points, margin=1.5, pixels_per_metre=28.0,
+                            include_unseen=any(not TRAINING.goal_area(a).seen for a in areas))
+    canvas.draw_grid(1.0).draw_scenario(TRAINING, include_unseen=True)
+    for r in chosen:
+        canvas.draw_polyline(np.asarray(r["path"]), SUCCESS_BGR if r["success"] else FAILURE_BGR, 1)
+    for r in chosen:
+        canvas.draw_point(r["goal"], GOAL_BGR, radius=3)
+    successes = sum(bool(r["success"]) for r in chosen)
+    canvas.draw_title(f"{title}: {successes}/{len(chosen)} reached")
+    canvas.draw_legend([("success", SUCCESS_BGR), ("failure", FAILURE_BGR), ("goal", GOAL_BGR)]).draw_scale_bar(5.0)
+    return canvas.save(path)
+
+
+def evaluate_policy(episodes: int | None = None, seed: int = SEED, fog_density: float | None = None,
+                    noise: str | None = None, policy: Any = None, record: bool = False,
+                    name: str = STEM) -> list[Any]:
+    """Episodes of the shipped HL policy to every seen and unseen area under the given conditions."""
+    from paper_repro.agents.high_level import evaluate, policy as policy_lib
+
+    policy = policy or policy_lib.load_policy()
+    episodes = episodes or by_scale(smoke=1, paper=20)
+    recorder = None
+    if record:
+        from paper_repro.agents.high_level.train import _Recorder
+
+        recorder = lambda area, i: _Recorder(f"{name}_{area}", TRAINING) if i == 0 else None  # noqa: E731
+    return evaluate.evaluate(policy, SEEN + UNSEEN, episodes, seed, fog_density=fog_density, noise=noise,
+                             record=recorder)
+
+
+def run(record: bool = False) -> dict[str, Any]:
+    """Evaluate, then write the table, the raw records and both trajectory figures."""
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    policy = policy_lib.load_policy()
+    records = evaluate_policy(policy=policy, record=record)
+    meta = {k: policy.metadata.get(k) for k in ("env_steps", "eval_success_rate", "trunk", "demos")}
+    raw = {"protocol": {"seed": SEED, "episodes_per_area": by_scale(smoke=1, paper=20), "fog_density": 0.03,
+                        "noise": "none", "seen": SEEN, "unseen": UNSEEN},
+           "policy": meta, "ll_controller": _ll_controller(), "records": [r.as_dict() for r in records]}
+    results = paths.results_dir() / f"{STEM}.json"
+    results.write_text(json.dumps(raw, default=str) + "\n")
+    trained = meta.get("env_steps")
+    notes = [f"Ours: the shipped HL policy (RLPD, {trained} env steps of training), 20 episodes per area from "
+             f"seed {SEED}, training conditions (fog 0.03, no noise), LL controller: {raw['ll_controller']}."]
+    written = write_success_table(STEM, records, paper_numbers.TESTS,
+                                  "HL success rates to seen and unseen goal areas (paper vs ours)", notes)
+    figures = {
+        "seen": trajectory_figure(records, SEEN, "Seen goal areas", paths.figures_dir() / "trajectories_seen.png"),
+        "unseen": trajectory_figure(records, UNSEEN, "Unseen goal areas",
+                                    paths.figures_dir() / "trajectories_unseen.png"),
+    }
+    summary = counts(records)
+    print(tables.to_markdown(["Area", "Successes"], [[a, cell(*summary[a])] for a in SEEN + UNSEEN]))
+    return {"records": results, "table": written, "figures": figures, "counts": summary}
+
+
+def _ll_controller() -> str:
+    from paper_repro.control import learned
+
+    return "learned SAC+HER" if learned.shipped_checkpoint_exists() else "PD (no learned LL policy shipped)"
