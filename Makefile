@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl table-tests lock clean distclean
+.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -82,6 +82,29 @@ train-hl: $(VENV_STAMP) ## Train the HL RLPD policy from the demos and ship it (
 
 table-tests: $(VENV_STAMP) ## Table: HL success rates, seen and unseen goal areas (paper beside ours)
 	$(PY) -m paper_repro table-tests $(ARGS)
+
+table-noise: $(VENV_STAMP) ## Tables: the paper's sensor-noise preset and HL success rates under it
+	$(PY) -m paper_repro table-noise $(ARGS)
+
+table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all sensors but the sonar
+	$(PY) -m paper_repro table-fog $(ARGS)
+
+figures: $(VENV_STAMP) ## Redraw every figure from the simulator and data/results (no re-evaluation)
+	$(PY) -m paper_repro figures $(ARGS)
+
+readme: $(VENV_STAMP) ## Rewrite the README's generated results section from figures/
+	$(PY) -m paper_repro readme $(ARGS)
+
+# From scratch: retrain LL, record demos with it (--overwrite: a new LL needs new demos),
+# pretrain the encoder, train HL from a fresh run; then evaluate. Hours on a 2-core CPU.
+train-all: $(VENV_STAMP) ## Retrain everything: LL, demos, encoder, HL (hours on a CPU)
+	$(PY) -m paper_repro train-ll
+	$(PY) -m paper_repro demos --overwrite
+	$(PY) -m paper_repro pretrain-encoder
+	$(PY) -m paper_repro train-hl --fresh
+
+reproduce-from-scratch: train-all ## train-all, then make reproduce
+	$(PY) -m paper_repro reproduce
 
 info: $(VENV_STAMP) ## Print versions, the scale, MUJOCO_GL and output paths
 	$(PY) -m paper_repro info $(ARGS)

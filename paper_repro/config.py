@@ -808,11 +808,11 @@ class HLTrainConfig:
     learning_starts: int = 500
     buffer_capacity: int = 100_000
     eval_every: int = 2_000
-    eval_episodes_per_area: int = 5
+    eval_episodes_per_area: int = 8
     eval_seed: int = 50_000  # differs from the table's seed: the reported goals never pick the policy
     checkpoint_every: int = 2_000
     success_target: float = 0.95
-    stop_after_target_evals: int = 2
+    stop_after_target_evals: int = 3
     record_eval: bool = False  # rerun .rrd of the first evaluation episode per area, each evaluation
     demo_batch: int = 32  # frames per trunk call when caching demo features
     run_name: str = "hl_rlpd"

@@ -92,7 +92,9 @@ class HighLevelEnv(gym.Env):
         super().reset(seed=seed)
         if seed is not None:
             self._env.random_state.seed(seed)
-        self._goal, self.goal_area = self._choose_goal(options or {})
+        options = options or {}
+        self._goal, self.goal_area = self._choose_goal(options)
+        self._task.start_pose = self._start_pose(options)
         timestep = self._env.reset()
         self._raw = timestep.observation
         self._steps = 0
@@ -141,6 +143,15 @@ class HighLevelEnv(gym.Env):
         self._env.close()
 
     # ---------------------------------------------------------------- internals
+
+    def _start_pose(self, options: dict) -> np.ndarray:
+        """The scenario's start, or ``options["start_pose"]`` = [x, y, z, yaw] (e.g. a perturbed start)."""
+        if "start_pose" not in options:
+            return np.array([*self.scenario.start_position, 0.0, 0.0, self.scenario.start_yaw])
+        start = np.asarray(options["start_pose"], dtype=np.float64)
+        if start.shape != (4,) or not np.all(np.isfinite(start)):
+            raise ValueError(f"options['start_pose'] = {options['start_pose']!r} must be 4 finite numbers [x, y, z, yaw]")
+        return np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]])
 
     def _choose_goal(self, options: dict) -> tuple[np.ndarray, str | None]:
         start = np.asarray(self.scenario.start_position)

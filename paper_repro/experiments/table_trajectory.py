@@ -47,8 +47,9 @@ RESULTS_NAME = "trajectory_runs.json"
 FIGURE_NAME = "rrt_star_planner.png"
 PENDING = "pending (HL policy not trained yet)"
 
-# "module:function" of the learned-policy source; set it once an HL evaluation exists.
-LEARNED_SOURCE: str | None = None
+# "module:function" of the learned-policy source. Its module's ``available()`` says whether a
+# trained HL policy exists; while it does not, the learned rows stay pending.
+LEARNED_SOURCE: str | None = "paper_repro.experiments.learned_trajectories:learned_runs"
 
 LearnedSource = Callable[[str, np.ndarray, int, int], Sequence[Any]]
 
@@ -289,8 +290,11 @@ def _no_path_run(method: str, goal: str, path_index: int, execution: int, seed: 
 def _resolve_learned_source() -> LearnedSource | None:
     if not LEARNED_SOURCE:
         return None
-    module, _, function = LEARNED_SOURCE.partition(":")
-    return getattr(importlib.import_module(module), function)
+    module_name, _, function = LEARNED_SOURCE.partition(":")
+    module = importlib.import_module(module_name)
+    if hasattr(module, "available") and not module.available():
+        return None
+    return getattr(module, function)
 
 
 def _source_name(source: LearnedSource | None) -> str | None:
@@ -378,14 +382,16 @@ def plan_failures(records: Mapping[str, Any]) -> list[str]:
 def notes(records: Mapping[str, Any]) -> list[str]:
     cfg = records["config"]
     follower, rrt = cfg["follower"], cfg["rrt"]
-    times = [p["planning_time"] for p in records["plans"] if p["method"] == "rrt_star"]
+    # Planning times stay in the raw records and `make bench rrt-star-5000`: wall-clock in a
+    # table would make two identical runs of `make reproduce` give different tables.
+    rrt_plans = [p for p in records["plans"] if p["method"] == "rrt_star"]
     return [
         f"Scale: {records['scale']}. Per goal: {cfg['paths_per_goal']} RRT* paths and {cfg['paths_per_goal']} "
         f"potential-field paths (seeds differ), each executed {cfg['executions_per_path']} times; the learned policy "
         f"{cfg['learned_runs_per_goal']} runs. A plan that failed counts its executions as not reached.",
         f"RRT*: OMPL {rrt['iterations']} iterations, obstacles inflated by {rrt['inflate']:g} m, exact segment "
-        f"collision checks, path {'simplified' if rrt['simplify'] else 'not simplified'}; mean planning time "
-        f"{np.mean(times):.2f} s per plan on {records['machine']}." if times else "RRT*: no plans.",
+        f"collision checks, path {'simplified' if rrt['simplify'] else 'not simplified'}."
+        if rrt_plans else "RRT*: no plans.",
         f"Follower: PD controller on the simulated vehicle at 10 Hz, waypoints every "
         f"{follower['waypoint_spacing']:g} m, acceptance radius {follower['acceptance_radius']:g} m, done within "
         f"{follower['goal_tolerance']:g} m of the goal; runs differ by a seeded start offset "

@@ -11,6 +11,7 @@ with one RLPD update per env step (the training loop's pace).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import jax
@@ -34,19 +35,13 @@ def critic_step_gflop(config: RLPDConfig) -> float:
     from paper_repro.agents.high_level import encoder, rlpd
 
     shapes = encoder.feature_shapes(config.trunk)
-    one = RLPDConfig.preset("serl", **{**_fields(config), "utd": 1})
+    one = dataclasses.replace(config, utd=1)
     example = {k: v[0] for k, v in _batch(one, shapes, 1)["observations"].items()}
     agent = rlpd.RLPDAgent.create(one, example)
     batch = jax.device_put(_batch(one, shapes, one.batch_size))
     cost = jax.jit(rlpd._critic_step).lower(agent, batch).compile().cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     return float(cost.get("flops", float("nan"))) / 1e9
-
-
-def _fields(config: RLPDConfig) -> dict:
-    import dataclasses
-
-    return {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
 
 
 def measure_updates(config: RLPDConfig, calls: int) -> float:

@@ -98,7 +98,7 @@ def run_episode(env, policy: Any, goal_area: str | None, seed: int, goal: Sequen
         "path_length": float(np.sum(np.linalg.norm(np.diff(path_arr, axis=0), axis=1))) if len(path_arr) > 1 else 0.0,
         "episode_return": total,
         "reason": reason,
-        "path": path_arr.round(4).tolist(),
+        "path": path_arr.round(3).tolist(),
     }
 
 

@@ -255,7 +255,7 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
     batch_rows = agent_cfg.utd * agent_cfg.batch_size
     last_info: dict[str, float] = {}
     bar = tqdm(total=config.total_env_steps, initial=min(state["env_steps"], config.total_env_steps),
-               desc="train HL (RLPD)", unit="step", disable=not progress)
+               desc="train HL (RLPD)", unit="step", disable=not progress, mininterval=5.0)
 
     def wall() -> float:
         return wall_before + time.perf_counter() - started

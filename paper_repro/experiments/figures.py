@@ -1,0 +1,119 @@
+"""``figures``: every figure of the paper, redrawn from the simulator and the shipped results.
+
+Nothing here re-runs an evaluation: trajectory figures read the per-episode records that the
+table steps wrote to ``data/results/``; the simulator figures render the world directly.
+
+| paper figure                              | file (figures/)                                   |
+|-------------------------------------------|---------------------------------------------------|
+| HL/LL pipeline                            | pipeline.png                                      |
+| AUV coordinate frame                      | auv_frame.png                                     |
+| training scenario from above              | training_scenario.png                             |
+| human demo acquisition tool               | demo_tool_view.png, demo_trajectories.png         |
+| seen / unseen test trajectories           | trajectories_seen.png, trajectories_unseen.png    |
+| RRT* planner and PD follower              | rrt_star_planner.png                              |
+| FLS without / with noise                  | sonar_noise.png                                   |
+| camera at fog 0.03 / 0.1                  | camera_fog.png                                    |
+| seen-goal trajectories with noise         | trajectories_seen_noise.png (+ _fog)              |
+| (LL results) learning curve, reached poses | ll_learning_curve.png, ll_reached_poses.png      |
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+from tqdm import tqdm
+
+from paper_repro import paths
+
+
+def _results(name: str) -> dict | None:
+    path = paths.shipped(f"results/{name}")
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def _trajectories(name: str, areas, title: str, out: str) -> Path | str:
+    from paper_repro.experiments import table_tests
+
+    raw = _results(name)
+    if raw is None:
+        return f"skipped: no data/results/{name} (run its table step first)"
+    return table_tests.trajectory_figure(raw["records"], areas, title, paths.figures_dir() / out)
+
+
+def _demo_figures() -> list[Path] | str:
+    from paper_repro.demos import dataset, figures as demo_figures
+
+    out = [demo_figures.tool_view_figure()]
+    folder = dataset.default_demo_path()
+    if not Path(folder).exists():
+        return f"tool view redrawn; demo_trajectories.png kept: no demos in {folder} (record them with make demos)"
+    out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
+    return out
+
+
+def _ll_figures() -> list[Path] | str:
+    import csv
+
+    from paper_repro.agents.low_level import evaluation
+    from paper_repro.control import learned
+    from paper_repro.experiments import table_ll
+    from paper_repro.report.plots import save_png
+
+    progress = learned.shipped_checkpoint_dir() / "progress.csv"
+    raw = _results("ll_eval.json")
+    if not progress.exists() or raw is None:
+        return "skipped: no shipped LL progress.csv / data/results/ll_eval.json (run make table-ll)"
+    rows = [{k: float(v) for k, v in row.items() if v not in ("", None)} for row in csv.DictReader(progress.open())]
+    curve = save_png(table_ll.learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")
+    records = [evaluation.EpisodeRecord(**r) for r in raw["records"]]
+    poses = save_png(table_ll.reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")
+    return [curve, poses]
+
+
+def _rrt_star() -> Path | str:
+    from paper_repro.experiments import figure_rrt_star, table_trajectory
+
+    raw = _results(table_trajectory.RESULTS_NAME)
+    if raw is None:
+        return "skipped: no data/results/trajectory_runs.json (run make table-trajectory)"
+    return figure_rrt_star.save(raw, paths.figures_dir() / table_trajectory.FIGURE_NAME)
+
+
+def figure_functions() -> dict[str, Callable[[], object]]:
+    """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
+    from paper_repro.experiments import figure_pipeline, figures_sim, table_tests
+
+    return {
+        "pipeline": figure_pipeline.figure_pipeline,
+        "auv_frame": figures_sim.figure_auv_frame,
+        "training_scenario": figures_sim.figure_scenario,
+        "camera_fog": figures_sim.figure_camera_fog,
+        "sonar_noise": figures_sim.figure_sonar_noise,
+        "demo_tool": _demo_figures,
+        "low_level": _ll_figures,
+        "rrt_star": _rrt_star,
+        "trajectories_seen": lambda: _trajectories("table_tests.json", table_tests.SEEN, "Seen goal areas",
+                                                   "trajectories_seen.png"),
+        "trajectories_unseen": lambda: _trajectories("table_tests.json", table_tests.UNSEEN, "Unseen goal areas",
+                                                     "trajectories_unseen.png"),
+        "trajectories_seen_noise": lambda: _trajectories("table_tests_noise.json", table_tests.SEEN,
+                                                         "Seen goal areas, sensor noise",
+                                                         "trajectories_seen_noise.png"),
+        "trajectories_seen_fog": lambda: _trajectories("table_tests_fog.json", table_tests.SEEN,
+                                                       "Seen goal areas, fog 0.1 + noise", "trajectories_seen_fog.png"),
+    }
+
+
+def run() -> dict[str, object]:
+    """Draw every figure; print what was written or why a figure was skipped."""
+    outcome = {}
+    for name, function in tqdm(figure_functions().items(), desc="figures", unit="figure"):
+        outcome[name] = function()
+    for name, result in outcome.items():
+        shown = result if isinstance(result, str) else ", ".join(
+            str(Path(p).relative_to(paths.root())) if Path(p).is_relative_to(paths.root()) else str(p)
+            for p in (result if isinstance(result, list) else [result]))
+        print(f"  {name:24s} {shown}")
+    return outcome

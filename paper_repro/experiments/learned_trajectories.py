@@ -1,0 +1,83 @@
+"""The learned policy's runs for the trajectory-length table ("our method", 10 runs per goal).
+
+Like-for-like with the RRT* + PD follower: a run starts at the scenario's start, perturbed
+by the follower's seeded start offset (so repeated runs differ as the follower's do), and
+ends by the follower's rule, within ``FollowerConfig.goal_tolerance`` (0.2 m) of the exact
+goal. The HL policy flies until it is within its own success radius (1.9 m, where its
+training episodes ended); from there the goal is within one subgoal (the subgoal bound is
+also 1.9 m), so the final leg is that subgoal, executed by the same LL controller. Lengths
+are summed over the true 10 Hz positions (``info["ll_poses"]``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Sequence
+
+import numpy as np
+
+from paper_repro.config import FollowerConfig, HighLevelEnvConfig
+from paper_repro.scenario import TRAINING
+
+HL_SUCCESS_RADIUS = HighLevelEnvConfig().success_radius
+MAX_HL_STEPS = 200  # 100 s: room for the far goal and the final leg
+
+
+def available() -> bool:
+    """Whether a trained HL policy is there to measure (else the table keeps its rows pending)."""
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    try:
+        policy_lib.load_policy()
+    except FileNotFoundError:
+        return False
+    return True
+
+
+def final_leg_action(observation: dict) -> np.ndarray:
+    """The subgoal straight to the goal (body frame), keeping the heading."""
+    goal = np.asarray(observation["state"][9:12], dtype=np.float64)
+    return np.array([*np.clip(goal, -1.9, 1.9), 0.0], np.float32)
+
+
+def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: int, policy: Any = None,
+                 controller: Any = "default") -> list[dict]:
+    """``n_runs`` runs of the HL + LL policy to an exact goal; records for ``table_trajectory``."""
+    from paper_repro.agents.high_level import policy as policy_lib
+    from paper_repro.envs.high_level import HighLevelEnv
+
+    policy = policy or policy_lib.load_policy()
+    follower = FollowerConfig()
+    config = dataclasses.replace(HighLevelEnvConfig(), success_radius=follower.goal_tolerance,
+                                 max_episode_steps=MAX_HL_STEPS)
+    env = HighLevelEnv(config, controller=controller)
+    runs = []
+    try:
+        for execution in range(n_runs):
+            run_seed = int(seed) + execution
+            rng = np.random.default_rng(run_seed)
+            start = np.array([*TRAINING.start_position, TRAINING.start_yaw], dtype=np.float64)
+            start[:2] += rng.normal(0.0, follower.start_position_sigma, 2)
+            start[3] += rng.normal(0.0, follower.start_yaw_sigma)
+            obs, info = env.reset(seed=run_seed, options={"goal": list(goal_xyz), "start_pose": start.tolist()})
+            if hasattr(policy, "reset"):
+                policy.reset(info["pose"], info["goal"])
+            positions = [np.asarray(info["pose"][:3])]
+            reached_hl_radius, hl_steps, terminated, truncated = False, 0, False, False
+            while not (terminated or truncated):
+                if info["distance"] < HL_SUCCESS_RADIUS:
+                    reached_hl_radius = True
+                action = final_leg_action(obs) if reached_hl_radius else policy.act(obs, info)
+                hl_steps += 0 if reached_hl_radius else 1
+                obs, _, terminated, truncated, info = env.step(action)
+                positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
+            runs.append({
+                "positions": np.array(positions), "success": bool(info["is_success"]),
+                "collided": bool(info["collision"]), "collision_with": info["collision_with"],
+                "reason": "success" if info["is_success"] else "collision" if info["collision"] else "time_limit",
+                "seed": run_seed, "execution": execution, "path_index": 0, "policy_hl_steps": hl_steps,
+                "reached_hl_radius": reached_hl_radius,
+            })
+    finally:
+        env.close()
+    return runs
