@@ -46,15 +46,20 @@ def write_noise_configuration() -> dict[str, Path]:
                               noise_configuration_rows(), caption="AUV sensor noise parameters", notes=notes)
 
 
-def _evaluate(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str, policy: Any = None,
+def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str, policy: Any = None,
               record: bool = False) -> list[Any]:
-    """Episodes per area (counts may differ per area), same seeds as the other success tables."""
+    """Episodes of the shipped HL policy per area (counts may differ per area) in one condition.
+
+    Area number ``k`` of ``table_tests``' seen + unseen list uses the seeds ``table_tests``
+    uses for it, so every condition meets the same goals.
+    """
     from paper_repro.agents.high_level import evaluate, policy as policy_lib
 
     policy = policy or policy_lib.load_policy()
-    areas = table_tests.SEEN + table_tests.UNSEEN
+    order = table_tests.SEEN + table_tests.UNSEEN
     records: list[Any] = []
-    for index, area in enumerate(areas):
+    for area in episodes:
+        index = order.index(area)
         recorder = None
         if record:
             from paper_repro.agents.high_level.train import _Recorder
@@ -84,7 +89,7 @@ def run_noise(record: bool = False) -> dict[str, Any]:
     configuration = write_noise_configuration()
     n = by_scale(smoke=1, paper=20)
     areas = table_tests.SEEN + table_tests.UNSEEN
-    records = _evaluate({a: n for a in areas}, None, "paper", "table_tests_noise", record=record)
+    records = evaluate_condition({a: n for a in areas}, None, "paper", "table_tests_noise", record=record)
     out = _write("table_tests_noise", records, paper_numbers.TESTS_NOISE,
                  "HL success rates with the paper's sensor noise (paper vs ours)",
                  {"fog_density": 0.03, "noise": "paper", "episodes_per_area": n},
@@ -97,7 +102,7 @@ def run_noise(record: bool = False) -> dict[str, Any]:
 def run_fog(record: bool = False) -> dict[str, Any]:
     """``table-fog``: fog 0.1 with noise on every sensor but the sonar."""
     episodes = {a: by_scale(smoke=1, paper=n) for a, n in FOG_EPISODES.items()}
-    records = _evaluate(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record=record)
+    records = evaluate_condition(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record=record)
     out = _write("table_tests_fog", records, paper_numbers.TESTS_FOG,
                  "HL success rates with fog 0.1 and sensor noise except the sonar's (paper vs ours)",
                  {"fog_density": 0.1, "noise": "paper_no_sonar", "episodes_per_area": episodes},

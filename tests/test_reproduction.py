@@ -1,0 +1,104 @@
+"""Reproduction plumbing (issue 8): noise configuration table, README section, figure step,
+the learned-policy trajectory source, and deterministic tables."""
+
+import numpy as np
+import pytest
+
+import paper_repro  # noqa: F401
+from paper_repro import paths
+from paper_repro.config import NoiseConfig
+from paper_repro.experiments import figures, learned_trajectories, paper_numbers, robustness, table_tests
+from paper_repro.report import readme
+
+
+@pytest.fixture
+def root(tmp_path, monkeypatch):
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    return tmp_path
+
+
+def test_noise_configuration_comes_from_the_preset():
+    rows = robustness.noise_configuration_rows()
+    assert [r[2] for r in rows] == [p[2] for p in paper_numbers.SENSOR_NOISE]  # paper column
+    ours = {(r[0], r[1]): r[3] for r in rows}
+    assert ours[("Pose", "Position noise (sigma_pos)")] == 0.1
+    assert ours[("Sonar", "Range sigma (sigma_range)")] == 0.025
+    louder = robustness.noise_configuration_rows(NoiseConfig.preset("paper", velocity=0.2))
+    assert [r[3] for r in louder if r[0] == "DVL"] == [0.2]  # the kit's column follows the preset
+
+
+def _records(successes_per_area):
+    out = []
+    for area, (k, n) in successes_per_area.items():
+        for i in range(n):
+            out.append({"goal_area": area, "success": i < k, "goal": [0, 0, 2], "path": [[0, 0, 2], [1, 0, 2]]})
+    return out
+
+
+def test_success_tables_are_deterministic_and_show_the_paper_beside_ours(root):
+    records = _records({a: (3, 4) for a in table_tests.SEEN + table_tests.UNSEEN})
+    first = table_tests.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
+    text = first["md"].read_text()
+    second = table_tests.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
+    assert second["md"].read_text() == text and first["csv"].read_text() == second["csv"].read_text()
+    assert "18/20" in text  # the paper's behind-cone cell under noise
+    assert "3/4" in text and text.count("3/4") == 6
+
+
+def test_readme_section_is_generated_between_markers(root):
+    folder = root / "figures"
+    folder.mkdir()
+    (folder / "table_ll.md").write_text("| a | b |\n|---|---|\n| 1 | 2 |\n")
+    (folder / "ll_learning_curve.png").write_bytes(b"png")
+    path = root / "README.md"
+    path.write_text("# Title\n\nIntro.\n")
+    readme.update(path, folder)
+    text = path.read_text()
+    assert text.startswith("# Title\n\nIntro.\n") and readme.BEGIN in text and readme.END in text
+    assert "| 1 | 2 |" in text and "figures/ll_learning_curve.png" in text
+    assert "`table_tests` not produced yet" in text  # missing tables are listed, never invented
+    path.write_text(text.replace("Intro.", "Intro, edited.") + "\nTail.\n")
+    (folder / "table_ll.md").write_text("| a | b |\n|---|---|\n| 3 | 4 |\n")
+    readme.update(path, folder)
+    text = path.read_text()
+    assert "Intro, edited." in text and text.rstrip().endswith("Tail.")
+    assert "| 3 | 4 |" in text and "| 1 | 2 |" not in text and text.count(readme.BEGIN) == 1
+
+
+def test_figure_step_draws_and_says_why_it_skips(root):
+    functions = figures.figure_functions()
+    written = functions["pipeline"]()
+    assert written.exists() and written.is_relative_to(root)
+    message = functions["trajectories_seen_fog"]()
+    if not paths.shipped("results/table_tests_fog.json").exists():
+        assert isinstance(message, str) and message.startswith("skipped")
+
+
+class _StraightToGoal:
+    """A stand-in HL policy: one subgoal straight at the goal."""
+
+    def act(self, observation, info=None):
+        return learned_trajectories.final_leg_action(observation)
+
+
+def test_learned_trajectory_runs_end_at_the_follower_tolerance():
+    runs = learned_trajectories.learned_runs("unit", (4.0, 1.0, 2.0), 2, seed=5, policy=_StraightToGoal(),
+                                             controller="pd")
+    assert len(runs) == 2
+    for run in runs:
+        assert run["success"] and not run["collided"]
+        end = np.asarray(run["positions"][-1])
+        assert np.linalg.norm(end - [4.0, 1.0, 2.0]) < 0.2 + 1e-6  # the follower's goal tolerance
+        steps = np.linalg.norm(np.diff(run["positions"], axis=0), axis=1)
+        assert steps.max() < 0.15  # 10 Hz samples of a < 1 m/s vehicle
+    starts = [np.asarray(r["positions"][0]) for r in runs]
+    assert not np.allclose(starts[0], starts[1])  # seeded start offsets differ between runs
+
+
+def test_trajectory_table_keeps_learned_rows_pending_without_a_policy(monkeypatch):
+    from paper_repro.experiments import table_trajectory
+
+    monkeypatch.setattr(learned_trajectories, "available", lambda: False)
+    assert table_trajectory._resolve_learned_source() is None
+    monkeypatch.setattr(learned_trajectories, "available", lambda: True)
+    assert table_trajectory._resolve_learned_source() is learned_trajectories.learned_runs
