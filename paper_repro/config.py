@@ -93,6 +93,13 @@ def check_shape(obj: Any, name: str, length: int) -> None:
         _fail(obj, name, f"must be a sequence of {length} finite numbers")
 
 
+def check_names(obj: Any, name: str) -> None:
+    """Check that ``obj.name`` is a non-empty tuple of strings (e.g. goal-area names)."""
+    value = getattr(obj, name)
+    if not isinstance(value, tuple) or not value or not all(isinstance(v, str) for v in value):
+        _fail(obj, name, "must be a non-empty tuple of names (strings)")
+
+
 def describe(config: Any) -> dict[str, Any]:
     """A plain-dict view of a (nested) config, for run directories and checkpoints."""
     return dataclasses.asdict(config)
@@ -273,8 +280,7 @@ class HighLevelEnvConfig:
     sim: SimConfig = SimConfig()
 
     def __post_init__(self) -> None:
-        if not self.goal_areas or not all(isinstance(a, str) for a in self.goal_areas):
-            _fail(self, "goal_areas", "must be a non-empty tuple of goal-area names")
+        check_names(self, "goal_areas")
         check_number(self, "ll_steps_per_hl_step", low=1, high=100, integer=True)
         check_number(self, "max_subgoal", low=0.0, low_open=True)
         check_number(self, "success_radius", low=0.0, low_open=True)
@@ -579,8 +585,7 @@ class DemoConfig:
     def __post_init__(self) -> None:
         check_number(self, "n_episodes", low=1, high=100_000, integer=True)
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
-        if not self.goal_areas or not all(isinstance(a, str) for a in self.goal_areas):
-            _fail(self, "goal_areas", "must be a non-empty tuple of goal-area names")
+        check_names(self, "goal_areas")
         check_number(self, "nearby_every", low=0, integer=True)
         check_number(self, "nearby_margin", low=0.0)
         check_number(self, "nearby_min_clearance", low=0.0)
@@ -611,8 +616,7 @@ class ExpertEvalConfig:
     def __post_init__(self) -> None:
         check_number(self, "episodes_per_area", low=1, high=10_000, integer=True)
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
-        if not self.goal_areas or not all(isinstance(a, str) for a in self.goal_areas):
-            _fail(self, "goal_areas", "must be a non-empty tuple of goal-area names")
+        check_names(self, "goal_areas")
         check_choice(self, "controller", ("default", "learned", "pd"))
         check_number(self, "fog_density", low=0.0, high=10.0)
         check_choice(self, "noise", tuple(NOISE_PRESETS))

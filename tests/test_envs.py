@@ -181,6 +181,8 @@ def test_hl_observation_images(hl_env):
 def test_bad_configuration_is_a_clear_error():
     with pytest.raises(ConfigError, match="LowLevelEnvConfig.success_distance = 0"):
         LowLevelEnvConfig(success_distance=0)
+    with pytest.raises(ConfigError, match=r"HighLevelEnvConfig.goal_areas = \(\) is not allowed: must be a non-empty"):
+        HighLevelEnvConfig(goal_areas=())
     with pytest.raises(ValueError, match="goal area 'nowhere'"):
         HighLevelEnv(HighLevelEnvConfig(goal_areas=("nowhere",)), controller="pd")
     with pytest.raises(ValueError, match="controller 'magic'"):

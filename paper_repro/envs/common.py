@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -9,6 +10,36 @@ from paper_repro.geometry import relative_pose, wrap_angle
 
 LL_OBSERVATION_SIZE = 15  # eta (6), nu (6), linear acceleration (3)
 GOAL_SIZE = 12  # [eta, nu]
+
+
+class ComposerAdapter(gym.Env):
+    """What both adapters share: a composer env in ``self._env``, seeding, render, close."""
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def _check_render_mode(self, render_mode: str | None) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode {render_mode!r} is not allowed; allowed: None, 'rgb_array'")
+        self.render_mode = render_mode
+
+    @property
+    def physics(self):
+        return self._env.physics
+
+    def _seed(self, seed: int | None) -> None:
+        """Seed gymnasium's np_random (goals) and composer's random state (sensor noise)."""
+        super().reset(seed=seed)
+        if seed is not None:
+            self._env.random_state.seed(seed)
+
+    def render(self):
+        """The forward camera (with fog) when ``render_mode="rgb_array"``."""
+        if self.render_mode == "rgb_array":
+            return self._env.task.read_camera(self._env.physics)
+        return None
+
+    def close(self):
+        self._env.close()
 
 
 def validate_action(action, space: spaces.Box) -> np.ndarray:

@@ -26,13 +26,12 @@ from __future__ import annotations
 from collections import deque
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from paper_repro import control
 from paper_repro.config import HighLevelEnvConfig, NoiseConfig
-from paper_repro.envs.common import ll_observation, validate_action
+from paper_repro.envs.common import ComposerAdapter, ll_observation, validate_action
 from paper_repro.geometry import relative_pose, wrap_angle
 from paper_repro.scenario import get_scenario
 from paper_repro.sim.task import make_environment
@@ -40,7 +39,7 @@ from paper_repro.sim.task import make_environment
 STATE_SIZE = 21
 
 
-class HighLevelEnv(gym.Env):
+class HighLevelEnv(ComposerAdapter):
     """Subgoal-level navigation among the scenario's obstacles, from camera, sonar and proprioception."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -48,11 +47,9 @@ class HighLevelEnv(gym.Env):
     def __init__(self, config: HighLevelEnvConfig = HighLevelEnvConfig(), controller: Any = "default",
                  fog_density: float | None = None, noise: str | NoiseConfig | None = None,
                  render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode {render_mode!r} is not allowed; allowed: None, 'rgb_array'")
+        self._check_render_mode(render_mode)
         config = _with_conditions(config, fog_density, noise)
         self.config = config
-        self.render_mode = render_mode
         self.scenario = get_scenario(config.scenario)
         for name in config.goal_areas:
             self.scenario.goal_area(name)  # clear error for unknown areas
@@ -78,10 +75,6 @@ class HighLevelEnv(gym.Env):
         self._raw: dict = {}
 
     @property
-    def physics(self):
-        return self._env.physics
-
-    @property
     def goal(self) -> np.ndarray:
         """The goal pose [x, y, z, roll, pitch, yaw] in the world."""
         return self._goal.copy()
@@ -89,9 +82,7 @@ class HighLevelEnv(gym.Env):
     # ---------------------------------------------------------------- gym API
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        if seed is not None:
-            self._env.random_state.seed(seed)
+        self._seed(seed)
         options = options or {}
         self._goal, self.goal_area = self._choose_goal(options)
         self._task.start_pose = self._start_pose(options)
@@ -134,13 +125,6 @@ class HighLevelEnv(gym.Env):
         info["ll_poses"] = np.array(ll_poses)
         return obs, float(cfg.reward_scale * reward), terminated, truncated, info
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return self._task.read_camera(self._env.physics)
-        return None
-
-    def close(self):
-        self._env.close()
 
     # ---------------------------------------------------------------- internals
 

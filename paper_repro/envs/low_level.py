@@ -11,27 +11,24 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from paper_repro.config import LowLevelEnvConfig
-from paper_repro.envs.common import goal_errors, ll_observation, ll_spaces, validate_action
+from paper_repro.envs.common import ComposerAdapter, goal_errors, ll_observation, ll_spaces, validate_action
 from paper_repro.scenario import OPEN_WATER, Scenario
 from paper_repro.sim.task import make_environment
 
 
-class LowLevelEnv(gym.Env):
+class LowLevelEnv(ComposerAdapter):
     """Goal-conditioned pose reaching with the 8-thruster vehicle."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, config: LowLevelEnvConfig = LowLevelEnvConfig(), scenario: Scenario = OPEN_WATER,
                  render_mode: str | None = None):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode {render_mode!r} is not allowed; allowed: None, 'rgb_array'")
+        self._check_render_mode(render_mode)
         self.config = config
-        self.render_mode = render_mode
         self._env = make_environment(scenario, config.sim)
         self._task = self._env.task
         self.observation_space = ll_spaces()
@@ -42,18 +39,12 @@ class LowLevelEnv(gym.Env):
         self._last = None
 
     @property
-    def physics(self):
-        return self._env.physics
-
-    @property
     def goal(self) -> np.ndarray:
         """The current goal [x, y, z, yaw] relative to the start."""
         return self._goal.copy()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        if seed is not None:
-            self._env.random_state.seed(seed)
+        self._seed(seed)
         options = options or {}
         if "goal" in options:
             goal = np.asarray(options["goal"], dtype=np.float64)
@@ -103,10 +94,3 @@ class LowLevelEnv(gym.Env):
             "pose": self._task.auv.world_pose(self._env.physics),
         }
 
-    def render(self):
-        if self.render_mode == "rgb_array":
-            return self._task.read_camera(self._env.physics)
-        return None
-
-    def close(self):
-        self._env.close()
