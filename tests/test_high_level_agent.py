@@ -406,6 +406,14 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
     obs, _ = env.reset(seed=0)
     action = pol.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action[:3]) <= 1.9) and abs(action[3]) <= np.pi
+    assert np.array_equal(policy_lib.load_policy(run).act(obs), action)  # policy.npz + encoder.npz of the run
+    # A policy beside a trunk it was not trained on (e.g. re-pretrained) is refused.
+    import shutil
+
+    shutil.copytree(run, tmp_path / "copy", ignore=shutil.ignore_patterns("*buffer*"))
+    encoder.save_trunk(tmp_path / "copy" / "encoder.npz", encoder.init_trunk_params(TINY_TRUNK, seed=5), TINY_TRUNK)
+    with pytest.raises(checkpoint.CheckpointError, match="trunk weights"):
+        policy_lib.load_policy(tmp_path / "copy")
     env.close()
 
 

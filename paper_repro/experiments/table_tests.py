@@ -81,9 +81,9 @@ def trajectory_figure(records: Sequence[Any], areas: Sequence[str], title: str, 
     chosen = [r if isinstance(r, Mapping) else r.as_dict() for r in records]
     chosen = [r for r in chosen if r["goal_area"] in areas]
     points = np.concatenate([np.asarray(r["path"])[:, :2] for r in chosen]) if chosen else None
-    canvas = TopDown.around(TRAINING, points=points, margin=1.5, pixels_per_metre=28.0,
-                            include_unseen=any(not TRAINING.goal_area(a).seen for a in areas))
-    canvas.draw_grid(1.0).draw_scenario(TRAINING, include_unseen=True)
+    unseen = any(not TRAINING.goal_area(a).seen for a in areas)
+    canvas = TopDown.around(TRAINING, points=points, margin=1.5, pixels_per_metre=28.0, include_unseen=unseen)
+    canvas.draw_grid(1.0).draw_scenario(TRAINING, include_unseen=unseen)
     for r in chosen:
         canvas.draw_polyline(np.asarray(r["path"]), SUCCESS_BGR if r["success"] else FAILURE_BGR, 1)
     for r in chosen:
@@ -115,7 +115,10 @@ def run(record: bool = False) -> dict[str, Any]:
     """Evaluate, then write the table, the raw records and both trajectory figures."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    policy = policy_lib.load_policy()
+    try:
+        policy = policy_lib.load_policy()
+    except FileNotFoundError as error:
+        raise SystemExit(f"table-tests: {error}") from None
     records = evaluate_policy(policy=policy, record=record)
     meta = {k: policy.metadata.get(k) for k in ("env_steps", "eval_success_rate", "trunk", "demos")}
     raw = {"protocol": {"seed": SEED, "episodes_per_area": by_scale(smoke=1, paper=20), "fog_density": 0.03,

@@ -203,12 +203,23 @@ def config_hash(config: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def weights_digest(params: Mapping[str, Any]) -> str:
+    """A short fingerprint of both trunks' weights (as stored: float16), so a policy can check that
+    the trunk beside it is the one it was trained on."""
+    digest = hashlib.sha256()
+    for name, value in sorted(flatten({k: params[k] for k in IMAGE_KEYS}).items()):
+        digest.update(name.encode())
+        digest.update(np.ascontiguousarray(np.asarray(value, np.float16)).tobytes())
+    return digest.hexdigest()[:16]
+
+
 def save_trunk(path: str | Path, params: Mapping[str, Any], config: TrunkConfig, **metadata: Any) -> Path:
     """Both trunks as float16 ``.npz`` with their config (and anything in ``metadata``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     flat = {k: v.astype(np.float16) for k, v in flatten({k: params[k] for k in IMAGE_KEYS}).items()}
-    meta = {"trunk": config_lib.describe(config), "trunk_hash": config_hash(config), **metadata}
+    meta = {"trunk": config_lib.describe(config), "trunk_hash": config_hash(config),
+            "weights_sha": weights_digest(params), **metadata}
     temporary = path.with_name(path.name + ".tmp")
     with open(temporary, "wb") as handle:
         np.savez(handle, __metadata__=np.array(json.dumps(meta, default=str)), **flat)

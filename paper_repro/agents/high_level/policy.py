@@ -113,6 +113,12 @@ def load_policy(folder: str | Path | None = None, stochastic: bool = False, seed
     header, params = checkpoint.load_policy_arrays(folder / checkpoint.POLICY_FILE)
     rlpd = rlpd_config_from(header)
     trunk_params, _ = encoder.load_trunk(folder / encoder.ENCODER_FILE, rlpd.trunk)
+    trained_on, found = header.get("trunk_weights_sha"), encoder.weights_digest(trunk_params)
+    if trained_on is not None and trained_on != found:
+        raise checkpoint.CheckpointError(
+            f"{folder / checkpoint.POLICY_FILE} was trained on trunk weights {trained_on}, but "
+            f"{folder / encoder.ENCODER_FILE} holds {found} (re-pretrained?): retrain with `make train-hl --fresh` "
+            "or restore the trunk it was trained with")
     extractor = FeatureExtractor(rlpd.trunk, trunk_params, views=1, pad=rlpd.drq_pad, seed=seed)
     checkpoint.check_header(header, rlpd, extractor.shapes, str(folder / checkpoint.POLICY_FILE))
     return HLPolicy(rlpd, extractor, params, stochastic=stochastic, seed=seed, metadata=header)

@@ -356,7 +356,10 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
 def main(frames: int | None = None, epochs: int | None = None) -> None:
     """``pretrain-encoder`` command."""
     overrides = {k: v for k, v in (("frames", frames), ("epochs", epochs)) if v is not None}
-    metrics = train(PretrainConfig.for_scale(**overrides))
+    try:
+        metrics = train(PretrainConfig.for_scale(**overrides))
+    except encoder.EncoderError as error:
+        raise SystemExit(f"pretrain-encoder: {error}") from None
     final, base = metrics["final"], metrics["baseline_mean_predictor"]
     print(f"pretrained trunk: {encoder.output_encoder_path()} ({metrics['seconds']:.0f} s); validation MSE "
           f"camera {final.get('camera_mse', float('nan')):.4f} (mean predictor {base['camera_mse']:.4f}), "

@@ -198,22 +198,27 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
 
     # The frozen trunk: the run's own copy once it exists, so a resume uses the same weights.
     run_encoder = run / encoder.ENCODER_FILE
-    if run_encoder.exists():
+    started_run = (run / "config.json").exists()  # written once trunk and demos are in place
+    if started_run and run_encoder.exists():
         trunk_params, trunk_meta = encoder.load_trunk(run_encoder, agent_cfg.trunk)
         trunk_info = trunk_meta.get("trunk_source", {})
+        if encoder_weights and trunk_info.get("path") != str(encoder_weights):
+            raise ConfigError(f"run {run} was started with the trunk {trunk_info}; --encoder-weights {encoder_weights} "
+                              "would change it: pass --fresh to start over with it")
     else:
         trunk_params, trunk_info = encoder.resolve_trunk(agent_cfg.trunk, encoder_weights, allow_random_trunk,
                                                          seed=config.seed)
         encoder.save_trunk(run_encoder, trunk_params, agent_cfg.trunk, trunk_source=trunk_info,
                            source=trunk_info.get("source"))
         trunk_params, _ = encoder.load_trunk(run_encoder, agent_cfg.trunk)  # float16 round trip, as shipped
+    trunk_digest = encoder.weights_digest(trunk_params)
     extractor = encoder.FeatureExtractor(agent_cfg.trunk, trunk_params, views=agent_cfg.augment_views,
                                          pad=agent_cfg.drq_pad, seed=config.seed)
     shapes = extractor.shapes
 
     # Demonstrations, through the trunk once.
     demo_dir = run / "demo_buffer"
-    if (demo_dir / "buffer.json").exists():
+    if started_run and (demo_dir / "buffer.json").exists():
         demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
         demo_info = json.loads((run / "config.json").read_text()).get("demos", {})
     else:
@@ -292,7 +297,8 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
         if rate >= state["best_success"]:
             state["best_success"], state["best_env_steps"] = rate, state["env_steps"]
             checkpoint.save_policy(run / checkpoint.POLICY_FILE, agent, shapes, env_steps=state["env_steps"],
-                                   eval_success_rate=rate, trunk=trunk_info, demos=demo_info)
+                                   eval_success_rate=rate, trunk=trunk_info, demos=demo_info,
+                                   trunk_weights_sha=trunk_digest)
             if ship:
                 out = policy_lib.output_dir()
                 out.mkdir(parents=True, exist_ok=True)
@@ -376,8 +382,12 @@ def main(fresh: bool = False, encoder_weights: str | None = None, demos: str | N
     overrides: dict[str, Any] = {"record_eval": record}
     if max_minutes is not None:
         overrides["max_wall_clock_s"] = 60.0 * max_minutes
-    summary = train(HLTrainConfig.for_scale(**overrides), encoder_weights=encoder_weights, demo_path=demos,
-                    fresh=fresh)
+    try:
+        summary = train(HLTrainConfig.for_scale(**overrides), encoder_weights=encoder_weights, demo_path=demos,
+                        fresh=fresh)
+    except (DemoError, FileNotFoundError, encoder.EncoderError, checkpoint.CheckpointError,
+            buffers.BufferError) as error:
+        raise SystemExit(f"train-hl: {error}") from None
     first = summary["first_target"]
     reached = (f"reached {summary['success_target']:.0%} at {first['env_steps']} env steps, "
                f"{first['wall_clock_s'] / 60:.1f} min" if first else f"did not reach {summary['success_target']:.0%}")
