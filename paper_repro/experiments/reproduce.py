@@ -40,7 +40,7 @@ STEPS: tuple[Step, ...] = (
          "high-level success rates in fog 0.1 (trained at 0.03)"),
     Step("figures", "paper_repro.experiments.figures:run", 8,
          "every figure of the paper (PNG, OpenCV)"),
-    Step("readme", "paper_repro.report.readme:run", 8,
+    Step("readme", "paper_repro.experiments.readme_results:run", 8,
          "rewrite the README's generated results section from the tables and figures"),
 )
 

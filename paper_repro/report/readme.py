@@ -1,7 +1,8 @@
 """The README's results section, generated from the tables and figures the kit wrote.
 
 Everything between the two markers below in ``README.md`` is rewritten by
-``python -m paper_repro readme`` (the last step of ``make reproduce``); nothing in it is
+``python -m paper_repro readme`` (``experiments/readme_results.py``, the last step of
+``make reproduce``); nothing in it is
 typed by hand. A table that has not been produced yet is listed as missing, not invented.
 """
 
@@ -65,10 +66,3 @@ def update(readme: Path | None = None, folder: Path | None = None) -> Path:
         text = text.rstrip() + "\n\n" + block + "\n"
     readme.write_text(text)
     return readme
-
-
-def run() -> Path:
-    """``readme`` command / reproduce step."""
-    path = update()
-    print(f"rewrote the results section of {path}")
-    return path
