@@ -192,9 +192,10 @@ def root(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_table_round_trip_and_records(root):
+def test_table_round_trip_and_records(root, monkeypatch):
     from paper_repro.experiments import table_trajectory
 
+    monkeypatch.setattr(table_trajectory, "LEARNED_SOURCE", None)  # no learned policy: its rows stay pending
     records = table_trajectory.measure(_tiny(), progress=False)
     written = table_trajectory.write(records)
     rows = table_trajectory.table_rows(records)

@@ -148,6 +148,11 @@ CAMERA_NAME_IN_MODEL = f"auv/{CAMERA_NAME}"
 def make_environment(scenario: Scenario, config: SimConfig = SimConfig(), seed: int | None = None):
     """A composer Environment for a scenario, with a fixed random state for its noise."""
     task = NavigationTask(scenario, config)
+    # The MJCF never changes between episodes: compile once (composer recompiles every reset by
+    # default, which costs tens of ms and a new GL context for the camera each episode).
     env = composer.Environment(task, random_state=np.random.RandomState(seed), strip_singleton_obs_buffer_dim=True,
-                               raise_exception_on_physics_error=True)
+                               raise_exception_on_physics_error=True, recompile_mjcf_every_episode=False)
+    # composer compiles once more on the first reset; do it now, so that every later seeded
+    # reset draws the same random numbers (the sensor noise) as any other.
+    env.reset()
     return env
