@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from paper_repro import __version__, paths
-from paper_repro.config import ConfigError
+from paper_repro.config import LL_CONTROLLERS, ConfigError
 
 
 def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]:
@@ -98,7 +98,7 @@ COMMANDS: dict[str, Command] = {
         (option("--n", type=int, default=None, help="number of demos (default: 80, smoke: 4)"),
          option("--seed", type=int, default=None, help="recording seed (default 0)"),
          option("--out", default=None, help="dataset folder (default data/demos/expert_demos)"),
-         option("--controller", choices=("default", "learned", "pd"), default=None,
+         option("--controller", choices=LL_CONTROLLERS, default=None,
                 help="LL controller executing the subgoals (default: the learned one when shipped)"),
          option("--overwrite", action="store_true", help="discard demos already in the folder")),
     ),
@@ -133,7 +133,7 @@ COMMANDS: dict[str, Command] = {
         "paper_repro.experiments.demos:expert_success",
         "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",
         (option("--episodes", type=int, default=None, help="episodes per goal area (default 30, smoke 2)"),
-         option("--controller", choices=("default", "learned", "pd"), default=None,
+         option("--controller", choices=LL_CONTROLLERS, default=None,
                 help="LL controller (default: the learned one when shipped)")),
     ),
 }

@@ -75,6 +75,9 @@ def check_number(obj: Any, name: str, *, low: float | None = None, high: float |
         _fail(obj, name, rule)
 
 
+LL_CONTROLLERS = ("default", "learned", "pd")  # the learned SAC+HER policy when shipped, else PD
+
+
 def check_choice(obj: Any, name: str, allowed: Iterable[Any]) -> None:
     """Check that ``obj.name`` is one of ``allowed``."""
     allowed = tuple(allowed)
@@ -98,6 +101,14 @@ def check_names(obj: Any, name: str) -> None:
     value = getattr(obj, name)
     if not isinstance(value, tuple) or not value or not all(isinstance(v, str) for v in value):
         _fail(obj, name, "must be a non-empty tuple of names (strings)")
+
+
+def check_conditions(obj: Any) -> None:
+    """Check the episode conditions shared by demo recording and expert evaluation:
+    ``controller`` (one of :data:`LL_CONTROLLERS`), ``fog_density`` and the ``noise`` preset."""
+    check_choice(obj, "controller", LL_CONTROLLERS)
+    check_number(obj, "fog_density", low=0.0, high=10.0)
+    check_choice(obj, "noise", tuple(NOISE_PRESETS))
 
 
 def describe(config: Any) -> dict[str, Any]:
@@ -590,9 +601,7 @@ class DemoConfig:
         check_number(self, "nearby_margin", low=0.0)
         check_number(self, "nearby_min_clearance", low=0.0)
         check_number(self, "max_attempts", low=1, high=100, integer=True)
-        check_choice(self, "controller", ("default", "learned", "pd"))
-        check_number(self, "fog_density", low=0.0, high=10.0)
-        check_choice(self, "noise", tuple(NOISE_PRESETS))
+        check_conditions(self)
 
     @classmethod
     def for_scale(cls, **overrides: Any) -> "DemoConfig":
@@ -617,9 +626,7 @@ class ExpertEvalConfig:
         check_number(self, "episodes_per_area", low=1, high=10_000, integer=True)
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
         check_names(self, "goal_areas")
-        check_choice(self, "controller", ("default", "learned", "pd"))
-        check_number(self, "fog_density", low=0.0, high=10.0)
-        check_choice(self, "noise", tuple(NOISE_PRESETS))
+        check_conditions(self)
 
     @classmethod
     def for_scale(cls, **overrides: Any) -> "ExpertEvalConfig":
@@ -826,7 +833,7 @@ class HLTrainConfig:
             _fail(self, "agent", "must be an RLPDConfig")
         if not isinstance(self.env, HighLevelEnvConfig):
             _fail(self, "env", "must be a HighLevelEnvConfig")
-        check_choice(self, "controller", ("default", "learned", "pd"))
+        check_choice(self, "controller", LL_CONTROLLERS)
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
         check_number(self, "total_env_steps", low=1, integer=True)
         check_number(self, "max_wall_clock_s", low=0.0, low_open=True)
