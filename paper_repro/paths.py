@@ -62,6 +62,16 @@ def shipped(relative: str | Path) -> Path:
     return source if source.exists() else candidate
 
 
+def portable(path: str | Path) -> str:
+    """``path`` relative to the root or the source checkout when inside one, for records that
+    must read the same in every checkout (else the absolute path)."""
+    path = Path(path).resolve()
+    for base in (root(), _source_root()):
+        if path.is_relative_to(base):
+            return str(path.relative_to(base))
+    return str(path)
+
+
 def data_dir() -> Path:
     return _ensure(root() / "data")
 

@@ -68,3 +68,10 @@ def test_shipped_artifacts_are_found_from_a_temporary_root(monkeypatch, tmp_path
     retrained = tmp_path / "data" / "checkpoints"
     retrained.mkdir(parents=True)
     assert paths.shipped("checkpoints") == retrained  # a retrained artifact under the root wins
+
+
+def test_portable_paths_are_relative_inside_the_root_or_checkout(root, tmp_path_factory):
+    assert paths.portable(paths.checkpoints_dir() / "ll_sac_her") == "data/checkpoints/ll_sac_her"
+    assert paths.portable(paths.shipped_data_dir() / "checkpoints") == "data/checkpoints"
+    outside = tmp_path_factory.mktemp("elsewhere") / "file.json"
+    assert paths.portable(outside) == str(outside.resolve())

@@ -13,6 +13,7 @@ The protocol (``agents/low_level/evaluation.py``): 20 goals from a fixed seed, u
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -127,7 +128,9 @@ def run() -> dict[str, Any]:
     folder = learned.shipped_checkpoint_dir()
     if not learned.shipped_checkpoint_exists():
         raise SystemExit(f"table-ll: no shipped low-level policy in {folder}; {learned.HOW_TO_GET_ONE}")
-    records = evaluate_checkpoint(keep_path=True)
+    # Paths at mm precision, as stored in ll_eval.json: `make figures` redraws the same picture from it.
+    records = [dataclasses.replace(r, path=tuple(tuple(round(v, 3) for v in pose) for pose in r.path))
+               for r in evaluate_checkpoint(keep_path=True)]
     summary = evaluation.summarize(records)
     progress = folder / "progress.csv"
     rows = read_progress(progress) if progress.exists() else []
@@ -154,11 +157,11 @@ def run() -> dict[str, Any]:
                      f"training ran at {sum(r['steps_per_s'] for r in upto) / len(upto):.0f} env steps/s on average.")
     written = tables.write_table(STEM, HEADER, table_rows(summary, trained, first),
                                  caption="Low-level policy on 20 random goals (20 cm, 11 deg)", notes=notes)
-    result = {"checkpoint": str(folder), "protocol": {"episodes": cfg.eval_episodes, "seed": cfg.eval_seed,
+    result = {"checkpoint": paths.portable(folder), "protocol": {"episodes": cfg.eval_episodes, "seed": cfg.eval_seed,
                                                       "success_distance_m": cfg.success_distance_m,
                                                       "success_yaw_deg": cfg.success_yaw_deg},
               "summary": summary, "first_perfect_step": first, "shipped": shipped,
-              "records": [{k: v for k, v in r.as_dict().items() if k != "path"} for r in records]}
+              "records": [r.as_dict() for r in records]}
     results_path = paths.results_dir() / "ll_eval.json"
     results_path.write_text(json.dumps(result, indent=2) + "\n")
     figures = {"reached_poses": plots.save_png(reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")}
