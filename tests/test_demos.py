@@ -396,6 +396,12 @@ def test_figures_are_written(tmp_path, env):
     path = figures.trajectories_figure(episodes, tmp_path / "traj.png")
     image = cv2.imread(str(path))
     assert image is not None and image.shape[0] > 300 and image.shape[1] > 300
+    # The committed path records (JSON) redraw exactly the same picture as the dataset.
+    records = json.loads(json.dumps(figures.path_records(episodes)))
+    assert records[0]["length"] == episodes[0].length and len(records[0]["xy"]) == episodes[0].length + 1
+    np.testing.assert_array_equal(figures.trajectories_image(records), figures.trajectories_image(episodes))
+    with pytest.raises(ValueError, match="make demos"):
+        figures.trajectories_image([])
     view = TeleopSession(env=env)
     view.new_episode(goal_area="behind_cone", seed=0)
     picture = view.view()
@@ -415,3 +421,7 @@ def test_demos_command_records_figures_and_summary(tmp_path):
     assert summary["demos"] == 1 and summary["bytes"] > 0
     written = json.loads(demos.summary_path().read_text())
     assert written["statistics"]["episodes"] == 1 and written["ll_controller"] == "pd"
+    (episode,) = ds.load_dataset(tmp_path / "d")
+    (path_record,) = json.loads(demos.demo_paths_path().read_text())
+    assert path_record["length"] == episode.length and path_record["source"] == "expert"
+    np.testing.assert_allclose(path_record["xy"], episode.poses[:, :2], atol=5e-4)

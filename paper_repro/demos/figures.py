@@ -5,13 +5,16 @@
   a real episode flown by the scripted expert, as the paper's demo-acquisition figure.
 * ``demo_trajectories.png``: top-down view of every recorded demo's true path over the
   scenario map (obstacle footprints, their 1 m inflated outlines, start, training goal
-  areas), coloured by goal area; nearby open-water goals are ringed.
+  areas), coloured by goal area; nearby open-water goals are ringed. It is drawn from each
+  demo's path record (:func:`path_records`, mm precision), so the picture made when the demos
+  are recorded and the one ``make figures`` redraws from ``data/results/demo_paths.json``
+  are the same.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -25,6 +28,7 @@ from paper_repro.scenario import get_scenario
 TOOL_VIEW_FILE = "demo_tool_view.png"
 TRAJECTORIES_FILE = "demo_trajectories.png"
 AREA_COLORS = {"near_cube": PALETTE[1], "behind_cone": PALETTE[0], "near_cylinder": PALETTE[2]}
+PATH_METADATA = ("scenario", "goal_area", "goal_kind", "goal", "source", "ll_controller")
 MAP_INFLATION = 1.0  # m: the paper's planner inflation, drawn as dashed outlines
 
 
@@ -55,36 +59,54 @@ def tool_view_image(goal_area: str = "behind_cone", seed: int = 0, steps: int = 
         session.env.close()
 
 
-def trajectories_figure(episodes: Sequence[ds.Episode], path: str | Path | None = None,
-                        title: str | None = None) -> Path:
-    """Save the top-down picture of the episodes' true paths (``demo_trajectories.png``)."""
+def trajectories_figure(episodes: Sequence[ds.Episode] | Sequence[Mapping[str, Any]],
+                        path: str | Path | None = None, title: str | None = None) -> Path:
+    """Save the top-down picture of the episodes' true paths (``demo_trajectories.png``).
+
+    ``episodes``: recorded demos, or their :func:`path_records` (what ``make figures`` redraws
+    from when the dataset itself is not on disk)."""
     return _write(path or paths.figures_dir() / TRAJECTORIES_FILE, trajectories_image(episodes, title))
 
 
-def trajectories_image(episodes: Sequence[ds.Episode], title: str | None = None) -> np.ndarray:
+def path_records(episodes: Sequence[ds.Episode]) -> list[dict[str, Any]]:
+    """What the trajectories figure needs of each demo: its metadata, its length in HL steps and its
+    true (x, y) path at mm precision; small enough to commit (``data/results/demo_paths.json``)."""
+    records = []
+    for e in episodes:
+        if e.poses is None:
+            continue
+        meta = {k: e.metadata.get(k) for k in PATH_METADATA}
+        meta["goal"] = None if meta["goal"] is None else [float(v) for v in meta["goal"]]
+        records.append({**meta, "length": e.length, "xy": np.round(e.poses[:, :2].astype(np.float64), 3).tolist()})
+    return records
+
+
+def trajectories_image(episodes: Sequence[ds.Episode] | Sequence[Mapping[str, Any]],
+                       title: str | None = None) -> np.ndarray:
     """Top-down picture (BGR) of the episodes' true paths over the scenario map."""
-    if not episodes:
-        raise ValueError("trajectories_figure needs at least one episode; record demos first (make demos)")
-    scenario = get_scenario(str(episodes[0].metadata.get("scenario", "training")))
-    points = np.concatenate([e.poses[:, :2] for e in episodes if e.poses is not None] or [np.zeros((1, 2))])
+    records = [e for e in episodes if isinstance(e, Mapping)] or path_records(episodes)
+    if not records:
+        raise ValueError("trajectories_figure needs at least one episode with poses; record demos first (make demos)")
+    scenario = get_scenario(str(records[0].get("scenario") or "training"))
+    points = np.concatenate([np.asarray(r["xy"], np.float64) for r in records])
     canvas = TopDown.around(scenario, points, margin=2.0, pixels_per_metre=32.0, include_unseen=False)
     canvas.draw_grid(1.0)
     canvas.draw_scenario(scenario, inflate=MAP_INFLATION)
-    for episode in episodes:
-        if episode.poses is None:
-            continue
-        color = AREA_COLORS.get(str(episode.metadata.get("goal_area")), PALETTE[3])
-        canvas.draw_polyline(episode.poses[:, :2], color, 1)
-        goal = episode.metadata.get("goal")
-        if goal is not None:
-            nearby = episode.metadata.get("goal_kind") == "nearby"
-            canvas.draw_point(goal[:2], color, radius=4 if nearby else 3, filled=not nearby)
+    for record in records:
+        color = AREA_COLORS.get(str(record["goal_area"]), PALETTE[3])
+        canvas.draw_polyline(np.asarray(record["xy"], np.float64), color, 1)
+        if record["goal"] is not None:
+            nearby = record["goal_kind"] == "nearby"
+            canvas.draw_point(record["goal"][:2], color, radius=4 if nearby else 3, filled=not nearby)
     canvas.draw_scenario(scenario, labels=False, obstacles=False)  # start and areas on top of the paths
-    counts = ds.statistics(episodes)
-    sources = ", ".join(f"{n} {s}" for s, n in counts["by_source"].items())
-    controllers = ", ".join(counts["ll_controllers"])
-    canvas.draw_title(title or f"{counts['episodes']} demonstrations ({sources}; LL: {controllers}); "
-                               f"{counts['transitions']} transitions")
+    sources: dict[str, int] = {}
+    for record in records:
+        sources[str(record["source"])] = sources.get(str(record["source"]), 0) + 1
+    sources_text = ", ".join(f"{n} {s}" for s, n in sorted(sources.items()))
+    controllers = ", ".join(sorted({str(r["ll_controller"]) for r in records}))
+    transitions = sum(int(r["length"]) for r in records)
+    canvas.draw_title(title or f"{len(records)} demonstrations ({sources_text}; LL: {controllers}); "
+                               f"{transitions} transitions")
     canvas.draw_legend([(name, color) for name, color in AREA_COLORS.items()]
                        + [("open ring: goal in nearby open water", (90, 90, 90)),
                           ("dashed: footprints inflated 1 m; paths end 1.9 m from the goal", (150, 150, 150))])

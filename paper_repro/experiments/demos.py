@@ -39,6 +39,12 @@ def summary_path():
     return paths.results_dir() / f"demos_summary{_suffix()}.json"
 
 
+def demo_paths_path():
+    """The demos' path records (``figures.path_records``): ``make figures`` draws from them
+    when the dataset itself (not committed) is not on disk."""
+    return paths.results_dir() / f"demo_paths{_suffix()}.json"
+
+
 def expert_results_path():
     return paths.results_dir() / f"expert_success{_suffix()}.json"
 
@@ -64,12 +70,13 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
     summary["scale"] = config_lib.scale()
     if summary["demos_missing"]:
         print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
+    demo_paths_path().write_text(json.dumps(figures.path_records(episodes), separators=(",", ":")) + "\n")
     if figures_too:
         summary["figures"] = {
-            "trajectories": _relative(figures.trajectories_figure(episodes)),
-            "tool_view": _relative(figures.tool_view_figure(controller=config.controller)),
+            "trajectories": paths.portable(figures.trajectories_figure(episodes)),
+            "tool_view": paths.portable(figures.tool_view_figure(controller=config.controller)),
         }
-    summary["path"] = _relative(folder)
+    summary["path"] = paths.portable(folder)
     path = summary_path()
     path.write_text(json.dumps(summary, indent=2) + "\n")
     stats = summary["statistics"]
@@ -77,18 +84,8 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
           f"{stats['length_min']}-{stats['length_max']} (mean {stats['length_mean']:.1f}) HL steps, LL controller "
           f"{summary['ll_controller']}; {summary['bytes'] / 1e6:.1f} MB in {folder}; recording took "
           f"{summary['seconds_total']:.0f} s in all ({summary['seconds']:.0f} s now)")
-    print(f"  wrote {path}")
+    print(f"  wrote {path} and {demo_paths_path()}")
     return summary
-
-
-def _relative(path) -> str:
-    """A path relative to the project root when it lies inside it (results files are committed)."""
-    from pathlib import Path
-
-    try:
-        return str(Path(path).resolve().relative_to(paths.root()))
-    except ValueError:
-        return str(path)
 
 
 def paths_from(out: str | None):

@@ -44,12 +44,17 @@ def _trajectories(name: str, areas, title: str, out: str) -> Path | str:
 
 def _demo_figures() -> list[Path] | str:
     from paper_repro.demos import dataset, figures as demo_figures
+    from paper_repro.experiments import demos
 
     out = [demo_figures.tool_view_figure()]
     folder = dataset.default_demo_path()
-    if not Path(folder).exists():
-        return f"tool view redrawn; demo_trajectories.png kept: no demos in {folder} (record them with make demos)"
-    out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
+    if Path(folder).exists():
+        out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
+    elif demos.demo_paths_path().exists():
+        out.append(demo_figures.trajectories_figure(json.loads(demos.demo_paths_path().read_text())))
+    else:
+        return (f"tool view redrawn; demo_trajectories.png kept: no demos in {folder} and no "
+                f"{demos.demo_paths_path().name} (record them with make demos)")
     return out
 
 
