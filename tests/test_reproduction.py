@@ -74,6 +74,26 @@ def test_figure_step_draws_and_says_why_it_skips(root):
         assert isinstance(message, str) and message.startswith("skipped")
 
 
+def test_demo_trajectories_are_redrawn_from_path_records_without_the_dataset(root):
+    import json
+
+    import cv2
+
+    from paper_repro.experiments import demos
+
+    record = {"scenario": "training", "goal_area": "near_cube", "goal_kind": "area", "goal": [5.0, 2.0, 2.0],
+              "source": "human", "ll_controller": "pd", "length": 2, "xy": [[0.0, 0.0], [2.0, 1.0], [4.0, 2.0]]}
+    demos.demo_paths_path().write_text(json.dumps([record]))
+    written = figures.figure_functions()["demo_tool"]()
+    assert [p.name for p in written] == ["demo_tool_view.png", "demo_trajectories.png"]
+    image = cv2.imread(str(written[1]))
+    assert image is not None and image.shape[0] > 300
+    demos.demo_paths_path().unlink()
+    if not paths.shipped(f"results/{demos.demo_paths_path().name}").exists():  # no checkout copy either
+        message = figures.figure_functions()["demo_tool"]()
+        assert isinstance(message, str) and "make demos" in message  # nothing to draw from: said, not faked
+
+
 class _StraightToGoal:
     """A stand-in HL policy: one subgoal straight at the goal."""
 

@@ -21,14 +21,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 from tqdm import tqdm
 
 from paper_repro import paths
 
 
-def _results(name: str) -> dict | None:
+def _results(name: str) -> Any:
     path = paths.shipped(f"results/{name}")
     return json.loads(path.read_text()) if path.exists() else None
 
@@ -48,13 +48,14 @@ def _demo_figures() -> list[Path] | str:
 
     out = [demo_figures.tool_view_figure()]
     folder = dataset.default_demo_path()
+    recorded = _results(demos.demo_paths_path().name)  # the demos' path records, committed
     if Path(folder).exists():
         out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
-    elif demos.demo_paths_path().exists():
-        out.append(demo_figures.trajectories_figure(json.loads(demos.demo_paths_path().read_text())))
+    elif recorded is not None:
+        out.append(demo_figures.trajectories_figure(recorded))
     else:
         return (f"tool view redrawn; demo_trajectories.png kept: no demos in {folder} and no "
-                f"{demos.demo_paths_path().name} (record them with make demos)")
+                f"data/results/{demos.demo_paths_path().name} (record them with make demos)")
     return out
 
 
