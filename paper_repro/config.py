@@ -255,14 +255,38 @@ class SimConfig:
 # --------------------------------------------------------------------------------------
 
 
+# Random start velocities for LL training (body frame): about the vehicle's top speeds in surge and
+# sway (sim/vehicle.py), less in heave, no roll or pitch rate, a brisk yaw rate.
+START_VELOCITY_LIMITS = (0.9, 0.75, 0.5, 0.0, 0.0, 0.6)
+
+
 @dataclasses.dataclass(frozen=True)
 class LowLevelEnvConfig:
-    """The paper's LL MDP: goals in a 4x4x4 m cube around the start, sparse reward, 10 Hz."""
+    """The paper's LL MDP: goals in a 4x4x4 m cube around the start, sparse reward, 10 Hz.
+
+    The defaults are the paper's episodes: from rest, one goal held for 10 s (the 20-goal
+    protocol). The ``*_probability`` fields turn on episodes as the HL uses the LL: a run
+    starts with a random velocity and heading (``moving_start_probability``), and in a
+    share of runs (``reissue_probability``) the goal is re-anchored to the current pose every
+    ``reissue_interval`` steps, as ``HighLevel-v0`` does, either re-issued unchanged
+    (``repeat_probability``) or replaced by a new one. Each re-anchored subgoal is its own
+    episode for HER (see ``envs/low_level.py``).
+    """
 
     goal_half_extent: float = 2.0  # m; goals uniform in [-2, 2]^3 around the start
     success_distance: float = 0.2  # m
     success_yaw: float = 0.2  # rad
-    max_episode_steps: int = 100  # 10 s at 10 Hz
+    max_episode_steps: int = 100  # 10 s at 10 Hz: one run (all its re-anchored subgoals together)
+    moving_start_probability: float = 0.0  # runs that start with a random velocity and heading
+    start_velocity_limits: tuple[float, ...] = START_VELOCITY_LIMITS
+    reissue_probability: float = 0.0  # runs whose goal is re-anchored every reissue_interval steps
+    reissue_interval: int = 5  # LL steps per HL step (HighLevelEnvConfig.ll_steps_per_hl_step)
+    repeat_probability: float = 0.5  # at a re-anchor: the same relative subgoal again, else a new one
+    # Goals drawn like the HL's subgoals instead of the paper's: a small turn (|yaw| <= subgoal_max_turn)
+    # and a distance uniform up to the cube's half-extent along a random direction (many near goals,
+    # where holding a heading at speed matters).
+    subgoal_probability: float = 0.0
+    subgoal_max_turn: float = 0.3  # rad
     sim: SimConfig = SimConfig()
 
     def __post_init__(self) -> None:
@@ -270,6 +294,18 @@ class LowLevelEnvConfig:
         check_number(self, "success_distance", low=0.0, low_open=True)
         check_number(self, "success_yaw", low=0.0, low_open=True, high=math.pi)
         check_number(self, "max_episode_steps", low=1, integer=True)
+        check_number(self, "subgoal_max_turn", low=0.0, high=math.pi)
+        for name in ("moving_start_probability", "reissue_probability", "repeat_probability", "subgoal_probability"):
+            check_number(self, name, low=0.0, high=1.0)
+        check_shape(self, "start_velocity_limits", 6)
+        if any(v < 0 for v in self.start_velocity_limits):
+            _fail(self, "start_velocity_limits", "must be 6 non-negative speeds [u, v, w (m/s), p, q, r (rad/s)]")
+        check_number(self, "reissue_interval", low=1, high=self.max_episode_steps, integer=True)
+
+    def from_rest(self) -> "LowLevelEnvConfig":
+        """The same MDP with the paper's episodes only (from rest, goal held): the evaluation protocol."""
+        return dataclasses.replace(self, moving_start_probability=0.0, reissue_probability=0.0,
+                                   subgoal_probability=0.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -489,7 +525,10 @@ class LowLevelTrainConfig:
     torch_threads: int = 1  # learner threads; 1 is fastest for small nets on 2 shared cores
     success_distance_m: float = 0.20  # evaluation: the paper's 20 cm
     success_yaw_deg: float = 11.0  # evaluation: the paper's 11 degrees
-    env: LowLevelEnvConfig = LowLevelEnvConfig()
+    # Training episodes as the HL uses the LL: half the runs start moving, half re-anchor the goal every
+    # 0.5 s. Evaluation always uses ``env.from_rest()`` (the paper's protocol).
+    env: LowLevelEnvConfig = LowLevelEnvConfig(moving_start_probability=0.5, reissue_probability=0.5)
+    tracking_validation_commands: int = 6  # random re-issued commands checked at every evaluation
 
     def __post_init__(self) -> None:
         check_number(self, "total_steps", low=1, integer=True)
@@ -515,6 +554,7 @@ class LowLevelTrainConfig:
         if self.validation_seed == self.eval_seed:
             _fail(self, "validation_seed", "must differ from eval_seed (the protocol's goals never select the model)")
         check_number(self, "checkpoint_interval", low=1, integer=True)
+        check_number(self, "tracking_validation_commands", low=0, high=100, integer=True)
         check_number(self, "stop_after_perfect_evals", low=0, integer=True)
         check_number(self, "torch_threads", low=1, high=256, integer=True)
         check_number(self, "success_distance_m", low=0.0, low_open=True)
@@ -541,6 +581,11 @@ class ExpertConfig:
     heading_lookahead: float = 3.0  # m along the route to the point the nose turns toward
     progress_window: float = 3.0  # m: progress along the route advances at most this per step
     min_heading_distance: float = 0.5  # m: nearer the heading point than this, keep the heading
+    # The route: "shortest" keeps `clearance` from every footprint and is otherwise the shortest (the
+    # RRT* baseline's 1 m map: 0.57 m of room beyond the hull's ~0.43 m half-diagonal, more than the
+    # LL's cross-track error under re-issued subgoals); "grid" is the earlier cautious route below.
+    route_planner: str = "shortest"
+    clearance: float = 1.0  # m, the "shortest" route's clearance
     grid_resolution: float = 0.2  # m, route planner grid
     hard_clearance: float = 0.6  # m from a footprint: blocked (hull half-diagonal is ~0.43 m)
     preferred_clearance: float = 1.5  # m: nearer than this costs extra
@@ -564,6 +609,8 @@ class ExpertConfig:
         check_number(self, "heading_lookahead", low=0.1, high=20.0)
         check_number(self, "progress_window", low=0.1)
         check_number(self, "min_heading_distance", low=0.0)
+        check_choice(self, "route_planner", ("shortest", "grid"))
+        check_number(self, "clearance", low=0.45, high=5.0)
         check_number(self, "grid_resolution", low=0.02, high=2.0)
         check_number(self, "hard_clearance", low=0.0, low_open=True)
         check_number(self, "preferred_clearance", low=self.hard_clearance)

@@ -53,6 +53,26 @@ def test_roll_rights_itself(env):
     assert np.any(np.sign(rolls[:-1]) != np.sign(rolls[1:]))  # it swings back through level
 
 
+@pytest.mark.parametrize("axis", [3, 4], ids=["roll", "pitch"])
+def test_a_20_degree_tilt_settles_within_10_s(env, axis):
+    """Linear rotational damping (HoloOcean's 0.75 1/s) settles a 20 deg roll or pitch under 0.5 deg in 10 s."""
+    pose = np.array([0, 0, 4, 0, 0, 0], dtype=float)
+    pose[axis] = np.deg2rad(20)
+    _reset(env, pose)
+    angles = np.array([_run(env, np.zeros(4), 1).observation["auv/pose"][axis] for _ in range(100)])
+    assert np.abs(angles[-5:]).max() < np.deg2rad(0.5)
+
+
+def test_without_linear_rotational_damping_a_roll_keeps_ringing(env, monkeypatch):
+    """The identified BlueROV2 coefficients alone leave the roll ringing after 10 s (why the term is there)."""
+    lin = list(hydrodynamics._LIN)
+    lin[3:] = list(vehicle.LINEAR_DAMPING[3:] - vehicle.ANGULAR_DAMPING_RATE * vehicle._ROTATIONAL_INERTIA)
+    monkeypatch.setattr(hydrodynamics, "_LIN", lin)
+    _reset(env, (0, 0, 4, np.deg2rad(20), 0, 0))
+    rolls = np.array([_run(env, np.zeros(4), 1).observation["auv/pose"][3] for _ in range(100)])
+    assert np.abs(rolls[-5:]).max() > np.deg2rad(0.5)
+
+
 @pytest.mark.parametrize(
     "axis, index",
     [(0, 0), (1, 1), (2, 2), (3, 5)],

@@ -3,7 +3,8 @@
 The paper's 80 demonstrations were flown by a person; the kit's expert replaces the person
 so ``make demos`` is automatic and repeatable. It cheats in the way a demonstrator may: it
 knows the map (the scenario's obstacle footprints) and the true pose (``info["pose"]``).
-At reset it plans a route at travel depth beside the obstacles (``route.GridPlanner``);
+At reset it plans a route at travel depth beside the obstacles (``route.ShortestPlanner``: the
+shortest route 1 m clear of every footprint, the RRT* baseline's corridor);
 every HL step it emits the HL action [dx, dy, dz, dpsi] in the vehicle's heading frame:
 
 * (dx, dy): the carrot, the route point ``lookahead`` m past the vehicle's progress along
@@ -23,7 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from paper_repro.config import ExpertConfig
-from paper_repro.demos.route import GridPlanner, Route
+from paper_repro.demos.route import GridPlanner, Route, ShortestPlanner
 from paper_repro.geometry import wrap_angle
 from paper_repro.scenario import Scenario, get_scenario
 
@@ -38,10 +39,13 @@ class ScriptedExpert:
         self.scenario = get_scenario(scenario) if isinstance(scenario, str) else scenario
         self.config = config
         self.max_subgoal = float(max_subgoal)
-        self.planner = GridPlanner(self.scenario, resolution=config.grid_resolution,
-                                   hard_clearance=config.hard_clearance,
-                                   preferred_clearance=config.preferred_clearance,
-                                   clearance_weight=config.clearance_weight)
+        if config.route_planner == "shortest":
+            self.planner = ShortestPlanner(self.scenario, clearance=config.clearance)
+        else:
+            self.planner = GridPlanner(self.scenario, resolution=config.grid_resolution,
+                                       hard_clearance=config.hard_clearance,
+                                       preferred_clearance=config.preferred_clearance,
+                                       clearance_weight=config.clearance_weight)
         self.route: Route | None = None
         self._goal: np.ndarray | None = None
         self._progress = 0.0

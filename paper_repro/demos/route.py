@@ -1,6 +1,13 @@
-"""A deterministic 2D route planner over the scenario's footprint map, for the scripted expert.
+"""Deterministic 2D route planners over the scenario's footprint map, for the scripted expert.
 
-Why a grid and not RRT*: the expert must be repeatable (same goal, same route) and cheap
+:class:`ShortestPlanner` (the default) gives the exact shortest route that keeps a fixed
+clearance from every footprint: the visibility graph of the footprints inflated by it
+(``planning.map2d.ObstacleMap.shortest_path``), the optimum RRT* converges to. With the
+clearance of the RRT* baseline's map (1 m), the expert's demos and the baseline fly the same
+corridor, so the learned paths can be compared with RRT*'s like for like.
+
+:class:`GridPlanner` (``ExpertConfig.route_planner="grid"``) is the earlier, more cautious
+route: it trades length for room. Why a grid and not RRT*: the expert must be repeatable (same goal, same route) and cheap
 (one plan per episode, 80+ episodes), and it should keep a comfortable distance from the
 obstacles where there is room while still squeezing into the goal areas' gaps. So: A* on an
 8-connected grid whose cells are blocked within ``hard_clearance`` of a footprint and cost
@@ -18,6 +25,7 @@ import math
 
 import numpy as np
 
+from paper_repro.planning.map2d import ObstacleMap, PlanningError
 from paper_repro.scenario import Scenario
 
 _NEIGHBOURS = tuple((di, dj) for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0))
@@ -82,6 +90,37 @@ class Route:
         return float(best_s)
 
 
+def _end_clearance(scenario: Scenario, start: np.ndarray, goal: np.ndarray, wanted: float) -> float:
+    """The clearance to plan at: ``wanted``, lowered just enough to reach a start or goal nearer an
+    obstacle than that (a goal area hugging an obstacle), never below 60 % of it."""
+    end_clearance = float(np.min(scenario.clearance(np.stack([start, goal]))))
+    clearance = min(wanted, end_clearance - 0.05)
+    if clearance < 0.6 * wanted:
+        raise NoRouteError(f"start {start.tolist()} or goal {goal.tolist()} is only {end_clearance:.2f} m from "
+                           f"an obstacle footprint; at least {0.6 * wanted + 0.05:.2f} m is needed")
+    return clearance
+
+
+@dataclasses.dataclass(frozen=True)
+class ShortestPlanner:
+    """The shortest route keeping ``clearance`` from every footprint (exact, via the visibility graph)."""
+
+    scenario: Scenario
+    clearance: float = 1.0  # m from a footprint (the hull's half-diagonal is ~0.43 m)
+    circle_vertices: int = 64  # polygon corners per round footprint: within ~0.1 % of the optimum
+
+    def plan(self, start_xy, goal_xy) -> Route:
+        """The route from ``start_xy`` to ``goal_xy``; :class:`NoRouteError` if there is none."""
+        start, goal = np.asarray(start_xy, float)[:2], np.asarray(goal_xy, float)[:2]
+        clearance = _end_clearance(self.scenario, start, goal, self.clearance)
+        obstacle_map = ObstacleMap.from_scenario(self.scenario, inflate=clearance)
+        try:
+            points, _ = obstacle_map.shortest_path(start, goal, circle_vertices=self.circle_vertices)
+        except PlanningError as error:
+            raise NoRouteError(str(error)) from error
+        return Route(points)
+
+
 @dataclasses.dataclass(frozen=True)
 class GridPlanner:
     """A* over the footprint map with a clearance cost, then shortcutting. See the module docstring."""
@@ -99,13 +138,7 @@ class GridPlanner:
     def plan(self, start_xy, goal_xy) -> Route:
         """The route from ``start_xy`` to ``goal_xy``; :class:`NoRouteError` if the goal is unreachable."""
         start, goal = np.asarray(start_xy, float)[:2], np.asarray(goal_xy, float)[:2]
-        # A start or goal nearer than hard_clearance (a goal area hugging an obstacle) lowers
-        # the hard limit just enough to reach it, never below 60 % of it.
-        end_clearance = float(np.min(self.clearance(np.stack([start, goal]))))
-        hard = min(self.hard_clearance, end_clearance - 0.05)
-        if hard < 0.6 * self.hard_clearance:
-            raise NoRouteError(f"start {start.tolist()} or goal {goal.tolist()} is only {end_clearance:.2f} m from "
-                               f"an obstacle footprint; at least {0.6 * self.hard_clearance + 0.05:.2f} m is needed")
+        hard = _end_clearance(self.scenario, start, goal, self.hard_clearance)
         grid_xy, clearance, origin = self._grid(start, goal)
         blocked = clearance < hard
         penalty = self.clearance_weight * np.maximum(0.0, self.preferred_clearance - clearance)

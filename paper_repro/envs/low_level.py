@@ -3,8 +3,18 @@
 Open water, a goal pose drawn uniformly in a 4x4x4 m cube around the start with a random
 yaw, 10 Hz thrust commands [Tx, Ty, Tz, Tpsi], sparse reward: -1 every step, +1 on
 reaching the goal (within 0.2 m and 0.2 rad), i.e. 0 on success. Episodes never
-terminate on success (that would bias HER's relabelled goals); they are truncated at
-``max_episode_steps``.
+terminate on success (that would bias HER's relabelled goals); they are truncated.
+
+Runs and episodes. A *run* is ``max_episode_steps`` steps of physics from one reset of the
+world. In the paper's setting (the defaults) a run is one episode with one goal, from rest.
+For training the LL for its real job (``LowLevelEnvConfig``'s probabilities), a run may start
+with a random velocity and heading, and may re-anchor its goal every ``reissue_interval``
+steps, as ``HighLevel-v0`` re-issues a subgoal from wherever the vehicle is. Each re-anchored
+subgoal is then an episode of its own: it ends truncated, and the next ``reset()`` (without
+seed or options: what a vector env's auto-reset calls) continues the same run from the state
+the last subgoal left, with the observation anchored at the current pose. HER relabels goals
+within an episode, so every relabelled goal is expressed in the frame of its own anchor. Any
+``reset`` with a seed or options, and the first reset after a run's end, starts a new run.
 """
 
 from __future__ import annotations
@@ -34,16 +44,23 @@ class LowLevelEnv(ComposerAdapter):
         self.observation_space = ll_spaces()
         self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
         self._goal = np.zeros(4)
+        self.scenario_start = self._task.start_pose.copy()
         self._anchor = self._task.start_pose.copy()
-        self._steps = 0
+        self._steps = 0  # in the current episode (subgoal)
+        self._run_steps = 0  # since the world was reset
+        self._reissue = False  # whether this run re-anchors its goal
+        self._continue_run = False  # the last episode ended at a re-anchor; reset() continues the run
         self._last = None
 
     @property
     def goal(self) -> np.ndarray:
-        """The current goal [x, y, z, yaw] relative to the start."""
+        """The current goal [x, y, z, yaw] in the anchor's heading frame (the run's start, or the
+        pose where a re-anchored subgoal was issued)."""
         return self._goal.copy()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if self._continue_run and seed is None and not options:
+            return self._next_subgoal()
         self._seed(seed)
         options = options or {}
         if "goal" in options:
@@ -52,23 +69,58 @@ class LowLevelEnv(ComposerAdapter):
                 raise ValueError(f"options['goal'] = {options['goal']!r} must be 4 finite numbers [x, y, z, yaw]")
             self._goal = goal
         else:
-            h = self.config.goal_half_extent
-            self._goal = np.concatenate([self.np_random.uniform(-h, h, 3), self.np_random.uniform(-np.pi, np.pi, 1)])
+            self._goal = self._random_goal()
+        cfg = self.config
+        # Draw only where a probability is set, so the paper's episodes keep their random stream.
+        moving = cfg.moving_start_probability > 0 and self.np_random.random() < cfg.moving_start_probability
+        self._reissue = cfg.reissue_probability > 0 and self.np_random.random() < cfg.reissue_probability
+        start = np.array([*self.scenario_start[:3], 0.0, 0.0, self.scenario_start[5]])
+        velocity = np.zeros(6)
+        if moving:
+            start[5] = self.np_random.uniform(-np.pi, np.pi)
+            limits = np.asarray(cfg.start_velocity_limits, dtype=np.float64)
+            velocity = self.np_random.uniform(-limits, limits)
+        self._task.start_pose, self._task.start_velocity = start, velocity
         timestep = self._env.reset()
         self._anchor = self._task.start_pose.copy()
-        self._steps = 0
+        self._steps = self._run_steps = 0
+        self._continue_run = False
         obs = self._observe(timestep.observation)
+        return obs, self._info(obs)
+
+    def _random_goal(self) -> np.ndarray:
+        """The paper's goal (uniform in the cube, any yaw), or with ``subgoal_probability`` one like the
+        HL's subgoals: a small turn, a distance uniform in [0, h] in a random direction."""
+        cfg, rng = self.config, self.np_random
+        h = cfg.goal_half_extent
+        if cfg.subgoal_probability > 0 and rng.random() < cfg.subgoal_probability:
+            direction = rng.normal(size=3)
+            position = rng.uniform(0.0, h) * direction / max(np.linalg.norm(direction), 1e-9)
+            return np.concatenate([position, rng.uniform(-cfg.subgoal_max_turn, cfg.subgoal_max_turn, 1)])
+        return np.concatenate([rng.uniform(-h, h, 3), rng.uniform(-np.pi, np.pi, 1)])
+
+    def _next_subgoal(self):
+        """Re-anchor at the current (observed) pose, as the HL env does, and issue the next subgoal."""
+        self._continue_run = False
+        self._anchor = np.asarray(self._last["auv/pose"], dtype=np.float64).copy()
+        if self.np_random.random() >= self.config.repeat_probability:
+            self._goal = self._random_goal()
+        self._steps = 0
+        obs = self._observe(self._last)  # the last step's readings, now relative to the new anchor
         return obs, self._info(obs)
 
     def step(self, action):
         command = validate_action(action, self.action_space)
         timestep = self._env.step(command)
         self._steps += 1
+        self._run_steps += 1
         obs = self._observe(timestep.observation)
         info = self._info(obs)
         reward = 0.0 if info["is_success"] else -1.0  # = compute_reward(...) for this one transition
-        truncated = self._steps >= self.config.max_episode_steps
-        return obs, reward, False, truncated, info
+        run_over = self._run_steps >= self.config.max_episode_steps
+        reanchor = self._reissue and self._steps >= self.config.reissue_interval and not run_over
+        self._continue_run = reanchor
+        return obs, reward, False, bool(run_over or reanchor), info
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
         """Vectorised sparse reward: 0 where the goal is reached, -1 elsewhere."""

@@ -7,7 +7,10 @@ smoke: 4) into ``dataset.default_demo_path()`` (resuming an interrupted recordin
 
 ``expert-success`` flies the expert to ``episodes_per_area`` goals in each training goal area
 (paper: 30, smoke: 2) with the LL controller the demos use, and writes
-``table_expert_success.{md,csv,tex}`` and ``data/results/expert_success.json``.
+``table_expert_success.{md,csv,tex}`` and ``data/results/expert_success.json``. It also flies
+the expert to the trajectory table's four exact goals (``expert_paths``: 3 runs each, ended like
+the learned runs, within 0.2 m) and compares the flown length with the shortest path at the
+clearance the expert keeps: ``table_expert_paths.{md,csv,tex}``, ``data/results/expert_paths.json``.
 
 At smoke scale the data files get a ``_smoke`` suffix so a quick run never overwrites the
 paper-scale dataset or results.
@@ -29,6 +32,9 @@ from paper_repro.demos import figures, recorder
 from paper_repro.demos.expert import ScriptedExpert
 
 TABLE_STEM = "table_expert_success"
+PATHS_STEM = "table_expert_paths"
+EXPERT_PATH_RUNS = 3  # per trajectory goal
+EXPERT_PATH_SEED = 90_000
 
 
 def _suffix() -> str:
@@ -163,6 +169,52 @@ def expert_success(episodes: int | None = None, controller: str | None = None) -
     print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
           f"the {result['ll_controller']} LL controller; " + ", ".join(
               f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))
-    for file in [*written.values(), path]:
+    lengths = expert_paths(ExpertEvalConfig.for_scale(**overrides))
+    over = {k: g["mean_over_shortest"] for k, g in lengths["goals"].items()}
+    print("expert-success: path lengths over the shortest at the expert's clearance: " + ", ".join(
+        f"{k} " + ("not reached" if v is None else f"{100 * v:+.1f} %") for k, v in over.items()))
+    for file in [*written.values(), path, *write_expert_paths(lengths).values()]:
         print(f"  wrote {file}")
     return result
+
+
+def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PATH_RUNS) -> dict[str, Any]:
+    """The expert flown to each trajectory goal (like the learned rows of the trajectory table)
+    against the shortest path from the start at the expert's clearance."""
+    from paper_repro.demos.route import ShortestPlanner
+    from paper_repro.experiments.learned_trajectories import learned_runs
+    from paper_repro.planning.map2d import polyline_length
+    from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
+
+    config = config or ExpertEvalConfig.for_scale()
+    shortest = ShortestPlanner(TRAINING, clearance=config.expert.clearance)
+    goals = {}
+    for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items()):
+        runs = learned_runs(name, goal, n_runs, EXPERT_PATH_SEED + 100 * k, policy=ScriptedExpert(TRAINING, config.expert),
+                            controller=config.controller)
+        reference = shortest.plan(TRAINING.start_position[:2], goal[:2]).length
+        lengths = [polyline_length(r["positions"][:, :2]) for r in runs if r["success"]]
+        goals[name] = {"shortest_m": reference, "lengths_m": lengths, "reached": len(lengths), "runs": len(runs),
+                       "collisions": sum(r["collided"] for r in runs),
+                       "mean_over_shortest": float(np.mean(lengths)) / reference - 1.0 if lengths else None}
+    return {"clearance_m": config.expert.clearance, "route_planner": config.expert.route_planner,
+            "controller": config.controller, "goals": goals}
+
+
+def write_expert_paths(result: dict[str, Any]) -> dict[str, Any]:
+    from paper_repro.report import tables
+
+    header = ["Goal", "Shortest at the clearance (m)", "Expert flown, mean (m)", "Over shortest (%)", "Reached",
+              "Collisions"]
+    rows = [[name, g["shortest_m"], float(np.mean(g["lengths_m"])) if g["lengths_m"] else None,
+             None if g["mean_over_shortest"] is None else 100 * g["mean_over_shortest"], f"{g['reached']}/{g['runs']}",
+             g["collisions"]] for name, g in result["goals"].items()]
+    notes = [f"Scripted expert, route planner '{result['route_planner']}' keeping {result['clearance_m']} m from "
+             f"every footprint, LL controller '{result['controller']}'; runs start at the scenario's start (seeded "
+             "5 cm offset) and end within 0.2 m of the goal, as the trajectory table's learned runs.",
+             "Shortest: the visibility-graph optimum on the footprints inflated by the clearance. Target: within 2 %."]
+    written = tables.write_table(PATHS_STEM + _suffix(), header, rows,
+                                 caption="Scripted expert's path lengths to the trajectory goals", notes=notes)
+    path = paths.results_dir() / f"expert_paths{_suffix()}.json"
+    path.write_text(json.dumps(result, indent=2) + "\n")
+    return {**written, "results": path}

@@ -15,6 +15,8 @@ table steps wrote to ``data/results/``; the simulator figures render the world d
 | camera at fog 0.03 / 0.1                  | camera_fog.png                                    |
 | seen-goal trajectories with noise         | trajectories_seen_noise.png (+ _fog)              |
 | (LL results) learning curve, reached poses | ll_learning_curve.png, ll_reached_poses.png      |
+| (ours) LL tracking re-issued subgoals     | ll_tracking.png                                   |
+| (ours) learned paths and heading per goal | learned_paths_<goal>.png                          |
 """
 
 from __future__ import annotations
@@ -84,7 +86,21 @@ def _rrt_star() -> Path | str:
     raw = _results(table_trajectory.RESULTS_NAME)
     if raw is None:
         return "skipped: no data/results/trajectory_runs.json (run make table-trajectory)"
-    return figure_rrt_star.save(raw, paths.figures_dir() / table_trajectory.FIGURE_NAME)
+    from paper_repro.experiments import figure_learned_paths
+
+    return [figure_rrt_star.save(raw, paths.figures_dir() / table_trajectory.FIGURE_NAME),
+            *figure_learned_paths.save_all(raw, paths.figures_dir())]
+
+
+def _ll_tracking() -> Path | str:
+    from paper_repro.experiments import table_ll_tracking
+
+    raw = table_ll_tracking.read_records()
+    if raw is None:
+        return f"skipped: no data/results/{table_ll_tracking.RESULTS_NAME} (run make table-ll)"
+    from paper_repro.report.plots import save_png
+
+    return save_png(table_ll_tracking.figure(raw), paths.figures_dir() / table_ll_tracking.FIGURE_NAME)
 
 
 def figure_functions() -> dict[str, Callable[[], object]]:
@@ -99,6 +115,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "sonar_noise": figures_sim.figure_sonar_noise,
         "demo_tool": _demo_figures,
         "low_level": _ll_figures,
+        "ll_tracking": _ll_tracking,
         "rrt_star": _rrt_star,
         "trajectories_seen": lambda: _trajectories("table_tests.json", table_tests.SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),

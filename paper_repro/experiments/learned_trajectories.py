@@ -62,7 +62,7 @@ def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: i
             obs, info = env.reset(seed=run_seed, options={"goal": list(goal_xyz), "start_pose": start.tolist()})
             if hasattr(policy, "reset"):
                 policy.reset(info["pose"], info["goal"])
-            positions = [np.asarray(info["pose"][:3])]
+            positions, yaws = [np.asarray(info["pose"][:3])], [float(info["pose"][5])]
             reached_hl_radius, hl_steps, terminated, truncated = False, 0, False, False
             while not (terminated or truncated):
                 if info["distance"] < HL_SUCCESS_RADIUS:
@@ -71,8 +71,10 @@ def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: i
                 hl_steps += 0 if reached_hl_radius else 1
                 obs, _, terminated, truncated, info = env.step(action)
                 positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
+                yaws.extend(float(p[5]) for p in info["ll_poses"])
             runs.append({
-                "positions": np.array(positions), "success": bool(info["is_success"]),
+                "positions": np.array(positions), "yaws": np.round(yaws, 3).tolist(),
+                "success": bool(info["is_success"]),
                 "collided": bool(info["collision"]), "collision_with": info["collision_with"],
                 "reason": "success" if info["is_success"] else "collision" if info["collision"] else "time_limit",
                 "seed": run_seed, "execution": execution, "path_index": 0, "policy_hl_steps": hl_steps,

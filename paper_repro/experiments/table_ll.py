@@ -6,6 +6,8 @@ Writes, from one evaluation of ``data/checkpoints/ll_sac_her/``:
   figures/ll_learning_curve.png   success rate and final errors vs env steps (the shipped progress.csv)
   figures/ll_reached_poses.png    goals vs final poses, top-down and side views
 
+and then the tracking table (``table_ll_tracking``): the LL under the HL's use, against PD.
+
 The protocol (``agents/low_level/evaluation.py``): 20 goals from a fixed seed, uniform in the
 4x4x4 m cube around the start with a random yaw; success = the final pose within 20 cm and
 11 degrees. The same 20 goals at both scales: the evaluation takes seconds.
@@ -172,4 +174,7 @@ def run() -> dict[str, Any]:
           f"{100 * summary['mean_final_position_error_m']:.1f} cm, {summary['mean_final_yaw_error_deg']:.2f} deg")
     for path in [*written.values(), results_path, *figures.values()]:
         print(f"  wrote {path}")
+    from paper_repro.experiments import table_ll_tracking
+
+    result["tracking"] = table_ll_tracking.run()  # the second table: the LL under the HL's use
     return result

@@ -420,10 +420,12 @@ def write(records: Mapping[str, Any], folder: Path | None = None, results_path: 
     results_path.write_text(json.dumps(records, separators=(",", ":")) + "\n")
     written["results"] = results_path
     if figure:
-        from paper_repro.experiments import figure_rrt_star
+        from paper_repro.experiments import figure_learned_paths, figure_rrt_star
 
-        out = (Path(folder) if folder else paths.figures_dir()) / FIGURE_NAME
-        written["figure"] = figure_rrt_star.save(records, out)
+        figures = Path(folder) if folder else paths.figures_dir()
+        written["figure"] = figure_rrt_star.save(records, figures / FIGURE_NAME)
+        for k, png in enumerate(figure_learned_paths.save_all(records, figures)):
+            written[f"learned_paths_{k}"] = png
     return written
 
 

@@ -68,7 +68,7 @@ class Execution:
         return {"length": self.length, "length_3d": self.length_3d, "duration": self.duration,
                 "success": self.success, "collided": self.collided, "collision_with": self.collision_with,
                 "reason": self.reason, "seed": self.seed, "samples": len(self.positions),
-                "positions": self.positions.tolist()}
+                "positions": self.positions.tolist(), "yaws": np.round(self.yaws, 3).tolist()}
 
 
 class WaypointFollower:

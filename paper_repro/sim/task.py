@@ -40,6 +40,7 @@ class NavigationTask(composer.Task):
         self._arena.add_free_entity(self.auv)
         self.set_timesteps(control_timestep=config.control_timestep, physics_timestep=config.physics_timestep)
         self.start_pose = np.array([*scenario.start_position, 0.0, 0.0, scenario.start_yaw])
+        self.start_velocity = np.zeros(6)  # body frame [u, v, w, p, q, r] at the start (LL training)
         self._camera: FoggyCamera | None = None
         self.fog_density = config.camera.fog_density
         self._configure_observables()
@@ -86,7 +87,9 @@ class NavigationTask(composer.Task):
     def initialize_episode(self, physics, random_state) -> None:
         pose = self.start_pose
         self.auv.set_pose(physics, position=pose[:3], quaternion=geometry.euler_to_quat(*pose[3:]))
-        self.auv.set_velocity(physics, velocity=np.zeros(3), angular_velocity=np.zeros(3))
+        linear = geometry.quat_to_mat(geometry.euler_to_quat(*pose[3:])) @ self.start_velocity[:3]
+        # MuJoCo's free joint: linear velocity in the world frame, angular in the body frame.
+        self.auv.set_velocity(physics, velocity=linear, angular_velocity=self.start_velocity[3:])
         physics.data.ptr.ctrl[:] = 0.0
         self.auv.before_substep(physics, random_state)  # so sensors read at reset see buoyancy
         physics.forward()

@@ -13,8 +13,11 @@ simulator: control of a BlueROV2 underwater robot", J. Mar. Sci. Eng. 10(12):189
 length scale L = (31.02 / 13.5)^(1/3) = 1.32; added mass scales with volume (L^3),
 translational damping with area (L^2), rotational added inertia and damping with L^5
 (area x arm^2 ... as moment of a force ~ L^2 acting at arm L, for velocity omega L).
-The resulting top speeds (about 0.9 m/s surge, 0.75 m/s sway) are those of a vehicle of
-this class and close to HoloOcean's (about 1 m/s).
+The resulting top speeds (about 0.9 m/s surge, 0.75 m/s sway) are those of a real vehicle of
+this class. They are *not* HoloOcean's: its HoveringAUV as coded has only PhysX's
+mass-proportional linear damping (1 1/s; a quadratic term came later), which with 219 N of
+surge thrust allows several m/s (about 7 m/s in 1.0, 5.3 m/s in 2.x, read from its engine
+code). Rotational damping: see ``ANGULAR_DAMPING_RATE``.
 """
 
 from __future__ import annotations
@@ -81,7 +84,16 @@ _TRANSLATION_SCALE = np.array([_L**3] * 3 + [_L**5] * 3)
 _DAMPING_SCALE = np.array([_L**2] * 3 + [_L**5] * 3)
 
 ADDED_MASS = _ADDED_MASS_BLUEROV2 * _TRANSLATION_SCALE  # [X_udot, Y_vdot, Z_wdot, K_pdot, M_qdot, N_rdot]
-LINEAR_DAMPING = _LINEAR_DAMPING_BLUEROV2 * _DAMPING_SCALE  # [X_u, Y_v, Z_w, K_p, M_q, N_r]
+
+# Linear rotational damping. The BlueROV2 identification has (almost) none in roll, pitch and yaw,
+# which leaves a roll or pitch oscillation (righting moment + inertia) ringing for tens of seconds
+# and yaw a near-free integrator at low rates. We add HoloOcean's own angular damping, PhysX
+# AngularDamping 0.75 1/s (HoveringAUV's EnableDamping): the same decay rate, applied to our
+# rotational inertia including the added inertia, on top of the identified coefficients.
+ANGULAR_DAMPING_RATE = 0.75  # 1/s
+_ROTATIONAL_INERTIA = INERTIA + ADDED_MASS[3:]
+LINEAR_DAMPING = _LINEAR_DAMPING_BLUEROV2 * _DAMPING_SCALE + np.concatenate(
+    [np.zeros(3), ANGULAR_DAMPING_RATE * _ROTATIONAL_INERTIA])  # [X_u, Y_v, Z_w, K_p, M_q, N_r]
 QUADRATIC_DAMPING = _QUADRATIC_DAMPING_BLUEROV2 * _DAMPING_SCALE  # [X_u|u|, ..., N_r|r|]
 
 

@@ -39,6 +39,12 @@ unless noted; env steps at the first evaluation, every 2.5k, where all 20 protoc
   zoo's SAC+HER settings for FetchReach (1000 random steps = ten whole episodes, more than the one
   HER needs). ``tau=0.05``: faster target tracking than SB3's 0.005, usual for HER; not tuned.
 * ``torch_threads=1``: two threads made a gradient step 10-20 times slower on the shared cores.
+* Episodes as the HL uses the LL (``LowLevelTrainConfig.env``): half the runs start with a random
+  velocity and heading, half re-anchor the goal every 5 steps (the same subgoal re-issued or a new
+  one); trained only from rest on held goals, the policy reached every goal of the 20-goal test but
+  spun when the HL re-issued a subgoal every 0.5 s (``agents/low_level/tracking.py``).
+* Model selection and early stop also need every random re-issued *validation* command tracked
+  (heading within 5 deg, straight path, >= 90 % of PD's progress; ``tracking.TrackingValidator``).
 * Early stop after 3 evaluations in a row with every *validation* goal held; ``total_steps``
   (the paper's 150k) is only the ceiling.
 """
@@ -72,6 +78,7 @@ PROGRESS_FIELDS = (
     "mean_final_position_error_m", "max_final_position_error_m",
     "mean_final_yaw_error_deg", "max_final_yaw_error_deg",
     "val_success_rate", "val_mean_final_position_error_m", "val_mean_final_yaw_error_deg",
+    "track_ok_rate", "track_max_yaw_deg", "track_max_path_ratio", "track_min_progress_vs_pd",
     "train_success_rate", "episodes", "steps_per_s", "load_avg_1m",
 )
 
@@ -81,7 +88,8 @@ def default_config(**overrides: Any) -> LowLevelTrainConfig:
     base = by_scale(
         smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
                                   learning_starts=150, eval_interval=200, eval_episodes=2,
-                                  checkpoint_interval=200, stop_after_perfect_evals=0),
+                                  checkpoint_interval=200, stop_after_perfect_evals=0,
+                                  tracking_validation_commands=1),
         paper=LowLevelTrainConfig(),
     )
     return dataclasses.replace(base, **overrides)
@@ -104,6 +112,8 @@ def config_from_dict(data: dict[str, Any]) -> LowLevelTrainConfig:
                     noise=NoiseConfig(**sim.pop("noise")), **sim)
     fields = {k: v for k, v in data.items() if k != "env"}
     fields["net_arch"] = tuple(fields["net_arch"])
+    if "start_velocity_limits" in env:
+        env["start_velocity_limits"] = tuple(env["start_velocity_limits"])
     return LowLevelTrainConfig(**fields, env=LowLevelEnvConfig(sim=sim, **env))
 
 
@@ -121,13 +131,14 @@ class TrainResult:
     interrupted: bool = False
 
 
-def _make_env(config: LowLevelTrainConfig):
+def _make_env(config: LowLevelTrainConfig, from_rest: bool = False):
+    """The training env (episodes as the HL uses the LL), or with ``from_rest`` the paper's protocol env."""
     from paper_repro.envs.low_level import LowLevelEnv
 
-    return LowLevelEnv(config.env)
+    return LowLevelEnv(config.env.from_rest() if from_rest else config.env)
 
 
-def _make_callback(model, config, run, state, eval_env, progress_bar, extra):
+def _make_callback(model, config, run, state, eval_env, validator, progress_bar, extra):
     """The SB3 callback: progress bar, evaluations (at episode ends), checkpoints (between episodes)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -177,6 +188,7 @@ def _make_callback(model, config, run, state, eval_env, progress_bar, extra):
             steps_per_s = (model.num_timesteps - self.steps_at_clock) / max(now - self.clock, 1e-9)
             controller = LearnedController(*actor_layers(model))
             row = evaluate_row(controller, eval_env, config, protocol, validation)
+            row.update({k: round(v, 5) for k, v in validator(controller).items()})
             row.update(env_steps=int(model.num_timesteps), wall_clock_s=round(state["wall_clock_s"], 2),
                        train_success_rate=float(np.mean(self.recent)) if self.recent else 0.0,
                        episodes=int(model._episode_num), steps_per_s=round(steps_per_s, 2),
@@ -221,10 +233,13 @@ def record_evaluation(model, run: Path, state: dict, config: LowLevelTrainConfig
     if row["successes"] == config.eval_episodes and state["first_perfect_step"] is None:
         state["first_perfect_step"] = row["env_steps"]
         state["first_perfect_wall_clock_s"] = row["wall_clock_s"]
-    perfect = row["val_success_rate"] >= 1.0
+    tracking = row.get("track_ok_rate", 1.0)  # 1.0 where no tracking validation ran
+    perfect = row["val_success_rate"] >= 1.0 and tracking >= 1.0
     state["perfect_streak"] = state["perfect_streak"] + 1 if perfect else 0
-    # Best: most validation successes, then the smallest mean final error (metres + degrees/50).
-    score = (row["val_success_rate"],
+    # Best: most validation goals held plus re-issued commands tracked, then the smallest mean final
+    # error (metres + degrees/50). A policy that reaches goals from rest but spins under re-issued
+    # subgoals is no use to the HL.
+    score = (row["val_success_rate"] + tracking,
              -(row["val_mean_final_position_error_m"] + row["val_mean_final_yaw_error_deg"] / 50.0))
     if state["best"] is None or score > tuple(state["best"]["score"]):
         state["best"] = {"score": list(score), **row}
@@ -337,7 +352,10 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     torch.set_num_threads(config.torch_threads)
 
     env = _make_env(config)
-    eval_env = _make_env(config)
+    eval_env = _make_env(config, from_rest=True)
+    from paper_repro.agents.low_level.tracking import TrackingValidator
+
+    validator = TrackingValidator(config.tracking_validation_commands, config.validation_seed)
     if resume:
         model_file, buffer_file = checkpoint_files(run)
         model = SAC.load(model_file, env=env, device="cpu")
@@ -358,7 +376,7 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     interrupted = False
     with tqdm(total=config.total_steps, initial=start, desc=f"train-ll {run_name}", unit="step",
               dynamic_ncols=True, mininterval=1.0) as progress_bar:
-        tracker = _make_callback(model, config, run, state, eval_env, progress_bar, callback)
+        tracker = _make_callback(model, config, run, state, eval_env, validator, progress_bar, callback)
         if remaining > 0 and not state.get("stopped_early"):
             try:
                 model.learn(total_timesteps=remaining, reset_num_timesteps=False, callback=tracker,
@@ -385,6 +403,7 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
         })
     env.close()
     eval_env.close()
+    validator.close()
     return TrainResult(run_dir=run, num_timesteps=int(model.num_timesteps),
                        replay_buffer_size=int(model.replay_buffer.size()),
                        first_perfect_step=state["first_perfect_step"], best=state["best"] or {},

@@ -1,0 +1,227 @@
+"""The LL tracking protocol: a LL controller under the HL's use, through ``paper_repro/HighLevel-v0``.
+
+The paper's 20-goal test starts every episode from rest and holds one goal for 10 s. The HL
+policy uses the LL differently: every 0.5 s it re-issues a body-frame subgoal from wherever the
+vehicle is, at whatever speed it has. This protocol measures exactly that use, for any
+controller, on the same commands (the PD controller is the reference):
+
+* **Commands** (:data:`COMMANDS`): sequences of subgoals [dx, dy, dz, dpsi] re-issued every HL
+  step (2 Hz) for ``hl_steps`` steps from :data:`TRACKING_START` (open water beside the training
+  scene), with no heading change, so the ideal path is the straight line from the start along
+  the mean commanded direction. Reported: the largest heading excursion, the progress along
+  that line, the largest cross-track drift, the path length and path length / displacement.
+* **RRT\\* paths** (:func:`track_path`): the subgoal each HL step is the point ``lookahead`` m
+  ahead on an RRT* path, in the body frame, with the heading turned along the path, as a
+  carrot-following HL would command. Reported: mean and largest cross-track error from the
+  path, mean heading error against the path tangent, the path flown and the time to the end.
+
+Positions are the true (noise-free) 10 Hz poses of ``info["ll_poses"]``; lengths are 2D, as in
+the trajectory-length table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from paper_repro.geometry import wrap_angle
+
+TRACKING_START = (0.0, 20.0, 2.0, 0.0)  # x, y, z, yaw: open water 8 m beside the training scene's obstacles
+
+
+@dataclasses.dataclass(frozen=True)
+class Command:
+    """A subgoal sequence re-issued at 2 Hz (cycled if shorter than ``hl_steps``); no heading change."""
+
+    name: str
+    subgoals: tuple[tuple[float, float, float, float], ...]
+    hl_steps: int = 16  # 8 s
+    description: str = ""
+
+    def subgoal(self, step: int) -> np.ndarray:
+        return np.asarray(self.subgoals[step % len(self.subgoals)], dtype=np.float64)
+
+    def direction(self) -> float:
+        """The mean commanded direction (rad, in the start's heading frame): the ideal path's bearing."""
+        mean = np.mean([self.subgoal(k)[:2] for k in range(self.hl_steps)], axis=0)
+        return float(math.atan2(mean[1], mean[0]))
+
+
+COMMANDS = (
+    Command("forward 1.9", ((1.9, 0.0, 0.0, 0.0),), description="the subgoal bound straight ahead"),
+    Command("forward 1.0", ((1.0, 0.0, 0.0, 0.0),), description="a short subgoal straight ahead"),
+    Command("oblique 1.9, 0.8", ((1.9, 0.8, 0.0, 0.0),), description="ahead and to the left, heading kept"),
+    Command("zigzag", ((1.5, 0.6, 0.0, 0.0), (1.5, -0.6, 0.0, 0.0)), description="lateral sign flips every step"),
+    Command("speed change", ((1.9, 0.0, 0.0, 0.0),) * 4 + ((0.6, 0.0, 0.0, 0.0),) * 4,
+            description="fast for 2 s, slow for 2 s"),
+    Command("depth change", ((1.5, 0.0, 0.4, 0.0),) * 3 + ((1.5, 0.0, -0.4, 0.0),) * 3,
+            description="up for 1.5 s, down for 1.5 s"),
+)
+COMMAND_NAMES = tuple(c.name for c in COMMANDS)
+
+
+def command(name: str) -> Command:
+    for c in COMMANDS:
+        if c.name == name:
+            return c
+    raise ValueError(f"tracking command {name!r} is not known; allowed: {', '.join(COMMAND_NAMES)}")
+
+
+def make_env(controller: Any, max_episode_steps: int = 400):
+    """The HL env with a LL controller; the goal is set far away so no episode ends on success."""
+    from paper_repro.config import HighLevelEnvConfig
+    from paper_repro.envs.high_level import HighLevelEnv
+
+    return HighLevelEnv(dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=max_episode_steps),
+                        controller=controller)
+
+
+def _far_goal(start: np.ndarray, bearing: float) -> list[float]:
+    return [start[0] + 200.0 * math.cos(bearing), start[1] + 200.0 * math.sin(bearing), start[2]]
+
+
+def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed: int = 0) -> dict[str, Any]:
+    """Fly one command; the poses (10 Hz) and the straight-line metrics."""
+    start = np.asarray(start, dtype=np.float64)
+    bearing = start[3] + cmd.direction()
+    _, info = env.reset(seed=seed, options={"start_pose": start.tolist(), "goal": _far_goal(start, bearing)})
+    poses = [np.asarray(info["pose"])]
+    for k in range(cmd.hl_steps):
+        _, _, terminated, truncated, info = env.step(cmd.subgoal(k).astype(np.float32))
+        poses.extend(np.asarray(p) for p in info["ll_poses"])
+        if terminated or truncated:
+            break
+    poses = np.array(poses)
+    return {"command": cmd.name, "collided": bool(info["collision"]), **line_metrics(poses, start, bearing),
+            "poses": poses}
+
+
+def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[str, float]:
+    """Heading excursion, progress, cross-track drift and straightness against the ideal line."""
+    xy = poses[:, :2] - start[:2]
+    along = np.array([math.cos(bearing), math.sin(bearing)])
+    across = np.array([-along[1], along[0]])
+    length = float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)))
+    displacement = float(np.linalg.norm(xy[-1]))
+    return {
+        # Unwrapped: a vehicle that spins round once reads 360 deg, not 0.
+        "max_abs_yaw_deg": float(np.degrees(np.max(np.abs(np.unwrap(poses[:, 5]) - start[3])))),
+        "progress_m": float(xy[-1] @ along),
+        "max_cross_track_m": float(np.max(np.abs(xy @ across))),
+        "path_length_m": length,
+        "path_over_displacement": length / displacement if displacement > 1e-6 else math.inf,
+    }
+
+
+def carrot_subgoal(route, pose: np.ndarray, progress: float, lookahead: float, max_subgoal: float = 1.9):
+    """The HL action toward the route point ``lookahead`` m past ``progress``: (dx, dy) in the
+    heading frame within the bound, dz 0, dpsi along the route there."""
+    yaw = float(pose[5])
+    carrot = route.point_at(progress + lookahead)
+    offset = carrot - pose[:2]
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]])
+    norm = float(np.linalg.norm(local))
+    if norm > max_subgoal:
+        local *= max_subgoal / norm
+    ahead = route.point_at(progress + lookahead + 0.5) - route.point_at(progress + lookahead - 0.5)
+    dpsi = float(wrap_angle(math.atan2(ahead[1], ahead[0]) - yaw)) if np.linalg.norm(ahead) > 1e-6 else 0.0
+    return np.array([local[0], local[1], 0.0, dpsi], dtype=np.float32)
+
+
+def track_path(env, waypoints: np.ndarray, lookahead: float = 1.9, end_tolerance: float = 0.5,
+               max_hl_steps: int | None = None, seed: int = 0) -> dict[str, Any]:
+    """Follow a 2D path by re-issuing carrot subgoals; cross-track and heading error against it."""
+    from paper_repro.demos.route import Route
+
+    route = Route(np.asarray(waypoints, dtype=np.float64)[:, :2])
+    start_xy = route.points[0]
+    first = route.point_at(1.0) - start_xy
+    z = float(env.scenario.start_position[2])
+    start = [float(start_xy[0]), float(start_xy[1]), z, float(math.atan2(first[1], first[0]))]
+    goal = route.points[-1]
+    _, info = env.reset(seed=seed, options={"start_pose": start, "goal": [float(goal[0]), float(goal[1]), z]})
+    max_hl_steps = max_hl_steps or int(math.ceil(4.0 * route.length)) + 10  # 4 HL steps (2 s) per metre
+    poses, progress, reached = [np.asarray(info["pose"])], 0.0, False
+    for _ in range(max_hl_steps):
+        pose = poses[-1]
+        progress = route.project(pose[:2], progress, progress + 2.0)
+        if np.linalg.norm(pose[:2] - goal) < end_tolerance:
+            reached = True
+            break
+        _, _, _, truncated, info = env.step(carrot_subgoal(route, pose, progress, lookahead))
+        poses.extend(np.asarray(p) for p in info["ll_poses"])
+        if info["collision"] or truncated:
+            break
+    poses = np.array(poses)
+    cross, heading = [], []
+    for p in poses:
+        s = route.project(p[:2])
+        cross.append(float(np.linalg.norm(route.point_at(s) - p[:2])))
+        tangent = route.point_at(s + 0.25) - route.point_at(s - 0.25)
+        heading.append(abs(float(wrap_angle(p[5] - math.atan2(tangent[1], tangent[0])))))
+    return {
+        "reached": reached, "collided": bool(info["collision"]), "planned_length_m": route.length,
+        "path_length_m": float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))),
+        "duration_s": 0.1 * (len(poses) - 1), "mean_cross_track_m": float(np.mean(cross)),
+        "max_cross_track_m": float(np.max(cross)), "mean_heading_error_deg": float(np.degrees(np.mean(heading))),
+        "max_heading_error_deg": float(np.degrees(np.max(heading))), "poses": poses,
+    }
+
+
+# ---------------------------------------------------------------- validation during training
+
+# What "tracks like a controller" means, for a command with no heading change (issue 13's targets).
+MAX_YAW_DEG = 5.0
+MAX_PATH_OVER_DISPLACEMENT = 1.02
+MIN_PROGRESS_VS_PD = 0.9
+
+
+def validation_commands(n: int, seed: int) -> tuple[Command, ...]:
+    """``n`` random constant commands (forward 0.3-1.9 m, lateral +-1 m, vertical +-0.3 m, no turn),
+    for model selection during LL training: never the commands the tracking table reports."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        dx, dy, dz = rng.uniform(0.3, 1.9), rng.uniform(-1.0, 1.0), rng.uniform(-0.3, 0.3)
+        out.append(Command(f"validation {k}", ((float(dx), float(dy), float(dz), 0.0),)))
+    return tuple(out)
+
+
+def meets_targets(result: dict[str, float], reference: dict[str, float]) -> bool:
+    """Heading held, a straight path and at least 90 % of the reference controller's progress."""
+    return (result["max_abs_yaw_deg"] <= MAX_YAW_DEG
+            and result["path_over_displacement"] <= max(MAX_PATH_OVER_DISPLACEMENT,
+                                                        reference["path_over_displacement"] + 0.01)
+            and result["progress_m"] >= MIN_PROGRESS_VS_PD * reference["progress_m"]
+            and not result["collided"])
+
+
+class TrackingValidator:
+    """Runs the validation commands with a controller and compares them with PD's runs of the same."""
+
+    def __init__(self, n: int, seed: int):
+        self.commands = validation_commands(n, seed)
+        self.env = make_env("pd") if n else None
+        self.reference = [run_command(self.env, c) for c in self.commands]
+
+    def __call__(self, controller) -> dict[str, float]:
+        if not self.commands:
+            return {}
+        self.env.controller = controller
+        runs = [run_command(self.env, c) for c in self.commands]
+        ok = [meets_targets(r, ref) for r, ref in zip(runs, self.reference)]
+        return {
+            "track_ok_rate": float(np.mean(ok)),
+            "track_max_yaw_deg": float(max(r["max_abs_yaw_deg"] for r in runs)),
+            "track_max_path_ratio": float(max(r["path_over_displacement"] for r in runs)),
+            "track_min_progress_vs_pd": float(min(r["progress_m"] / max(ref["progress_m"], 1e-6)
+                                                  for r, ref in zip(runs, self.reference))),
+        }
+
+    def close(self) -> None:
+        if self.env is not None:
+            self.env.close()

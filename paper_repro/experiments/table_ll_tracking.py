@@ -1,0 +1,175 @@
+"""``table-ll``'s second part: the LL policy as a motion controller under the HL's use, against PD.
+
+The paper's 20-goal test (``table_ll``) starts every goal from rest. The HL policy re-issues a
+body-frame subgoal every 0.5 s from wherever the vehicle is; this table measures that use
+through ``paper_repro/HighLevel-v0`` (protocol: ``agents/low_level/tracking.py``), for the
+shipped learned LL and the PD controller on the same commands:
+
+  figures/table_ll_tracking.md|csv|tex        re-issued commands: heading, progress, drift, straightness
+  figures/table_ll_tracking_paths.md|csv|tex  carrot subgoals along RRT* paths to the trajectory goals
+  data/results/ll_tracking.json               every run's metrics and 10 Hz poses (mm)
+  figures/ll_tracking.png                     top-down paths of the commands, learned beside PD
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.agents.low_level import tracking
+from paper_repro.report import plots, tables
+from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
+
+STEM = "table_ll_tracking"
+PATHS_STEM = "table_ll_tracking_paths"
+RESULTS_NAME = "ll_tracking.json"
+FIGURE_NAME = "ll_tracking.png"
+CONTROLLERS = {"learned": "learned SAC+HER", "pd": "PD"}
+RRT_SEED = 1  # the first of the trajectory table's RRT* plans per goal
+
+
+def rrt_star_paths() -> dict[str, np.ndarray]:
+    """One RRT* path per trajectory goal (OMPL, the baseline's settings and 1 m map)."""
+    from paper_repro.config import RRTStarConfig
+    from paper_repro.planning import rrt_star
+    from paper_repro.planning.map2d import ObstacleMap
+
+    config = RRTStarConfig()
+    obstacle_map = ObstacleMap.from_scenario(TRAINING, inflate=config.inflate)
+    return {name: rrt_star.plan(obstacle_map, TRAINING.start_position, goal, config, seed=RRT_SEED + k).waypoints
+            for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items())}
+
+
+def measure(controllers: tuple[str, ...] = tuple(CONTROLLERS)) -> dict[str, Any]:
+    """Every command and every RRT* path with each controller; records without the poses' full precision."""
+    waypoints = rrt_star_paths()
+    commands, path_runs = [], []
+    for name in controllers:
+        env = tracking.make_env(name)
+        try:
+            for cmd in tracking.COMMANDS:
+                commands.append({"controller": name, **_rounded(tracking.run_command(env, cmd))})
+            for goal, points in waypoints.items():
+                path_runs.append({"controller": name, "goal": goal, **_rounded(tracking.track_path(env, points))})
+        finally:
+            env.close()
+    return {"start": list(tracking.TRACKING_START), "commands": commands, "paths": path_runs,
+            "rrt_star_waypoints": {k: np.round(v, 3).tolist() for k, v in waypoints.items()}}
+
+
+def _rounded(result: dict[str, Any]) -> dict[str, Any]:
+    out = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in result.items() if k != "poses"}
+    out["poses"] = np.round(result["poses"], 3).tolist()
+    return out
+
+
+def _by(records: list[dict], key: str) -> dict[tuple[str, str], dict]:
+    return {(r[key], r["controller"]): r for r in records}
+
+
+def command_rows(records: dict[str, Any]) -> list[list[Any]]:
+    runs = _by(records["commands"], "command")
+    rows = []
+    for cmd in tracking.COMMANDS:
+        reference = runs.get((cmd.name, "pd"))
+        for controller, label in CONTROLLERS.items():
+            r = runs.get((cmd.name, controller))
+            if r is None:
+                continue
+            ratio = r["progress_m"] / reference["progress_m"] if reference and reference["progress_m"] > 0 else None
+            ok = tracking.meets_targets(r, reference) if reference else None
+            rows.append([cmd.name, label, r["max_abs_yaw_deg"], r["progress_m"], ratio, r["max_cross_track_m"],
+                         r["path_length_m"], r["path_over_displacement"], "yes" if ok else "no"])
+    return rows
+
+
+def path_rows(records: dict[str, Any]) -> list[list[Any]]:
+    runs = _by(records["paths"], "goal")
+    rows = []
+    for goal in TRAJECTORY_GOALS:
+        for controller, label in CONTROLLERS.items():
+            r = runs.get((goal, controller))
+            if r is not None:
+                rows.append([goal, label, "yes" if r["reached"] else "no", r["mean_cross_track_m"],
+                             r["max_cross_track_m"], r["mean_heading_error_deg"], r["planned_length_m"],
+                             r["path_length_m"], r["duration_s"]])
+    return rows
+
+
+COMMAND_HEADER = ["Command", "LL controller", "Max |yaw change| (deg)", "Progress (m)", "Progress / PD's",
+                  "Max cross-track (m)", "Path (m)", "Path / displacement", "Meets targets"]
+PATH_HEADER = ["RRT* path to", "LL controller", "Reached end", "Mean cross-track (m)", "Max cross-track (m)",
+               "Mean heading error (deg)", "Planned (m)", "Flown (m)", "Time (s)"]
+
+
+def figure(records: dict[str, Any]) -> np.ndarray:
+    """Top-down paths of each command (start at the left), learned beside PD, on one scale."""
+    runs = _by(records["commands"], "command")
+    start = np.asarray(records["start"][:2])
+    panels = []
+    for cmd in tracking.COMMANDS:
+        image = plots.canvas(300, 300)
+        ax = plots.Axes(image, (0, 0, 300, 300), (-1.0, 8.0), (-4.5, 4.5), title=cmd.name, xlabel="x (m)",
+                        ylabel="y (m)", equal=True)
+        for controller, colour in (("pd", plots.GREY), ("learned", plots.BLUE)):
+            r = runs.get((cmd.name, controller))
+            if r is not None:
+                xy = np.asarray(r["poses"])[:, :2] - start
+                ax.line(xy[:, 0], xy[:, 1], colour, thickness=2)
+        ax.marker(0.0, 0.0, plots.BLACK, size=4, kind="s")
+        panels.append(image)
+    rows = [plots.stack(panels[i:i + 3], vertical=False) for i in range(0, len(panels), 3)]
+    body = plots.stack(rows)
+    legend = plots.legend_band([("learned LL", plots.BLUE), ("PD", plots.GREY), ("start", plots.BLACK)],
+                               body.shape[1], kinds=["line", "line", "s"])
+    return plots.titled(plots.stack([body, legend]), "Subgoals re-issued every 0.5 s for 8 s (HighLevel-v0)")
+
+
+def write(records: dict[str, Any]) -> dict[str, Any]:
+    """Both tables, the records and the figure from measured records."""
+    commands = tables.write_table(
+        STEM, COMMAND_HEADER, command_rows(records), caption="LL tracking: subgoals re-issued at 2 Hz (HighLevel-v0)",
+        notes=[f"Each command is re-issued every HL step (0.5 s) for 8 s from {tuple(records['start'])} "
+               "(x, y, z, yaw; open water beside the training scene), with no heading change; the ideal path is "
+               "the straight line along the mean commanded direction.",
+               "Max |yaw change|: unwrapped (one spin = 360 deg). Progress: along the ideal line. Cross-track: "
+               "largest distance from it. Lengths 2D, from the true 10 Hz poses.",
+               f"Targets: max |yaw change| <= {tracking.MAX_YAW_DEG:g} deg, progress >= "
+               f"{100 * tracking.MIN_PROGRESS_VS_PD:.0f} % of PD's, path / displacement <= "
+               f"{tracking.MAX_PATH_OVER_DISPLACEMENT:g} (or PD's + 0.01)."])
+    path_tables = tables.write_table(
+        PATHS_STEM, PATH_HEADER, path_rows(records), caption="LL tracking: carrot subgoals along RRT* paths",
+        notes=["Every HL step the subgoal is the path point 1.9 m past the vehicle's progress along one RRT* path "
+               "(OMPL, 5000 iterations, 1 m map), in the body frame, with the heading turned along the path there; "
+               "the run ends within 0.5 m of the path's end.",
+               "Cross-track: distance to the path; heading error: against the path's tangent; 10 Hz true poses."])
+    results_path = paths.results_dir() / RESULTS_NAME
+    results_path.write_text(json.dumps(records) + "\n")
+    png = plots.save_png(figure(records), paths.figures_dir() / FIGURE_NAME)
+    return {"tables": {**commands, **{f"paths_{k}": v for k, v in path_tables.items()}}, "results": results_path,
+            "figure": png}
+
+
+def run() -> dict[str, Any]:
+    """Measure with the shipped LL policy and PD, write everything, print the headline."""
+    records = measure()
+    written = write(records)
+    runs = _by(records["commands"], "command")
+    for cmd in tracking.COMMANDS[:3]:
+        r = runs[(cmd.name, "learned")]
+        print(f"table-ll tracking: {cmd.name}: max |yaw| {r['max_abs_yaw_deg']:.1f} deg, progress "
+              f"{r['progress_m']:.2f} m (PD {runs[(cmd.name, 'pd')]['progress_m']:.2f} m), drift "
+              f"{r['max_cross_track_m']:.2f} m, path/displacement {r['path_over_displacement']:.3f}")
+    for path in [*written["tables"].values(), written["results"], written["figure"]]:
+        print(f"  wrote {path}")
+    return records
+
+
+def read_records() -> dict[str, Any] | None:
+    """The committed records (for ``make figures``), or None."""
+    path = paths.shipped(f"results/{RESULTS_NAME}")
+    return json.loads(path.read_text()) if path.exists() else None
+
