@@ -53,6 +53,7 @@ from paper_repro import paths
 FORMAT = "paper_repro.demos/1"
 EPISODE_GLOB = "episode_*.npz"
 DEFAULT_NAME = "expert_demos"
+HUMAN_NAME = "human_demos"
 OBSERVATION_KEYS = ("camera", "sonar", "state")
 SOURCES = ("expert", "human")
 # The HL env's sizes (HighLevelEnvConfig defaults): what a dataset file must hold.
@@ -71,6 +72,14 @@ def default_demo_path() -> Path:
     from paper_repro.config import by_scale
 
     return paths.demos_dir() / (DEFAULT_NAME + by_scale(smoke="_smoke", paper=""))
+
+
+def default_human_path() -> Path:
+    """Where the teleoperation tool saves a person's demos, beside the expert's:
+    ``data/demos/human_demos/`` (``human_demos_smoke/`` at smoke scale, like the expert's)."""
+    from paper_repro.config import by_scale
+
+    return paths.demos_dir() / (HUMAN_NAME + by_scale(smoke="_smoke", paper=""))
 
 
 def quantise_sonar(sonar: np.ndarray) -> np.ndarray:

@@ -10,7 +10,9 @@ Every action is one HL step, recorded into the same :class:`~paper_repro.demos.d
 format as the scripted expert's (``source="human"``), so the two kinds of demos mix.
 
 The logic is :class:`TeleopSession` (no widgets: unit-tested by calling ``click`` / ``key``
-directly); :class:`TeleopApp` only lays out ipywidgets around it. Click coordinates come
+directly); :class:`TeleopApp` only lays out ipywidgets around it (``make teleop`` serves it as a
+web page with Voila: ``demos/server.py``; its widgets carry ``teleop-*`` CSS classes so a real
+browser can drive it: ``demos/browser.py``). Click coordinates come
 from ``ipyevents`` (ipywidgets' Image has no click position); without it, a 7x7 grid of
 buttons stands in for the pad.
 """
@@ -18,12 +20,12 @@ buttons stands in for the pad.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from paper_repro import paths
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import views
 from paper_repro.demos.recorder import EpisodeBuilder, controller_details, controller_name, make_env, \
@@ -32,12 +34,8 @@ from paper_repro.demos.recorder import EpisodeBuilder, controller_details, contr
 DEPTH_KEYS = {"w": +1, "ArrowUp": +1, "s": -1, "ArrowDown": -1}
 YAW_KEYS = {"a": +1, "ArrowLeft": +1, "d": -1, "ArrowRight": -1}
 SEND_KEYS = (" ", "Enter")
-HUMAN_NAME = "human_demos"
-
-
-def default_human_path() -> Path:
-    """Where the tool saves a person's demos by default: ``data/demos/human_demos/``."""
-    return paths.demos_dir() / HUMAN_NAME
+HUMAN_NAME = ds.HUMAN_NAME
+default_human_path = ds.default_human_path
 
 
 class TeleopSession:
@@ -55,6 +53,7 @@ class TeleopSession:
         self.max_subgoal = float(self.env.config.max_subgoal)
         self.dataset_path = Path(dataset_path) if dataset_path is not None else default_human_path()
         self.builder = EpisodeBuilder()
+        self.saved: Path | None = None  # the file this episode went to, once saved
         self.pending_dz = 0.0
         self.pending_dpsi = 0.0
         self.last_action: np.ndarray | None = None
@@ -79,6 +78,7 @@ class TeleopSession:
         self.observation, self.info = self.env.reset(seed=self.seed, options=options)
         self.goal_area = self.info.get("goal_area") or goal_area
         self.builder.start(self.observation, self.info)
+        self.saved = None
         self.pending_dz = self.pending_dpsi = 0.0
         self.last_action = None
         return self.info
@@ -176,7 +176,10 @@ class TeleopSession:
         """Append the episode to the dataset folder (default ``data/demos/human_demos``); returns the file."""
         if self.length == 0:
             raise RuntimeError("the episode has no steps yet: nothing to save")
-        return ds.append_episode(Path(path) if path is not None else self.dataset_path, self.episode())
+        if self.saved is not None:
+            raise RuntimeError(f"this episode is already saved ({self.saved}): start a new episode")
+        self.saved = ds.append_episode(Path(path) if path is not None else self.dataset_path, self.episode())
+        return self.saved
 
     # ------------------------------------------------------------------ pictures
 
@@ -215,10 +218,12 @@ class TeleopSession:
 class TeleopApp:
     """The ipywidgets UI around a :class:`TeleopSession`. ``display(app)`` or ``app.ui`` shows it."""
 
-    def __init__(self, session: TeleopSession | None = None, goal_areas: tuple[str, ...] | None = None, **kwargs):
+    def __init__(self, session: TeleopSession | None = None, goal_areas: tuple[str, ...] | None = None,
+                 autosave: bool = False, **kwargs):
         import ipywidgets as w
 
         self.session = session or TeleopSession(**kwargs)
+        self.autosave = autosave  # save each episode the moment it ends (the served page does)
         areas = goal_areas or tuple(self.session.env.config.goal_areas)
         self.camera = w.Image(format="png")
         self.sonar = w.Image(format="png")
@@ -246,6 +251,8 @@ class TeleopApp:
             self.status,
             self.message,
         ])
+        for name in ("camera", "sonar", "cue", "pad", "area", "message", "status"):
+            getattr(self, name).add_class(f"teleop-{name}")  # stable handles for a browser (tests, bench)
         if self.session.observation is None:
             self.session.new_episode(goal_area=self.area.value)
         self.refresh()
@@ -273,6 +280,9 @@ class TeleopApp:
 
     def _button(self, w, text: str, handler, width: str | None = None):
         button = w.Button(description=text, layout=w.Layout(width=width) if width else w.Layout())
+        slug = "-".join(re.findall(r"[a-z]+", text.split(" (")[0].lower()))
+        if slug:  # "save episode" -> class "teleop-save-episode", for a browser to find
+            button.add_class(f"teleop-{slug}")
         button.on_click(lambda _: self._run(handler))
         return button
 
@@ -280,6 +290,9 @@ class TeleopApp:
         self.message.value = ""
         try:
             handler()
+            if self.autosave and self.session.done and self.session.saved is None:
+                self._save()
+                self.message.value += " (the episode ended: pick a goal area and press new episode)"
             self.refresh()
         except RuntimeError as error:  # an ended episode, no episode: tell the operator
             self.message.value = f"<span style='color:#c33'>{error}</span>"
