@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -71,13 +71,19 @@ bench: $(VENV_STAMP) ## Print benchmark figures (also build/benchmarks.json)
 demos: $(VENV_STAMP) ## Record the expert demonstrations (80; resumable) into data/demos/
 	$(PY) -m paper_repro demos $(ARGS)
 
+teleop: $(VENV_STAMP) ## Serve the human demo tool at http://127.0.0.1:8866; episodes go to data/demos/human_demos/
+	$(PY) -m paper_repro teleop $(ARGS)
+
+teleop-screenshot: $(VENV_STAMP) ## Screenshot of the served demo tool in headless Chromium (figures/demo_tool_browser.png)
+	$(PY) -m paper_repro teleop-screenshot $(ARGS)
+
 expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on the training goal areas
 	$(PY) -m paper_repro expert-success $(ARGS)
 
 pretrain-encoder: $(VENV_STAMP) ## Pretrain the HL camera/sonar ResNet-10 trunks on simulator imagery (~20 min)
 	$(PY) -m paper_repro pretrain-encoder $(ARGS)
 
-train-hl: $(VENV_STAMP) ## Train the HL RLPD policy from the demos and ship it (resumes; ARGS="--fresh" restarts)
+train-hl: $(VENV_STAMP) ## Train the HL RLPD policy and ship it (ARGS="--demos human|expert|mixed"; resumes, "--fresh" restarts)
 	$(PY) -m paper_repro train-hl $(ARGS)
 
 table-tests: $(VENV_STAMP) ## Table: HL success rates, seen and unseen goal areas (paper beside ours)

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from paper_repro import __version__, paths
-from paper_repro.config import LL_CONTROLLERS, ConfigError
+from paper_repro.config import LL_CONTROLLERS, NOISE_PRESETS, ConfigError
 
 
 def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]:
@@ -102,6 +102,25 @@ COMMANDS: dict[str, Command] = {
                 help="LL controller executing the subgoals (default: the learned one when shipped)"),
          option("--overwrite", action="store_true", help="discard demos already in the folder")),
     ),
+    "teleop": Command(
+        "paper_repro.demos.server:main",
+        "serve the human demonstration tool on localhost (Voila); each episode is saved as it ends",
+        (option("--port", type=int, default=8866, help="port on 127.0.0.1 (default 8866)"),
+         option("--fog", type=float, default=0.03, help="fog density (default 0.03, the training conditions)"),
+         option("--noise", default="none", help=f"sensor-noise preset, one of {', '.join(NOISE_PRESETS)} (default none)"),
+         option("--out", default=None, metavar="PATH",
+                help="dataset folder for the demos (default data/demos/human_demos)"),
+         option("--controller", choices=LL_CONTROLLERS, default="default",
+                help="LL controller executing the subgoals (default: the learned one when shipped)"),
+         option("--max-steps", type=int, default=None, help="HL steps per episode (default 100)")),
+    ),
+    "teleop-screenshot": Command(
+        "paper_repro.demos.browser_figure:main",
+        "screenshot of the served demonstration tool in headless Chromium (figures/demo_tool_browser.png)",
+        (option("--controller", choices=LL_CONTROLLERS, default="default",
+                help="LL controller (default: the learned one when shipped)"),
+         option("--port", type=int, default=None, help="port (default: a free one)")),
+    ),
     "table-trajectory": Command(
         "paper_repro.experiments.table_trajectory:run",
         "trajectory lengths: RRT* + PD waypoint follower and PF + PD vs ours, paper beside ours",
@@ -120,7 +139,8 @@ COMMANDS: dict[str, Command] = {
         (option("--fresh", action="store_true", help="discard the run's checkpoints and start over"),
          option("--encoder-weights", default=None, metavar="PATH",
                 help="SERL's ImageNet ResNet-10 parameters (resnet10_params.pkl) instead of the kit's trunk"),
-         option("--demos", default=None, metavar="PATH", help="demo dataset folder (default data/demos/expert_demos)"),
+         option("--demos", default=None, metavar="expert|human|mixed|PATH",
+                help="demos to learn from: the expert's (default), people's (make teleop), both, or a folder"),
          option("--record", action="store_true", help="rerun recordings of evaluation episodes (build/recordings/)"),
          option("--max-minutes", type=float, default=None, help="wall-clock budget (default 120)")),
     ),
