@@ -81,17 +81,16 @@ def demo_buffer(episodes: list, extractor: encoder.FeatureExtractor, views: int,
 
 
 def load_demos(demo_path: str | Path | None) -> tuple[list, dict]:
-    """Successful demo episodes and facts about them (path, count, LL controllers)."""
-    from paper_repro.demos import dataset
+    """Successful demo episodes and facts about them (path, count, LL controllers).
 
-    path = Path(demo_path) if demo_path else dataset.default_demo_path()
-    episodes = dataset.load_dataset(path, successful_only=True)
-    if not episodes:
-        raise DemoError(f"the demonstration set at {path} is empty (no successful episodes); record demos with "
-                        "`make demos`")
-    stats = dataset.statistics(episodes)
-    return episodes, {"path": str(path), "episodes": stats["episodes"], "transitions": stats["transitions"],
-                      "ll_controllers": stats["ll_controllers"]}
+    ``demo_path``: ``expert`` (default), ``human``, ``mixed`` or a dataset folder
+    (``paper_repro.demos.selection``)."""
+    from paper_repro.demos import selection
+
+    try:
+        return selection.load(demo_path)
+    except selection.DemoSelectionError as error:
+        raise DemoError(str(error)) from None
 
 
 def _features_of(extractor: encoder.FeatureExtractor, obs: dict) -> dict:
@@ -221,6 +220,9 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
     if started_run and (demo_dir / "buffer.json").exists():
         demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
         demo_info = json.loads((run / "config.json").read_text()).get("demos", {})
+        if demo_path is not None and demo_info.get("selection", str(demo_path)) != str(demo_path):
+            raise ConfigError(f"run {run} learns from the demos {demo_info['selection']!r}; --demos {demo_path} "
+                              "would change them: pass --fresh to start over with them")
     else:
         episodes, demo_info = load_demos(demo_path)
         demos = demo_buffer(episodes, extractor, agent_cfg.augment_views, config.demo_batch, progress)

@@ -1,0 +1,52 @@
+"""Which demonstrations HL training learns from: ``expert``, ``human``, ``mixed``, or a folder.
+
+``make train-hl ARGS=--demos human|expert|mixed`` picks the scripted expert's dataset
+(``make demos``), the people's (``make teleop``), or both in one list; any other value is a
+dataset folder, as before. A chosen dataset that is missing or holds no successful episode
+is an error naming the command that records it, never a silent fall back to the other kind.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from paper_repro.demos import dataset as ds
+
+CHOICES = ("expert", "human", "mixed")
+DEFAULT = "expert"
+RECORDED_BY = {"expert": "`make demos`", "human": "`make teleop` (a person, in a browser)"}
+
+
+class DemoSelectionError(FileNotFoundError):
+    """The chosen demonstrations are not on disk (or hold no successful episode)."""
+
+
+def folders(choice: str | Path | None) -> dict[str, Path]:
+    """{source: folder} for a choice (None: the expert's); a path is its own single folder."""
+    choice = DEFAULT if choice is None else choice
+    if str(choice) in CHOICES:
+        sources = ("expert", "human") if choice == "mixed" else (str(choice),)
+        where = {"expert": ds.default_demo_path, "human": ds.default_human_path}
+        return {source: where[source]() for source in sources}
+    return {"path": Path(choice)}
+
+
+def load(choice: str | Path | None) -> tuple[list[ds.Episode], dict]:
+    """The successful episodes of the chosen demos, and facts about them for the run's record."""
+    episodes: list[ds.Episode] = []
+    for source, folder in folders(choice).items():
+        how = RECORDED_BY.get(source, "`make demos` or `make teleop --out`")
+        named = f"--demos {choice or DEFAULT}: the {source} demonstrations at {folder}"
+        if not folder.is_dir():
+            raise DemoSelectionError(f"{named} do not exist; record them with {how}")
+        if not ds.episode_files(folder):
+            raise DemoSelectionError(f"{named} are empty (no episode files); record them with {how}")
+        kept = ds.load_dataset(folder, successful_only=True)
+        if not kept:
+            raise DemoSelectionError(f"{named} are empty of successes (HL training learns from successful "
+                                     f"episodes only); record more with {how}")
+        episodes += kept
+    stats = ds.statistics(episodes)
+    return episodes, {"selection": str(choice or DEFAULT), "path": ", ".join(str(f) for f in folders(choice).values()),
+                      "episodes": stats["episodes"], "transitions": stats["transitions"],
+                      "by_source": stats["by_source"], "ll_controllers": stats["ll_controllers"]}
