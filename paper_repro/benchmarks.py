@@ -36,6 +36,7 @@ BENCHMARKS: dict[str, str] = {
     "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
     "hl-env-steps": "paper_repro.agents.high_level.benchmarks:env_step_rate",
     "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
+    "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",
     "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",
     "ll-controller": "paper_repro.agents.low_level.benchmarks:controller_rate",
     "sim-ll-env": "paper_repro.sim.benchmarks:low_level_env_rate",
