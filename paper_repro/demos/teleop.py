@@ -239,7 +239,7 @@ class TeleopApp:
                     button("depth down (S)", lambda: self.session.adjust_depth(-1))]),
             w.HBox([button("yaw left (A)", lambda: self.session.adjust_yaw(+1)),
                     button("yaw right (D)", lambda: self.session.adjust_yaw(-1))]),
-            button("send depth / yaw (Space)", self.session.send_pending),
+            self._button(w, "send depth / yaw (Space)", self.session.send_pending, width="300px"),
             w.HBox([self.area, button("new episode", self._new_episode)]),
             w.HBox([button("save episode", self._save), button("discard", self._new_episode)]),
         ])
