@@ -74,6 +74,9 @@ def test_the_served_app_saves_each_episode_once_as_it_ends(tmp_path, monkeypatch
     monkeypatch.setenv(server.OPTIONS_ENV_VAR, server.server_environment(options)[server.OPTIONS_ENV_VAR])
     app = server.app_from_environment()  # what the app notebook runs in its kernel
     assert app.session.env.config.max_episode_steps == 2 and app.session.dataset_path == tmp_path / "human"
+    goal = app.session.goal_in_body()
+    bearing = round(math.degrees(math.atan2(goal[1], goal[0])))
+    assert f"bearing {bearing:+d} deg" in app.status.value  # the cue's numbers, as text
     app._on_event({"type": "click", "dataX": 120, "dataY": 0})
     assert app.session.saved is None and not list(tmp_path.glob("human/*.npz"))
     app._on_event({"type": "keydown", "key": " "})  # the second step ends the episode: saved

@@ -208,10 +208,17 @@ class TeleopSession:
                                self.last_action, (self.pending_dz, self.pending_dpsi))
 
     def status(self) -> str:
+        """One line: the goal's distance, bearing and depth (what the cue draws, as text), the step,
+        and how the episode ended (with what it collided)."""
         info = self.info or {}
         state = "done: " + termination_reason(info, bool(self.builder.truncated and self.builder.truncated[-1])) \
             if self.done else "running"
+        if self.done and info.get("collision") and info.get("collision_with"):
+            state += f" with {info['collision_with']}"
+        gx, gy, gz = self.goal_in_body()
         return (f"goal area {self.goal_area or '-'} | step {self.length} | distance {info.get('distance', 0):.1f} m"
+                f" | bearing {round(math.degrees(math.atan2(gy, gx))) + 0:+d} deg (+ left)"
+                f" | {abs(gz):.1f} m {'above' if gz > 0 else 'below'}"
                 f" | {state}")
 
 
