@@ -193,8 +193,14 @@ def main(port: int = DEFAULT_PORT, fog: float = 0.03, noise: str = "none", out: 
     check(options)
     print(f"demonstration tool: open {options.url} in a browser (Ctrl-C stops it); each episode is saved "
           f"when it ends into {options.dataset_path}/ (source=human)", flush=True)
+    process = subprocess.Popen(voila_command(options), env=server_environment(options))
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # a stopped `make teleop` stops Voila too
     try:
-        subprocess.run(voila_command(options), env=server_environment(options), check=False)
+        process.wait()
     except KeyboardInterrupt:
         pass
+    finally:
+        if process.poll() is None:
+            process.terminate()
+            process.wait(timeout=15)
 
