@@ -6,6 +6,7 @@ import pytest
 from test_demos import synthetic_episode
 
 from paper_repro import cli
+from paper_repro.config import ConfigError
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import selection
 
@@ -47,3 +48,11 @@ def test_missing_or_unusable_demos_are_clear_errors():
 def test_train_hl_command_reports_missing_human_demos(capsys):
     with pytest.raises(SystemExit, match="train-hl: --demos human: the human demonstrations"):
         cli.main(["train-hl", "--demos", "human"])
+
+
+def test_a_resumed_run_refuses_other_demos():
+    selection.check_same({"selection": "expert"}, None)  # no --demos: the run's own
+    selection.check_same({"selection": "mixed"}, "mixed")
+    selection.check_same({"path": "old/run"}, "human")  # a run from before the choice existed
+    with pytest.raises(ConfigError, match="'expert'; --demos human would change them: pass --fresh"):
+        selection.check_same({"selection": "expert"}, "human")

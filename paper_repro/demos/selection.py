@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from paper_repro.config import ConfigError
 from paper_repro.demos import dataset as ds
 
 CHOICES = ("expert", "human", "mixed")
@@ -50,3 +51,11 @@ def load(choice: str | Path | None) -> tuple[list[ds.Episode], dict]:
     return episodes, {"selection": str(choice or DEFAULT), "path": ", ".join(str(f) for f in folders(choice).values()),
                       "episodes": stats["episodes"], "transitions": stats["transitions"],
                       "by_source": stats["by_source"], "ll_controllers": stats["ll_controllers"]}
+
+
+def check_same(saved: dict, choice: str | Path | None, run: str | Path = "the run") -> None:
+    """A resumed run keeps the demos it cached: refuse an explicit ``--demos`` that names others
+    (runs from before the choice existed carry no ``selection`` and are not checked)."""
+    if choice is not None and saved.get("selection", str(choice)) != str(choice):
+        raise ConfigError(f"{run} learns from the demos {saved['selection']!r}; --demos {choice} would change "
+                          "them: pass --fresh to start over with them")

@@ -220,9 +220,9 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
     if started_run and (demo_dir / "buffer.json").exists():
         demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
         demo_info = json.loads((run / "config.json").read_text()).get("demos", {})
-        if demo_path is not None and demo_info.get("selection", str(demo_path)) != str(demo_path):
-            raise ConfigError(f"run {run} learns from the demos {demo_info['selection']!r}; --demos {demo_path} "
-                              "would change them: pass --fresh to start over with them")
+        from paper_repro.demos import selection
+
+        selection.check_same(demo_info, demo_path, run)
     else:
         episodes, demo_info = load_demos(demo_path)
         demos = demo_buffer(episodes, extractor, agent_cfg.augment_views, config.demo_batch, progress)
