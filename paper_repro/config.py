@@ -75,7 +75,8 @@ def check_number(obj: Any, name: str, *, low: float | None = None, high: float |
         _fail(obj, name, rule)
 
 
-LL_CONTROLLERS = ("default", "learned", "pd")  # the learned SAC+HER policy when shipped, else PD
+LL_CONTROLLERS = ("default", "learned", "pd")
+DYNAMICS_PRESETS = ("fossen", "holoocean")  # sim/vehicle.DYNAMICS; config stays free of sim imports  # the learned SAC+HER policy when shipped, else PD
 
 
 def check_choice(obj: Any, name: str, allowed: Iterable[Any]) -> None:
@@ -241,8 +242,10 @@ class SimConfig:
     camera: CameraConfig = CameraConfig()
     sonar: SonarConfig = SonarConfig()
     noise: NoiseConfig = NoiseConfig()
+    dynamics: str = "fossen"  # "fossen" (ours, a real vehicle's damping) or "holoocean" (its code's); sim/vehicle.py
 
     def __post_init__(self) -> None:
+        check_choice(self, "dynamics", DYNAMICS_PRESETS)
         check_number(self, "physics_timestep", low=1e-4, high=0.05)
         check_number(self, "control_timestep", low=self.physics_timestep)
         ratio = self.control_timestep / self.physics_timestep
@@ -268,8 +271,9 @@ class LowLevelEnvConfig:
     protocol). The ``*_probability`` fields turn on episodes as the HL uses the LL: a run
     starts with a random velocity and heading (``moving_start_probability``), and in a
     share of runs (``reissue_probability``) the goal is re-anchored to the current pose every
-    ``reissue_interval`` steps, as ``HighLevel-v0`` does, either re-issued unchanged
-    (``repeat_probability``) or replaced by a new one. Each re-anchored subgoal is its own
+    ``reissue_interval`` steps, as ``HighLevel-v0`` does: the same relative subgoal re-issued
+    (``repeat_probability``), the same world goal held still and re-expressed from the new pose
+    (``hold_probability``), or a new goal. Each re-anchored subgoal is its own
     episode for HER (see ``envs/low_level.py``).
     """
 
@@ -281,7 +285,10 @@ class LowLevelEnvConfig:
     start_velocity_limits: tuple[float, ...] = START_VELOCITY_LIMITS
     reissue_probability: float = 0.0  # runs whose goal is re-anchored every reissue_interval steps
     reissue_interval: int = 5  # LL steps per HL step (HighLevelEnvConfig.ll_steps_per_hl_step)
-    repeat_probability: float = 0.5  # at a re-anchor: the same relative subgoal again, else a new one
+    # At a re-anchor: the same relative subgoal again (re-issued), or the same world goal re-expressed
+    # from the new pose (held still), else a new goal.
+    repeat_probability: float = 0.5
+    hold_probability: float = 0.0
     # Goals drawn like the HL's subgoals instead of the paper's: a small turn (|yaw| <= subgoal_max_turn)
     # and a distance uniform up to the cube's half-extent along a random direction (many near goals,
     # where holding a heading at speed matters).
@@ -297,6 +304,7 @@ class LowLevelEnvConfig:
         check_number(self, "subgoal_max_turn", low=0.0, high=math.pi)
         for name in ("moving_start_probability", "reissue_probability", "repeat_probability", "subgoal_probability"):
             check_number(self, name, low=0.0, high=1.0)
+        check_number(self, "hold_probability", low=0.0, high=1.0 - self.repeat_probability)
         check_shape(self, "start_velocity_limits", 6)
         if any(v < 0 for v in self.start_velocity_limits):
             _fail(self, "start_velocity_limits", "must be 6 non-negative speeds [u, v, w (m/s), p, q, r (rad/s)]")
@@ -516,6 +524,7 @@ class LowLevelTrainConfig:
     learning_starts: int = 1_000  # random-action steps first; must exceed one episode
     n_sampled_goal: int = 4  # HER: relabelled goals per real transition ("future")
     ent_coef: str = "auto"  # SAC temperature: "auto" (learned) or "auto_<init>"
+    target_entropy: float | str = 0.0  # the learned temperature's target: "auto" (SB3: -|A|) or a number
     eval_interval: int = 2_500  # env steps between evaluations
     eval_episodes: int = 20  # the paper's 20 test goals
     eval_seed: int = 20_260  # seed of the protocol's goals (fixed for every run)
@@ -525,9 +534,12 @@ class LowLevelTrainConfig:
     torch_threads: int = 1  # learner threads; 1 is fastest for small nets on 2 shared cores
     success_distance_m: float = 0.20  # evaluation: the paper's 20 cm
     success_yaw_deg: float = 11.0  # evaluation: the paper's 11 degrees
-    # Training episodes as the HL uses the LL: half the runs start moving, half re-anchor the goal every
-    # 0.5 s. Evaluation always uses ``env.from_rest()`` (the paper's protocol).
-    env: LowLevelEnvConfig = LowLevelEnvConfig(moving_start_probability=0.5, reissue_probability=0.5)
+    # Training episodes as the HL uses the LL (agents/low_level/train.py says why): 70 % of the runs start
+    # moving, half re-anchor the goal every 0.5 s (re-issued 50 %, held still 25 %, new 25 %), half the goals
+    # are subgoal-like. Evaluation always uses ``env.from_rest()`` (the paper's protocol).
+    env: LowLevelEnvConfig = LowLevelEnvConfig(moving_start_probability=0.7, reissue_probability=0.5,
+                                               subgoal_probability=0.5, repeat_probability=0.5,
+                                               hold_probability=0.25)
     tracking_validation_commands: int = 6  # random re-issued commands checked at every evaluation
 
     def __post_init__(self) -> None:
@@ -547,6 +559,8 @@ class LowLevelTrainConfig:
         check_number(self, "n_sampled_goal", low=0, high=64, integer=True)
         if not (self.ent_coef == "auto" or (isinstance(self.ent_coef, str) and self.ent_coef.startswith("auto_"))):
             _fail(self, "ent_coef", "must be 'auto' or 'auto_<initial value>'")
+        if self.target_entropy != "auto":
+            check_number(self, "target_entropy", low=-100.0, high=100.0)
         check_number(self, "eval_interval", low=1, integer=True)
         check_number(self, "eval_episodes", low=1, high=1000, integer=True)
         check_number(self, "eval_seed", low=0, integer=True)

@@ -194,3 +194,17 @@ def test_expert_route_lowers_its_clearance_only_near_a_hugging_goal():
     inside = np.asarray(TRAINING.obstacles[0].position, dtype=float)  # the centre of an obstacle
     with pytest.raises(NoRouteError, match="at least"):
         planner.plan(TRAINING.start_position[:2], inside)
+
+
+def test_a_held_goal_stays_put_in_the_world_across_re_anchors():
+    from paper_repro.geometry import compose_pose
+
+    env = LowLevelEnv(LowLevelEnvConfig(reissue_probability=1.0, repeat_probability=0.0, hold_probability=1.0))
+    env.reset(seed=2, options={"goal": [1.5, -0.5, 0.3, 0.7]})
+    world = compose_pose(env._anchor, env.goal)
+    for _ in range(3):
+        for _ in range(env.config.reissue_interval):
+            env.step(np.array([0.5, 0.2, 0.0, 0.1]))
+        env.reset()
+        assert np.allclose(compose_pose(env._anchor, env.goal)[[0, 1, 2, 5]], world[[0, 1, 2, 5]], atol=1e-6)
+    env.close()

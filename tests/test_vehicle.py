@@ -154,3 +154,40 @@ def test_hot_loop_force_matches_the_model():
     righting = np.cross(vehicle.CENTER_OF_BUOYANCY, rotation.T @ buoyancy)
     assert np.allclose(force[3:], damping[3:] + righting)
     assert righting[0] < 0  # a positive roll is pushed back
+
+
+@pytest.mark.parametrize("dynamics", ["fossen", "holoocean"])
+def test_dynamics_presets_reach_their_model_terminal_speed(dynamics):
+    """Full surge settles where thrust balances the preset's damping (HoloOcean: F = -m v, ~7 m/s)."""
+    from paper_repro.config import SimConfig
+
+    preset = vehicle.dynamics(dynamics)
+    env = make_environment(scenario.OPEN_WATER, SimConfig(dynamics=dynamics), seed=0)
+    _reset(env)
+    _run(env, [1.0, 0.0, 0.0, 0.0], 200)  # 20 s
+    speed = env.task.auv.body_velocity(env.physics)[0]
+    force = float((vehicle.thrust_wrench_matrix() @ np.r_[np.zeros(4), np.ones(4)])[0]) * vehicle.MAX_THRUST
+    expected = vehicle.steady_speed(force, preset.linear_damping[0], preset.quadratic_damping[0])
+    assert speed == pytest.approx(expected, rel=0.03)
+    env.close()
+
+
+def test_holoocean_preset_is_much_faster_and_has_no_added_mass():
+    assert np.all(vehicle.HOLOOCEAN.added_mass == 0) and np.all(vehicle.HOLOOCEAN.quadratic_damping == 0)
+    assert np.allclose(vehicle.HOLOOCEAN.linear_damping[:3], vehicle.MASS)  # PhysX LinearDamping 1.0 1/s
+    with pytest.raises(ValueError, match="allowed"):
+        vehicle.dynamics("lagrangian")
+
+
+@pytest.mark.parametrize("env_id", ["paper_repro/LowLevel-v0", "paper_repro/HighLevel-v0"])
+def test_both_envs_take_dynamics_as_a_keyword(env_id):
+    import gymnasium as gym
+
+    kwargs = {"controller": "pd"} if "High" in env_id else {}
+    env = gym.make(env_id, dynamics="holoocean", **kwargs).unwrapped
+    assert env.config.sim.dynamics == "holoocean" and env._task.auv.dynamics == "holoocean"
+    env.close()
+    from paper_repro.config import ConfigError
+
+    with pytest.raises(ConfigError, match="dynamics"):
+        gym.make(env_id, dynamics="warp", **kwargs)

@@ -46,9 +46,9 @@ class HighLevelEnv(ComposerAdapter):
 
     def __init__(self, config: HighLevelEnvConfig = HighLevelEnvConfig(), controller: Any = "default",
                  fog_density: float | None = None, noise: str | NoiseConfig | None = None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, dynamics: str | None = None):
         self._check_render_mode(render_mode)
-        config = _with_conditions(config, fog_density, noise)
+        config = _with_conditions(config, fog_density, noise, dynamics)
         self.config = config
         self.scenario = get_scenario(config.scenario)
         for name in config.goal_areas:
@@ -187,8 +187,8 @@ class HighLevelEnv(ComposerAdapter):
         }
 
 
-def _with_conditions(config: HighLevelEnvConfig, fog_density, noise) -> HighLevelEnvConfig:
-    """Apply the fog and noise constructor options to a config."""
+def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=None) -> HighLevelEnvConfig:
+    """Apply the fog, noise and dynamics constructor options to a config."""
     import dataclasses
 
     sim = config.sim
@@ -199,4 +199,6 @@ def _with_conditions(config: HighLevelEnvConfig, fog_density, noise) -> HighLeve
         if not isinstance(noise_config, NoiseConfig):
             raise ValueError(f"noise {noise!r} is not allowed: use a preset name or a NoiseConfig")
         sim = dataclasses.replace(sim, noise=noise_config)
+    if dynamics is not None:
+        sim = dataclasses.replace(sim, dynamics=dynamics)  # SimConfig checks the name
     return dataclasses.replace(config, sim=sim)

@@ -19,6 +19,7 @@ within an episode, so every relabelled goal is expressed in the frame of its own
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from gymnasium import spaces
 
 from paper_repro.config import LowLevelEnvConfig
 from paper_repro.envs.common import ComposerAdapter, goal_errors, ll_observation, ll_spaces, validate_action
+from paper_repro.geometry import compose_pose, relative_pose
 from paper_repro.scenario import OPEN_WATER, Scenario
 from paper_repro.sim.task import make_environment
 
@@ -36,8 +38,10 @@ class LowLevelEnv(ComposerAdapter):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, config: LowLevelEnvConfig = LowLevelEnvConfig(), scenario: Scenario = OPEN_WATER,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, dynamics: str | None = None):
         self._check_render_mode(render_mode)
+        if dynamics is not None:  # the keyword wins over the config: gymnasium.make(..., dynamics="holoocean")
+            config = dataclasses.replace(config, sim=dataclasses.replace(config.sim, dynamics=dynamics))
         self.config = config
         self._env = make_environment(scenario, config.sim)
         self._task = self._env.task
@@ -102,8 +106,15 @@ class LowLevelEnv(ComposerAdapter):
     def _next_subgoal(self):
         """Re-anchor at the current (observed) pose, as the HL env does, and issue the next subgoal."""
         self._continue_run = False
+        old_anchor = self._anchor
         self._anchor = np.asarray(self._last["auv/pose"], dtype=np.float64).copy()
-        if self.np_random.random() >= self.config.repeat_probability:
+        draw, cfg = self.np_random.random(), self.config
+        if draw < cfg.repeat_probability:
+            pass  # re-issued: the same relative subgoal from the new pose
+        elif draw < cfg.repeat_probability + cfg.hold_probability:
+            world = compose_pose(old_anchor, self._goal)  # held still: the same world goal, re-expressed
+            self._goal = relative_pose(world, self._anchor)[[0, 1, 2, 5]]
+        else:
             self._goal = self._random_goal()
         self._steps = 0
         obs = self._observe(self._last)  # the last step's readings, now relative to the new anchor

@@ -32,7 +32,8 @@ class HoveringAUV(composer.Entity):
     """HoloOcean's HoveringAUV: 31.02 kg, 8 thrusters, neutrally buoyant, bottom-heavy."""
 
     def _build(self, name: str = "auv", camera: CameraConfig = CameraConfig(),
-               sonar: SonarConfig = SonarConfig()) -> None:
+               sonar: SonarConfig = SonarConfig(), dynamics: str = "fossen") -> None:
+        self.dynamics = vehicle.dynamics(dynamics).name  # the damping / added-mass model (vehicle.DYNAMICS)
         self.camera_config = camera
         self.sonar = ImagingSonar(sonar)
         root = mjcf.RootElement(model=name)
@@ -95,7 +96,7 @@ class HoveringAUV(composer.Entity):
         self._actuator_ids = np.array([physics.bind(a).element_id for a in self._actuators])
         self._accel_adr = int(physics.bind(self._accelerometer).adr)
         self.collision_geom_ids = np.array([physics.bind(self._hull).element_id])
-        physics.model.dof_armature[self._dof:self._dof + 6] = hydrodynamics.added_mass_armature()
+        physics.model.dof_armature[self._dof:self._dof + 6] = hydrodynamics.added_mass_armature(self.dynamics)
         self._sonar_site_id = int(physics.bind(self._sonar_site).element_id)
         self._reflectivity = None
 
@@ -106,7 +107,7 @@ class HoveringAUV(composer.Entity):
         # dm_control keeps kinematics (xmat) consistent with qpos before and after each step.
         rotation = data.xmat[self._body_id].reshape(3, 3)
         data.qfrc_applied[v:v + 6] = hydrodynamics.generalized_force(
-            rotation, data.qvel[v:v + 3], data.qvel[v + 3:v + 6])
+            rotation, data.qvel[v:v + 3], data.qvel[v + 3:v + 6], self.dynamics)
 
     def set_thrust(self, physics, command: np.ndarray) -> None:
         """Apply a 4-DOF command [Tx, Ty, Tz, Tpsi] through the paper's mixing."""

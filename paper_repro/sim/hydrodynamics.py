@@ -30,18 +30,21 @@ _BUOYANCY = float(buoyancy_force_world()[2])
 _RIGHTING_ARM = float(vehicle.CENTER_OF_BUOYANCY[2]) * _BUOYANCY  # h * B (N m)
 _LIN = [float(c) for c in vehicle.LINEAR_DAMPING]
 _QUAD = [float(c) for c in vehicle.QUADRATIC_DAMPING]
+_COEFFICIENTS = {d.name: ([float(c) for c in d.linear_damping], [float(c) for c in d.quadratic_damping])
+                 for d in vehicle.DYNAMICS.values()}
 
 
 def generalized_force(rotation: np.ndarray, linear_velocity_world: np.ndarray,
-                      angular_velocity_body: np.ndarray) -> list[float]:
+                      angular_velocity_body: np.ndarray, dynamics: str = "fossen") -> list[float]:
     """Hydrodynamic generalized force for a free joint (MuJoCo's qfrc layout).
 
     A free joint's first three DOFs are world-frame translations, the last three
     body-frame rotations, so the result is [world force (3); body torque (3)].
-    ``rotation`` is the body-to-world rotation matrix (3, 3). This runs every physics
-    substep, the simulator's hot loop, so it is plain float arithmetic: for 3-vectors it
-    is several times faster than numpy calls.
+    ``rotation`` is the body-to-world rotation matrix (3, 3); ``dynamics`` names the damping
+    model (``vehicle.DYNAMICS``). This runs every physics substep, the simulator's hot loop,
+    so it is plain float arithmetic: for 3-vectors it is several times faster than numpy calls.
     """
+    lin, quad = (_LIN, _QUAD) if dynamics == "fossen" else _COEFFICIENTS[dynamics]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation.ravel().tolist()
     vx, vy, vz = linear_velocity_world.tolist()
     p, q, rr = angular_velocity_body.tolist()
@@ -49,21 +52,21 @@ def generalized_force(rotation: np.ndarray, linear_velocity_world: np.ndarray,
     u = r00 * vx + r10 * vy + r20 * vz
     v = r01 * vx + r11 * vy + r21 * vz
     w = r02 * vx + r12 * vy + r22 * vz
-    fu = -(_LIN[0] + _QUAD[0] * abs(u)) * u
-    fv = -(_LIN[1] + _QUAD[1] * abs(v)) * v
-    fw = -(_LIN[2] + _QUAD[2] * abs(w)) * w
+    fu = -(lin[0] + quad[0] * abs(u)) * u
+    fv = -(lin[1] + quad[1] * abs(v)) * v
+    fw = -(lin[2] + quad[2] * abs(w)) * w
     return [
         r00 * fu + r01 * fv + r02 * fw,
         r10 * fu + r11 * fv + r12 * fw,
         r20 * fu + r21 * fv + r22 * fw + _BUOYANCY,
         # Righting moment r_B x (R^T [0, 0, B]) with r_B = [0, 0, h]: (-h B r21, h B r20, 0).
-        -(_LIN[3] + _QUAD[3] * abs(p)) * p - _RIGHTING_ARM * r21,
-        -(_LIN[4] + _QUAD[4] * abs(q)) * q + _RIGHTING_ARM * r20,
-        -(_LIN[5] + _QUAD[5] * abs(rr)) * rr,
+        -(lin[3] + quad[3] * abs(p)) * p - _RIGHTING_ARM * r21,
+        -(lin[4] + quad[4] * abs(q)) * q + _RIGHTING_ARM * r20,
+        -(lin[5] + quad[5] * abs(rr)) * rr,
     ]
 
 
-def added_mass_armature() -> np.ndarray:
+def added_mass_armature(dynamics: str = "fossen") -> np.ndarray:
     """Armature for the free joint's 6 DOFs that realises the added mass.
 
     Rotational DOFs are body-frame, so K_pdot, M_qdot, N_rdot go in exactly. The
@@ -71,6 +74,6 @@ def added_mass_armature() -> np.ndarray:
     stay small, which the righting moment ensures), surge and sway share the mean of
     X_udot and Y_vdot (they differ by 11 %), an approximation we accept for stability.
     """
-    a = vehicle.ADDED_MASS
+    a = vehicle.dynamics(dynamics).added_mass
     horizontal = 0.5 * (a[0] + a[1])
     return np.array([horizontal, horizontal, a[2], a[3], a[4], a[5]])

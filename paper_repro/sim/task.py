@@ -36,7 +36,7 @@ class NavigationTask(composer.Task):
         self.props = [ObstacleProp(o) for o in scenario.obstacles]
         for prop in self.props:
             self._arena.attach(prop)
-        self.auv = HoveringAUV(camera=config.camera, sonar=config.sonar)
+        self.auv = HoveringAUV(camera=config.camera, sonar=config.sonar, dynamics=config.dynamics)
         self._arena.add_free_entity(self.auv)
         self.set_timesteps(control_timestep=config.control_timestep, physics_timestep=config.physics_timestep)
         self.start_pose = np.array([*scenario.start_position, 0.0, 0.0, scenario.start_yaw])

@@ -22,6 +22,7 @@ code). Rotational damping: see ``ANGULAR_DAMPING_RATE``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -108,3 +109,30 @@ def steady_speed(force: float, linear: float, quadratic: float) -> float:
     if quadratic == 0.0:
         return force / linear
     return (-linear + math.sqrt(linear**2 + 4.0 * quadratic * force)) / (2.0 * quadratic)
+
+
+@dataclasses.dataclass(frozen=True)
+class Dynamics:
+    """A hydrodynamic model: diagonal linear and quadratic damping and added mass, body frame."""
+
+    name: str
+    linear_damping: np.ndarray  # [X_u, Y_v, Z_w, K_p, M_q, N_r]
+    quadratic_damping: np.ndarray  # [X_u|u|, ..., N_r|r|]
+    added_mass: np.ndarray  # [X_udot, ..., N_rdot]
+
+
+FOSSEN = Dynamics("fossen", LINEAR_DAMPING, QUADRATIC_DAMPING, ADDED_MASS)
+# HoloOcean's HoveringAUV as its engine code computes it (REFERENCE.md, "HoloOcean as coded"): PhysX
+# LinearDamping 1.0 and AngularDamping 0.75 (1/s) on the rigid body, i.e. F = -m v and tau = -I 0.75 w,
+# no quadratic term (upstream 1.0), no added mass. Terminal surge speed 219 N / 31 kg ~ 7 m/s.
+HOLOOCEAN_LINEAR_DAMPING_RATE = 1.0  # 1/s
+HOLOOCEAN = Dynamics("holoocean",
+                     np.concatenate([np.full(3, HOLOOCEAN_LINEAR_DAMPING_RATE * MASS), ANGULAR_DAMPING_RATE * INERTIA]),
+                     np.zeros(6), np.zeros(6))
+DYNAMICS = {d.name: d for d in (FOSSEN, HOLOOCEAN)}
+
+
+def dynamics(name: str) -> Dynamics:
+    if name not in DYNAMICS:
+        raise ValueError(f"dynamics {name!r} is not known; allowed: {', '.join(DYNAMICS)}")
+    return DYNAMICS[name]

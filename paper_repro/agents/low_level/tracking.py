@@ -70,13 +70,13 @@ def command(name: str) -> Command:
     raise ValueError(f"tracking command {name!r} is not known; allowed: {', '.join(COMMAND_NAMES)}")
 
 
-def make_env(controller: Any, max_episode_steps: int = 400):
+def make_env(controller: Any, max_episode_steps: int = 400, dynamics: str | None = None):
     """The HL env with a LL controller; the goal is set far away so no episode ends on success."""
     from paper_repro.config import HighLevelEnvConfig
     from paper_repro.envs.high_level import HighLevelEnv
 
     return HighLevelEnv(dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=max_episode_steps),
-                        controller=controller)
+                        controller=controller, dynamics=dynamics)
 
 
 def _far_goal(start: np.ndarray, bearing: float) -> list[float]:
@@ -203,9 +203,9 @@ def meets_targets(result: dict[str, float], reference: dict[str, float]) -> bool
 class TrackingValidator:
     """Runs the validation commands with a controller and compares them with PD's runs of the same."""
 
-    def __init__(self, n: int, seed: int):
+    def __init__(self, n: int, seed: int, dynamics: str | None = None):
         self.commands = validation_commands(n, seed)
-        self.env = make_env("pd") if n else None
+        self.env = make_env("pd", dynamics=dynamics) if n else None
         self.reference = [run_command(self.env, c) for c in self.commands]
 
     def __call__(self, controller) -> dict[str, float]:

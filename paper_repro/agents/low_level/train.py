@@ -355,7 +355,8 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
     eval_env = _make_env(config, from_rest=True)
     from paper_repro.agents.low_level.tracking import TrackingValidator
 
-    validator = TrackingValidator(config.tracking_validation_commands, config.validation_seed)
+    validator = TrackingValidator(config.tracking_validation_commands, config.validation_seed,
+                                  dynamics=config.env.sim.dynamics)
     if resume:
         model_file, buffer_file = checkpoint_files(run)
         model = SAC.load(model_file, env=env, device="cpu")
@@ -367,7 +368,8 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
             learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
             gamma=config.gamma, tau=config.tau, train_freq=(config.train_freq, "step"),
             gradient_steps=config.gradient_steps, learning_starts=config.learning_starts,
-            ent_coef=config.ent_coef, policy_kwargs=dict(net_arch=list(config.net_arch)),
+            ent_coef=config.ent_coef, target_entropy=config.target_entropy,
+            policy_kwargs=dict(net_arch=list(config.net_arch)),
             replay_buffer_class=HerReplayBuffer,
             replay_buffer_kwargs=dict(n_sampled_goal=config.n_sampled_goal, goal_selection_strategy="future"),
         )
