@@ -8,7 +8,12 @@ arguments (a command without options is called bare), so a notebook can call the
 Conventions for command functions:
   * success: return normally (the return value is ignored);
   * expected failure: ``raise SystemExit("one line saying what failed and how to fix it")``;
-  * a bad setting: ``ConfigError`` (from ``paper_repro.config``) is printed as one line, exit 2.
+  * a bad setting: ``ConfigError`` (from ``paper_repro.config``) is printed as one line, exit 2;
+  * a missing or corrupt input file: ``DataError`` (``paper_repro.validate``), likewise.
+
+The scale (``PAPER_REPRO_SCALE``) and every option are checked before the command starts, so a
+bad one fails before any work or write; counts and budgets are typed :func:`positive_int` /
+:func:`positive_float`.
 
 To add a command, add one line to ``COMMANDS``, for example::
 
@@ -29,7 +34,40 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from paper_repro import __version__, paths
+from paper_repro import config
 from paper_repro.config import LL_CONTROLLERS, ConfigError
+from paper_repro.validate import DataError
+
+
+def _whole_number(text: str, low: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < low:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least {low}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An ``argparse`` type: a whole number >= 1 (episodes, steps, frames)."""
+    return _whole_number(text, 1)
+
+
+def non_negative_int(text: str) -> int:
+    """An ``argparse`` type: a whole number >= 0 (seeds)."""
+    return _whole_number(text, 0)
+
+
+def positive_float(text: str) -> float:
+    """An ``argparse`` type: a finite number > 0 (minutes)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
 
 
 def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]:
@@ -69,7 +107,7 @@ COMMANDS: dict[str, Command] = {
         "execute every notebook at the current scale into build/notebooks/ (+ HTML)",
         (option("names", nargs="*", metavar="NOTEBOOK",
                 help="notebook file names or stems (default: all in notebooks/)"),
-         option("--timeout", type=int, default=3600, help="seconds per cell (default 3600)")),
+         option("--timeout", type=positive_int, default=3600, help="seconds per cell (default 3600)")),
     ),
     "strip-notebooks": Command(
         "paper_repro.notebooks:strip_all",
@@ -85,8 +123,8 @@ COMMANDS: dict[str, Command] = {
     "train-ll": Command(
         "paper_repro.agents.low_level.train:cli",
         "train the low-level SAC+HER policy from scratch (or --resume) and ship it to data/checkpoints/ll_sac_her",
-        (option("--steps", type=int, default=None, help="env-step budget (default: the config's, 150000 at paper scale)"),
-         option("--seed", type=int, default=None, help="training seed (default 1)"),
+        (option("--steps", type=positive_int, default=None, help="env-step budget (default: the config's, 150000 at paper scale)"),
+         option("--seed", type=non_negative_int, default=None, help="training seed (default 1)"),
          option("--resume", action="store_true", help="continue the run from its last checkpoint"),
          option("--run-name", default=None, help="run folder under data/runs (default LowLevel-v0__sac_her__seed<seed>)"),
          option("--out", default=None, help="where to ship the best policy (default data/checkpoints/ll_sac_her; "
@@ -95,8 +133,8 @@ COMMANDS: dict[str, Command] = {
     "demos": Command(
         "paper_repro.experiments.demos:record",
         "record the scripted expert's demonstrations (paper: 80; resumable) + their figures",
-        (option("--n", type=int, default=None, help="number of demos (default: 80, smoke: 4)"),
-         option("--seed", type=int, default=None, help="recording seed (default 0)"),
+        (option("--n", type=positive_int, default=None, help="number of demos (default: 80, smoke: 4)"),
+         option("--seed", type=non_negative_int, default=None, help="recording seed (default 0)"),
          option("--out", default=None, help="dataset folder (default data/demos/expert_demos)"),
          option("--controller", choices=LL_CONTROLLERS, default=None,
                 help="LL controller executing the subgoals (default: the learned one when shipped)"),
@@ -111,8 +149,8 @@ COMMANDS: dict[str, Command] = {
     "pretrain-encoder": Command(
         "paper_repro.agents.high_level.pretrain:main",
         "pretrain the HL camera and sonar ResNet-10 trunks on simulator imagery (pretext task, ~20 min)",
-        (option("--frames", type=int, default=None, help="pretext frames (default 3000, smoke 12)"),
-         option("--epochs", type=int, default=None, help="epochs (default 3, smoke 1)")),
+        (option("--frames", type=positive_int, default=None, help="pretext frames (default 3000, smoke 12)"),
+         option("--epochs", type=positive_int, default=None, help="epochs (default 3, smoke 1)")),
     ),
     "train-hl": Command(
         "paper_repro.agents.high_level.train:main",
@@ -122,7 +160,7 @@ COMMANDS: dict[str, Command] = {
                 help="SERL's ImageNet ResNet-10 parameters (resnet10_params.pkl) instead of the kit's trunk"),
          option("--demos", default=None, metavar="PATH", help="demo dataset folder (default data/demos/expert_demos)"),
          option("--record", action="store_true", help="rerun recordings of evaluation episodes (build/recordings/)"),
-         option("--max-minutes", type=float, default=None, help="wall-clock budget (default 120)")),
+         option("--max-minutes", type=positive_float, default=None, help="wall-clock budget (default 120)")),
     ),
     "table-tests": Command(
         "paper_repro.experiments.table_tests:run",
@@ -132,7 +170,7 @@ COMMANDS: dict[str, Command] = {
     "expert-success": Command(
         "paper_repro.experiments.demos:expert_success",
         "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",
-        (option("--episodes", type=int, default=None, help="episodes per goal area (default 30, smoke 2)"),
+        (option("--episodes", type=positive_int, default=None, help="episodes per goal area (default 30, smoke 2)"),
          option("--controller", choices=LL_CONTROLLERS, default=None,
                 help="LL controller (default: the learned one when shipped)")),
     ),
@@ -197,8 +235,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"not built yet: {name} (issue {command.issue})", file=sys.stderr)
         return 1
     try:
+        config.scale()  # a bad PAPER_REPRO_SCALE stops here, before any work or write
         resolve(command.target)(**arguments)
-    except ConfigError as error:
+    except (ConfigError, DataError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
     return 0

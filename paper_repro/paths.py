@@ -4,7 +4,11 @@ Directories are created on demand: calling a function makes sure its folder exis
 The project root is the folder holding ``pyproject.toml`` above this package (a source
 checkout); ``PAPER_REPRO_ROOT`` overrides it (tests point it at a temporary folder).
 
-Layout under the root:
+Outputs are keyed by scale: a paper-scale run writes under the root, any other scale (smoke)
+under ``build/<scale>/`` with the same layout (``output_root``), so a quick run never
+overwrites the committed, paper-scale checkpoints, results, figures and tables.
+
+Layout under the root (paper scale; ``build/<scale>/`` repeats data/ and figures/):
   data/checkpoints/   shipped trained models (committed)
   data/results/       raw per-episode records behind every table (committed)
   data/demos/         generated demonstration datasets (ignored by git)
@@ -19,6 +23,8 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+
+from paper_repro import config
 
 ROOT_ENV_VAR = "PAPER_REPRO_ROOT"
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -37,6 +43,15 @@ def root() -> Path:
     return Path(override).resolve() if override else _source_root()
 
 
+def output_root() -> Path:
+    """Where this scale's data/ and figures/ go: the root at paper scale, else ``build/<scale>``.
+
+    Reading the scale here validates it, so a bad ``PAPER_REPRO_SCALE`` fails before any write.
+    """
+    scale = config.scale()
+    return root() if scale == config.DEFAULT_SCALE else root() / "build" / scale
+
+
 def _ensure(path: Path) -> Path:
     path.mkdir(parents=True, exist_ok=True)
     return path
@@ -50,16 +65,16 @@ def shipped_data_dir() -> Path:
 def shipped(relative: str | Path) -> Path:
     """A shipped artifact under ``data/`` (e.g. ``"checkpoints/ll_sac_her"``), for reading.
 
-    Looks under the current root first (a retrained artifact there wins), then in the
-    source checkout, so tests and notebooks that write to a temporary root still find
-    the checkpoints and results that ship with the kit. Returns the root's path when
-    neither exists, so "not found" errors name where the artifact is expected.
+    Looks under this scale's outputs first (an artifact retrained at this scale wins), then
+    under the root, then in the source checkout, so tests and notebooks that write to a
+    temporary root still find the checkpoints and results that ship with the kit. Returns
+    this scale's path when none exists, so "not found" errors name where it is expected.
     """
-    candidate = root() / "data" / relative
-    if candidate.exists():
-        return candidate
-    source = shipped_data_dir() / relative
-    return source if source.exists() else candidate
+    bases = (output_root() / "data", root() / "data", shipped_data_dir())
+    for base in bases:
+        if (base / relative).exists():
+            return base / relative
+    return bases[0] / relative
 
 
 def portable(path: str | Path) -> str:
@@ -73,7 +88,8 @@ def portable(path: str | Path) -> str:
 
 
 def data_dir() -> Path:
-    return _ensure(root() / "data")
+    """This scale's data folder (``data/`` at paper scale, ``build/<scale>/data/`` otherwise)."""
+    return _ensure(output_root() / "data")
 
 
 def checkpoints_dir() -> Path:
@@ -93,12 +109,19 @@ def runs_dir() -> Path:
 
 
 def figures_dir() -> Path:
-    return _ensure(root() / "figures")
+    """This scale's figures and tables (``figures/`` at paper scale, ``build/<scale>/figures/``)."""
+    return _ensure(output_root() / "figures")
 
 
 def tables_dir() -> Path:
     """Tables sit beside the figures (``figures/table_*.md|csv|tex``)."""
     return figures_dir()
+
+
+def readme_path() -> Path:
+    """The README whose results section ``make readme`` rewrites: the checkout's at paper scale,
+    ``build/<scale>/README.md`` otherwise (beside that scale's figures, so its links work)."""
+    return _ensure(output_root()) / "README.md"
 
 
 def build_dir() -> Path:

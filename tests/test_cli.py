@@ -82,3 +82,35 @@ def test_module_exists_finds_files_without_importing():
     assert not cli.module_exists("paper_repro.experiments.not_written_yet")
     with pytest.raises(AttributeError):
         cli.resolve("paper_repro.config:no_such_function")
+
+
+@pytest.mark.parametrize("command", ["table-ll", "figures", "reproduce", "table-tests"])
+def test_a_bad_scale_stops_every_command_before_any_write(tmp_path, command):
+    result = kit(command, PAPER_REPRO_SCALE="bogus", PAPER_REPRO_ROOT=str(tmp_path))
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "'bogus'" in result.stderr and "Traceback" not in result.stderr
+    assert list(tmp_path.iterdir()) == []  # nothing written, not even a folder
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["expert-success", "--episodes", "0"], "must be at least 1"),
+    (["demos", "--n", "-3"], "must be at least 1"),
+    (["demos", "--seed", "x"], "is not a whole number"),
+    (["train-hl", "--max-minutes", "nan"], "finite number > 0"),
+])
+def test_bad_options_are_usage_errors_before_any_write(tmp_path, args, message):
+    result = kit(*args, PAPER_REPRO_ROOT=str(tmp_path))
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_corrupt_input_file_is_one_line_without_traceback(monkeypatch, capsys):
+    from paper_repro.validate import DataError
+
+    def corrupt(**_):
+        raise DataError("data/results/x.json: not valid JSON; regenerate it")
+
+    monkeypatch.setattr(cli, "resolve", lambda target: corrupt)
+    monkeypatch.setitem(cli.COMMANDS, "broken", cli.Command("paper_repro.config:scale", "raises a DataError"))
+    assert cli.main(["broken"]) == 2
+    assert capsys.readouterr().err == "error: data/results/x.json: not valid JSON; regenerate it\n"
