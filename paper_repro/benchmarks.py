@@ -19,7 +19,7 @@ import traceback
 from datetime import datetime, timezone
 from typing import NamedTuple, Sequence
 
-from paper_repro import config, paths
+from paper_repro import atomic, config, paths
 
 
 class Row(NamedTuple):
@@ -125,7 +125,7 @@ def main(names: Sequence[str] | None = None) -> None:
         "failures": failures,
     }
     path = paths.benchmarks_path()
-    path.write_text(json.dumps(record, indent=2) + "\n")
+    atomic.write_json(path, record, indent=2)
     print(f"wrote {path}")
     for name, error in failures.items():
         print(f"\nfailed: {name}\n{error}")

@@ -22,7 +22,7 @@ def test_write_table_writes_markdown_csv_and_latex(tmp_path):
     md = written["md"].read_text()
     assert "| Paper | 20/20 | — |" in md and "Ours \\| kit" in md and "3.14" in md and "a note" in md
     rows = list(csv.reader(io.StringIO(written["csv"].read_text())))
-    assert rows[0] == HEADER and rows[1][2] == "" and float(rows[2][2]) == pytest.approx(3.14159)
+    assert rows[0] == HEADER and rows[1][2] == "" and rows[2][2] == "3.14"  # the precision the .md shows
     tex = written["tex"].read_text()
     assert r"\begin{tabular}{lrr}" in tex and r"100\% \& more" in tex and r"\toprule" in tex
 

@@ -16,10 +16,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import cv2
 import numpy as np
 
-from paper_repro import paths
+from paper_repro import atomic, paths
 from paper_repro.demos import dataset as ds
 from paper_repro.demos.expert import ScriptedExpert
 from paper_repro.report.topdown import PALETTE, TopDown
@@ -36,7 +35,7 @@ def tool_view_figure(path: str | Path | None = None, goal_area: str = "behind_co
                      steps: int = 8, controller: str = "default") -> Path:
     """Fly ``steps`` expert steps toward ``goal_area`` through the tool and save its view."""
     image = tool_view_image(goal_area, seed, steps, controller)
-    return _write(path or paths.figures_dir() / TOOL_VIEW_FILE, image)
+    return atomic.write_png(path or paths.figures_dir() / TOOL_VIEW_FILE, image)
 
 
 def tool_view_image(goal_area: str = "behind_cone", seed: int = 0, steps: int = 8,
@@ -65,7 +64,7 @@ def trajectories_figure(episodes: Sequence[ds.Episode] | Sequence[Mapping[str, A
 
     ``episodes``: recorded demos, or their :func:`path_records` (what ``make figures`` redraws
     from when the dataset itself is not on disk)."""
-    return _write(path or paths.figures_dir() / TRAJECTORIES_FILE, trajectories_image(episodes, title))
+    return atomic.write_png(path or paths.figures_dir() / TRAJECTORIES_FILE, trajectories_image(episodes, title))
 
 
 def path_records(episodes: Sequence[ds.Episode]) -> list[dict[str, Any]]:
@@ -113,10 +112,3 @@ def trajectories_image(episodes: Sequence[ds.Episode] | Sequence[Mapping[str, An
     canvas.draw_scale_bar(5.0)
     return canvas.image
 
-
-def _write(path: str | Path, image: np.ndarray) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), image):
-        raise OSError(f"OpenCV could not write {path}")
-    return path

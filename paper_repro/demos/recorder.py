@@ -19,7 +19,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from paper_repro import config as config_lib
+from paper_repro import atomic, config as config_lib
 from paper_repro.config import DemoConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos.expert import ScriptedExpert
@@ -321,11 +321,11 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
             bar.write(f"demo {index}: the expert failed all {config.max_attempts} attempts "
                       f"(last: {state['failed_attempts'][-1]['reason']}); it is left out")
         state["seconds"] = seconds_before + time.perf_counter() - started
-        (folder / RECORDING_FILE).write_text(json.dumps(state, indent=2, default=_json_default) + "\n")
+        atomic.write_json(folder / RECORDING_FILE, state, indent=2, default=_json_default)
         bar.update(1)
         bar.set_postfix(failed_attempts=failed_attempts)
     bar.close()
-    (folder / RECORDING_FILE).write_text(json.dumps(state, indent=2, default=_json_default) + "\n")
+    atomic.write_json(folder / RECORDING_FILE, state, indent=2, default=_json_default)
     kept = ds.episode_files(folder)
     kept_indices = {int(f.stem.split("_")[-1]) for f in kept}
     return {

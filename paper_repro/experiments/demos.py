@@ -27,26 +27,23 @@ from paper_repro.config import DemoConfig, ExpertEvalConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import figures, recorder
 from paper_repro.demos.expert import ScriptedExpert
+from paper_repro.experiments import results
 
 TABLE_STEM = "table_expert_success"
 
 
-def _suffix() -> str:
-    return config_lib.by_scale(smoke="_smoke", paper="")
-
-
 def summary_path():
-    return paths.results_dir() / f"demos_summary{_suffix()}.json"
+    return paths.results_dir() / "demos_summary.json"
 
 
 def demo_paths_path():
     """The demos' path records (``figures.path_records``): ``make figures`` draws from them
     when the dataset itself (not committed) is not on disk."""
-    return paths.results_dir() / f"demo_paths{_suffix()}.json"
+    return paths.results_dir() / "demo_paths.json"
 
 
 def expert_results_path():
-    return paths.results_dir() / f"expert_success{_suffix()}.json"
+    return paths.results_dir() / "expert_success.json"
 
 
 def record(n: int | None = None, seed: int | None = None, out: str | None = None, controller: str | None = None,
@@ -70,7 +67,7 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
     summary["scale"] = config_lib.scale()
     if summary["demos_missing"]:
         print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
-    demo_paths_path().write_text(json.dumps(figures.path_records(episodes), separators=(",", ":")) + "\n")
+    results.write(demo_paths_path().name, figures.path_records(episodes), separators=(",", ":"))
     if figures_too:
         summary["figures"] = {
             "trajectories": paths.portable(figures.trajectories_figure(episodes)),
@@ -78,7 +75,7 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
         }
     summary["path"] = paths.portable(folder)
     path = summary_path()
-    path.write_text(json.dumps(summary, indent=2) + "\n")
+    results.write(path.name, summary, indent=2)
     stats = summary["statistics"]
     print(f"demos: {stats['episodes']} demonstrations, {stats['transitions']} transitions, lengths "
           f"{stats['length_min']}-{stats['length_max']} (mean {stats['length_mean']:.1f}) HL steps, LL controller "
@@ -156,10 +153,10 @@ def expert_success(episodes: int | None = None, controller: str | None = None) -
              f"noise '{cfg['noise']}', LL controller: {result['ll_controller']}. Goals uniform in each area "
              f"(seed {cfg['seed']}); success = within 1.9 m of the goal (the HL env's success), before 100 HL "
              "steps, without collision. Target: >= 95 %."]
-    written = tables.write_table(TABLE_STEM + _suffix(), header, rows,
+    written = tables.write_table(TABLE_STEM, header, rows,
                                  caption="Scripted expert's success rate on the training goal areas", notes=notes)
     path = expert_results_path()
-    path.write_text(json.dumps(result, indent=2) + "\n")
+    results.write(path.name, result, indent=2)
     print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
           f"the {result['ll_controller']} LL controller; " + ", ".join(
               f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))

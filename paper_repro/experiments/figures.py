@@ -1,7 +1,9 @@
 """``figures``: every figure of the paper, redrawn from the simulator and the shipped results.
 
 Nothing here re-runs an evaluation: trajectory figures read the per-episode records that the
-table steps wrote to ``data/results/``; the simulator figures render the world directly.
+table steps wrote to ``data/results/``; the simulator figures render the world directly. Every
+results file and the LL progress.csv are validated before the first figure is drawn, so a corrupt
+one stops the command with a message naming it and no figure is rewritten.
 
 | paper figure                              | file (figures/)                                   |
 |-------------------------------------------|---------------------------------------------------|
@@ -19,24 +21,32 @@ table steps wrote to ``data/results/``; the simulator figures render the world d
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 from tqdm import tqdm
 
 from paper_repro import paths
+from paper_repro.experiments import results
+
+INPUTS = ("table_tests.json", "table_tests_noise.json", "table_tests_fog.json", "ll_eval.json",
+          "trajectory_runs.json", "demo_paths.json")
 
 
-def _results(name: str) -> Any:
-    path = paths.shipped(f"results/{name}")
-    return json.loads(path.read_text()) if path.exists() else None
+def check_inputs() -> None:
+    """Validate every results file and the shipped LL progress.csv that the figures read."""
+    from paper_repro.control import learned
+
+    results.read_all(INPUTS)
+    progress = learned.shipped_checkpoint_dir() / "progress.csv"
+    if progress.exists():
+        results.ll_progress(progress)
 
 
 def _trajectories(name: str, areas, title: str, out: str) -> Path | str:
     from paper_repro.experiments import table_tests
 
-    raw = _results(name)
+    raw = results.read(name)
     if raw is None:
         return f"skipped: no data/results/{name} (run its table step first)"
     return table_tests.trajectory_figure(raw["records"], areas, title, paths.figures_dir() / out)
@@ -48,7 +58,7 @@ def _demo_figures() -> list[Path] | str:
 
     out = [demo_figures.tool_view_figure()]
     folder = dataset.default_demo_path()
-    recorded = _results(demos.demo_paths_path().name)  # the demos' path records, committed
+    recorded = results.read(demos.demo_paths_path().name)  # the demos' path records, committed
     if Path(folder).exists():
         out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
     elif recorded is not None:
@@ -60,18 +70,16 @@ def _demo_figures() -> list[Path] | str:
 
 
 def _ll_figures() -> list[Path] | str:
-    import csv
-
     from paper_repro.agents.low_level import evaluation
     from paper_repro.control import learned
     from paper_repro.experiments import table_ll
     from paper_repro.report.plots import save_png
 
     progress = learned.shipped_checkpoint_dir() / "progress.csv"
-    raw = _results("ll_eval.json")
+    raw = results.read("ll_eval.json")
     if not progress.exists() or raw is None:
         return "skipped: no shipped LL progress.csv / data/results/ll_eval.json (run make table-ll)"
-    rows = [{k: float(v) for k, v in row.items() if v not in ("", None)} for row in csv.DictReader(progress.open())]
+    rows = results.ll_progress(progress)
     curve = save_png(table_ll.learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")
     records = [evaluation.EpisodeRecord(**r) for r in raw["records"]]
     poses = save_png(table_ll.reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")
@@ -81,7 +89,7 @@ def _ll_figures() -> list[Path] | str:
 def _rrt_star() -> Path | str:
     from paper_repro.experiments import figure_rrt_star, table_trajectory
 
-    raw = _results(table_trajectory.RESULTS_NAME)
+    raw = results.read(table_trajectory.RESULTS_NAME)
     if raw is None:
         return "skipped: no data/results/trajectory_runs.json (run make table-trajectory)"
     return figure_rrt_star.save(raw, paths.figures_dir() / table_trajectory.FIGURE_NAME)
@@ -114,6 +122,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
 
 def run() -> dict[str, object]:
     """Draw every figure; print what was written or why a figure was skipped."""
+    check_inputs()
     outcome = {}
     for name, function in tqdm(figure_functions().items(), desc="figures", unit="figure"):
         outcome[name] = function()

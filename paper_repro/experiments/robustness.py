@@ -22,7 +22,7 @@ from typing import Any, Mapping, Sequence
 
 from paper_repro import paths
 from paper_repro.config import NoiseConfig, by_scale
-from paper_repro.experiments import paper_numbers, table_tests
+from paper_repro.experiments import paper_numbers, results, table_tests
 from paper_repro.report import tables
 
 # Per-area episode counts of the paper's fog table (22 where it reports x/22).
@@ -75,13 +75,12 @@ def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, cond
            figure: str, figure_title: str) -> dict[str, Any]:
     raw = {"protocol": {"seed": table_tests.SEED, **conditions}, "ll_controller": table_tests._ll_controller(),
            "records": [r.as_dict() if hasattr(r, "as_dict") else r for r in records]}
-    results = paths.results_dir() / f"{stem}.json"
-    results.write_text(json.dumps(raw, default=str) + "\n")
+    written_results = results.write(f"{stem}.json", raw, default=str)
     notes = [f"Ours: the shipped HL policy, conditions {conditions}; goals drawn from seed {table_tests.SEED} as "
              f"in table_tests (the same goals in every condition)."]
     written = table_tests.write_success_table(stem, records, paper, caption, notes)
     picture = table_tests.trajectory_figure(records, table_tests.SEEN, figure_title, paths.figures_dir() / figure)
-    return {"records": results, "table": written, "figure": picture, "counts": table_tests.counts(records)}
+    return {"records": written_results, "table": written, "figure": picture, "counts": table_tests.counts(records)}
 
 
 def run_noise(record: bool = False) -> dict[str, Any]:

@@ -14,7 +14,6 @@ The protocol (``agents/low_level/evaluation.py``): 20 goals from a fixed seed, u
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -23,10 +22,11 @@ import numpy as np
 
 from paper_repro import paths
 from paper_repro.agents.low_level import evaluation
-from paper_repro.agents.low_level.train import read_progress
 from paper_repro.config import LowLevelTrainConfig
 from paper_repro.control import learned
+from paper_repro.experiments import results
 from paper_repro.report import plots, tables
+from paper_repro.validate import read_json
 
 PAPER = {"successes": 20, "episodes": 20, "env_steps": 150_000}  # the paper's LL result and budget
 STEM = "table_ll"
@@ -128,13 +128,14 @@ def run() -> dict[str, Any]:
     folder = learned.shipped_checkpoint_dir()
     if not learned.shipped_checkpoint_exists():
         raise SystemExit(f"table-ll: no shipped low-level policy in {folder}; {learned.HOW_TO_GET_ONE}")
+    # Inputs checked before the evaluation, so a corrupt one fails at once and nothing is rewritten.
+    progress, summary_file = folder / "progress.csv", folder / "summary.json"
+    rows = results.ll_progress(progress) if progress.exists() else []
+    shipped = read_json(summary_file, fix=learned.HOW_TO_GET_ONE) if summary_file.exists() else {}
     # Paths at mm precision, as stored in ll_eval.json: `make figures` redraws the same picture from it.
     records = [dataclasses.replace(r, path=tuple(tuple(round(v, 3) for v in pose) for pose in r.path))
                for r in evaluate_checkpoint(keep_path=True)]
     summary = evaluation.summarize(records)
-    progress = folder / "progress.csv"
-    rows = read_progress(progress) if progress.exists() else []
-    shipped = json.loads((folder / "summary.json").read_text()) if (folder / "summary.json").exists() else {}
     trained = shipped.get("best", {}).get("env_steps")
     first = first_perfect_step(rows, summary["episodes"])
     cfg = protocol()
@@ -144,7 +145,8 @@ def run() -> dict[str, Any]:
         f"Reached = final pose within {100 * cfg.success_distance_m:.0f} cm and {cfg.success_yaw_deg:g} deg of the "
         f"goal (the vehicle holds it); 'any step' = within both at some step. Errors are at the episode's end.",
         "Training env steps: the step of the shipped policy (best on separate validation goals). "
-        "First 20/20: the first evaluation in the shipped progress.csv with every protocol goal reached.",
+        f"First {summary['episodes']}/{summary['episodes']}: the first evaluation in the shipped progress.csv "
+        "with every protocol goal reached.",
     ]
     if first is not None:
         upto = [row for row in rows if row["env_steps"] <= first]
@@ -152,18 +154,18 @@ def run() -> dict[str, Any]:
         where = f"{machine['cpus']} CPU cores, " if machine.get("cpus") else ""
         load = [row["load_avg_1m"] for row in upto if "load_avg_1m" in row]
         busy = f"mean 1-min load average {sum(load) / len(load):.1f}" if load else "load not recorded"
-        notes.append(f"Wall clock to the first 20/20: {upto[-1]['wall_clock_s'] / 60.0:.1f} min of training "
+        notes.append(f"Wall clock to the first {summary['episodes']}/{summary['episodes']}: {upto[-1]['wall_clock_s'] / 60.0:.1f} min of training "
                      f"(evaluations included) on the machine that trained the shipped policy ({where}{busy}); "
                      f"training ran at {sum(r['steps_per_s'] for r in upto) / len(upto):.0f} env steps/s on average.")
     written = tables.write_table(STEM, HEADER, table_rows(summary, trained, first),
-                                 caption="Low-level policy on 20 random goals (20 cm, 11 deg)", notes=notes)
+                                 caption=f"Low-level policy on {summary['episodes']} random goals "
+                                         f"({100 * cfg.success_distance_m:.0f} cm, {cfg.success_yaw_deg:g} deg)", notes=notes)
     result = {"checkpoint": paths.portable(folder), "protocol": {"episodes": cfg.eval_episodes, "seed": cfg.eval_seed,
                                                       "success_distance_m": cfg.success_distance_m,
                                                       "success_yaw_deg": cfg.success_yaw_deg},
               "summary": summary, "first_perfect_step": first, "shipped": shipped,
               "records": [r.as_dict() for r in records]}
-    results_path = paths.results_dir() / "ll_eval.json"
-    results_path.write_text(json.dumps(result, indent=2) + "\n")
+    results_path = results.write("ll_eval.json", result, indent=2)
     figures = {"reached_poses": plots.save_png(reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")}
     if rows:
         figures["learning_curve"] = plots.save_png(learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")

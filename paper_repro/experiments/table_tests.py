@@ -24,7 +24,7 @@ import numpy as np
 
 from paper_repro import paths
 from paper_repro.config import by_scale
-from paper_repro.experiments import paper_numbers
+from paper_repro.experiments import paper_numbers, results
 from paper_repro.report import tables
 from paper_repro.report.stats import wilson_interval
 from paper_repro.scenario import TRAINING
@@ -119,15 +119,15 @@ def run(record: bool = False) -> dict[str, Any]:
         policy = policy_lib.load_policy()
     except FileNotFoundError as error:
         raise SystemExit(f"table-tests: {error}") from None
-    records = evaluate_policy(policy=policy, record=record)
+    episodes = by_scale(smoke=1, paper=20)
+    records = evaluate_policy(policy=policy, episodes=episodes, record=record)
     meta = {k: policy.metadata.get(k) for k in ("env_steps", "eval_success_rate", "trunk", "demos")}
-    raw = {"protocol": {"seed": SEED, "episodes_per_area": by_scale(smoke=1, paper=20), "fog_density": 0.03,
+    raw = {"protocol": {"seed": SEED, "episodes_per_area": episodes, "fog_density": 0.03,
                         "noise": "none", "seen": SEEN, "unseen": UNSEEN},
            "policy": meta, "ll_controller": _ll_controller(), "records": [r.as_dict() for r in records]}
-    results = paths.results_dir() / f"{STEM}.json"
-    results.write_text(json.dumps(raw, default=str) + "\n")
+    results_path = results.write(f"{STEM}.json", raw, default=str)
     trained = meta.get("env_steps")
-    notes = [f"Ours: the shipped HL policy (RLPD, {trained} env steps of training), 20 episodes per area from "
+    notes = [f"Ours: the shipped HL policy (RLPD, {trained} env steps of training), {episodes} episode(s) per area from "
              f"seed {SEED}, training conditions (fog 0.03, no noise), LL controller: {raw['ll_controller']}."]
     written = write_success_table(STEM, records, paper_numbers.TESTS,
                                   "HL success rates to seen and unseen goal areas (paper vs ours)", notes)
@@ -138,7 +138,7 @@ def run(record: bool = False) -> dict[str, Any]:
     }
     summary = counts(records)
     print(tables.to_markdown(["Area", "Successes"], [[a, cell(*summary[a])] for a in SEEN + UNSEEN]))
-    return {"records": results, "table": written, "figures": figures, "counts": summary}
+    return {"records": results_path, "table": written, "figures": figures, "counts": summary}
 
 
 def _ll_controller() -> str:

@@ -37,10 +37,11 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from paper_repro import config as config_lib, paths
+from paper_repro import atomic, config as config_lib, paths
 from paper_repro.config import TrajectoryTableConfig
-from paper_repro.experiments import paper_numbers
+from paper_repro.experiments import paper_numbers, results
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
+from paper_repro.validate import read_json
 
 STEM = "table_trajectory_length"
 RESULTS_NAME = "trajectory_runs.json"
@@ -416,8 +417,8 @@ def write(records: Mapping[str, Any], folder: Path | None = None, results_path: 
                                       caption="Trajectory length (m): RRT* + PD, ours, PF + PD; paper beside ours",
                                       notes=notes(records), digits=6, folder=folder))
     results_path = results_path or paths.results_dir() / RESULTS_NAME
-    results_path.parent.mkdir(parents=True, exist_ok=True)
-    results_path.write_text(json.dumps(records, separators=(",", ":")) + "\n")
+    results.check(RESULTS_NAME, records, results_path)
+    atomic.write_json(results_path, records, separators=(",", ":"))
     written["results"] = results_path
     if figure:
         from paper_repro.experiments import figure_rrt_star
@@ -429,8 +430,11 @@ def write(records: Mapping[str, Any], folder: Path | None = None, results_path: 
 
 def read_records(path: Path | None = None) -> dict[str, Any] | None:
     """The shipped records (``data/results/trajectory_runs.json``; the root's first), if any."""
-    path = path or paths.shipped(f"results/{RESULTS_NAME}")
-    return json.loads(Path(path).read_text()) if Path(path).exists() else None
+    if path is None:
+        return results.read(RESULTS_NAME)
+    if not Path(path).exists():
+        return None
+    return results.check(RESULTS_NAME, read_json(path, fix="rerun make table-trajectory"), path)
 
 
 def run(learned: LearnedSource | None = None, record: bool = False) -> dict[str, Any]:

@@ -8,6 +8,7 @@ from typing import Sequence
 import cv2
 import numpy as np
 
+from paper_repro import atomic
 from paper_repro.config import SonarConfig
 
 
@@ -64,8 +65,5 @@ def enlarge(image: np.ndarray, factor: int = 4) -> np.ndarray:
 
 
 def save_png(image_bgr: np.ndarray, path: Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), image_bgr):
-        raise OSError(f"could not write PNG {path}")
-    return path
+    """Write a BGR image as PNG, atomically (``atomic.write_png``)."""
+    return atomic.write_png(path, image_bgr)

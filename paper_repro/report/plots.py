@@ -26,6 +26,8 @@ from typing import Sequence
 import cv2
 import numpy as np
 
+from paper_repro import atomic
+
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 WHITE = (255, 255, 255)
 BLACK = (0, 0, 0)
@@ -357,13 +359,7 @@ def titled(image: np.ndarray, title: str, height: int = 34) -> np.ndarray:
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
     """Write a BGR image as PNG (folders created); raise if OpenCV cannot write it."""
-    path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise ValueError(f"{path} must end in .png")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if not cv2.imwrite(str(path), image):
-        raise OSError(f"OpenCV could not write {path}")
-    return path
+    return atomic.write_png(path, image)
 
 
 def png_bytes(image: np.ndarray) -> bytes:

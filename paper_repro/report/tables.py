@@ -2,8 +2,11 @@
 
 Every experiment that makes a table calls :func:`write_table` once; the three files land in
 ``paths.tables_dir()`` as ``<stem>.md``, ``<stem>.csv`` and ``<stem>.tex``. Cells may be
-strings or numbers; numbers are formatted by :func:`format_cell` (the CSV keeps full
-precision, so it is the file to compute with). Keep the paper's figures in their own rows or
+strings or numbers; numbers are formatted by :func:`format_cell`, in the CSV too: it carries
+the precision the Markdown shows, no more, so floating-point noise below that precision (BLAS
+kernels differ per CPU) never changes a committed table. The per-episode records in
+``data/results/`` hold the full values to compute with. Each file is written atomically; a
+table read back (:func:`read_markdown`) is checked to be one. Keep the paper's figures in their own rows or
 columns beside ours, so a reader compares them at a glance.
 
 Example::
@@ -20,7 +23,8 @@ import math
 from pathlib import Path
 from typing import Any, Sequence
 
-from paper_repro import paths
+from paper_repro import atomic, paths
+from paper_repro.validate import fail
 
 Cell = Any
 
@@ -60,13 +64,19 @@ def to_markdown(header: Sequence[str], rows: Sequence[Sequence[Cell]], *, captio
     return "\n".join(lines) + "\n"
 
 
-def to_csv(header: Sequence[str], rows: Sequence[Sequence[Cell]]) -> str:
-    """CSV text; numbers at full precision, None as an empty cell."""
+def _csv_cell(value: Cell, digits: int) -> Cell:
+    if value is None:
+        return ""
+    return format_cell(value, digits) if isinstance(value, float) else value
+
+
+def to_csv(header: Sequence[str], rows: Sequence[Sequence[Cell]], *, digits: int = 3) -> str:
+    """CSV text; floats at the Markdown's precision (``digits``), None as an empty cell."""
     _check(header, rows)
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
-    writer.writerows([["" if c is None else c for c in row] for row in rows])
+    writer.writerows([[_csv_cell(c, digits) for c in row] for row in rows])
     return buffer.getvalue()
 
 
@@ -103,11 +113,30 @@ def write_table(stem: str, header: Sequence[str], rows: Sequence[Sequence[Cell]]
     folder.mkdir(parents=True, exist_ok=True)
     written = {
         "md": to_markdown(header, rows, caption=caption, notes=notes, digits=digits),
-        "csv": to_csv(header, rows),
+        "csv": to_csv(header, rows, digits=digits),
         "tex": to_latex(header, rows, caption=caption, label=f"tab:{stem}", digits=digits),
     }
     out = {}
     for suffix, text in written.items():
         out[suffix] = folder / f"{stem}.{suffix}"
-        out[suffix].write_text(text)
+        atomic.write_text(out[suffix], text)
     return out
+
+
+def read_markdown(path: str | Path) -> str:
+    """A table's ``.md`` as written by :func:`write_table`, refused if it is not a table
+    (truncated or garbage: no header row with its ``|---|`` separator and one row of cells)."""
+    path = Path(path)
+    fix = "regenerate it with its make target (or restore it with git checkout)"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise fail(path, "not UTF-8 text", fix) from None
+    lines = [line for line in text.splitlines() if line.startswith("|")]
+    if len(lines) < 3 or not lines[1].startswith("|---") or not text.endswith("\n"):
+        raise fail(path, "not a Markdown table (no header, separator and rows, or truncated)", fix)
+    bars = [line.replace("\\|", "").count("|") for line in lines]
+    ragged = [line for line, count in zip(lines, bars) if count != bars[0]]
+    if ragged:
+        raise fail(path, f"row {ragged[0]!r} does not have the header's columns", fix)
+    return text

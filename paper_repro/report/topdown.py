@@ -23,6 +23,7 @@ from typing import Iterable, Sequence
 import cv2
 import numpy as np
 
+from paper_repro import atomic
 from paper_repro.scenario import Circle, GoalArea, Rectangle, Scenario, Shape2D, obstacle_footprint
 
 WHITE = (255, 255, 255)
@@ -208,11 +209,7 @@ class TopDown:
 
     def save(self, path: str | Path) -> Path:
         """Write the picture as PNG (folders created); returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if not cv2.imwrite(str(path), self.image):
-            raise OSError(f"OpenCV could not write {path}")
-        return path
+        return atomic.write_png(path, self.image)
 
 
 def _resample_closed(outline: np.ndarray, spacing: float) -> np.ndarray:

@@ -32,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from paper_repro import paths
+from paper_repro import atomic, paths
 from paper_repro.agents.high_level import augment, encoder
 from paper_repro.config import PretrainConfig, SimConfig, describe
 
@@ -348,7 +348,7 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
                "seconds": time.perf_counter() - started, "config": describe(config)}
     encoder.save_trunk(output, _trunk_subtree(jax.tree_util.tree_map(np.asarray, params)), trunk_config,
                        source="pretrained", pretext=metrics)
-    (output.with_name("encoder.json")).write_text(json.dumps(metrics, indent=2) + "\n")
+    atomic.write_json(output.with_name("encoder.json"), metrics, indent=2)
     state_path.unlink(missing_ok=True)
     return metrics
 

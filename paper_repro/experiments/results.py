@@ -1,0 +1,78 @@
+"""The per-episode results behind every table: one schema each, read validated, written atomically.
+
+``write(name, value)`` checks ``value`` against its schema and writes ``paths.results_dir()/name``
+atomically; ``read(name)`` finds it through ``paths.shipped`` (this scale's first, then the
+shipped one) and refuses a truncated, garbage or incomplete file with a :class:`DataError`
+naming the file and the fix, before the caller has drawn or written anything.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Sequence
+
+from paper_repro import atomic, paths
+from paper_repro.validate import Schema, check_schema, fail, read_json, read_numeric_csv
+
+_EPISODES = {"protocol": dict, "records": list}  # an HL evaluation: table_tests and its variants
+
+SCHEMAS: dict[str, Schema | type] = {
+    "table_tests.json": _EPISODES,
+    "table_tests_noise.json": _EPISODES,
+    "table_tests_fog.json": _EPISODES,
+    "ll_eval.json": {"protocol": dict, "summary": dict, "records": list},
+    "trajectory_runs.json": {"scale": str, "config": dict, "goals": dict, "plans": list, "runs": list},
+    "expert_success.json": {"config": dict, "successes": int, "episodes": int, "per_area": dict},
+    "demos_summary.json": {"demos": int, "requested": int},
+    "demo_paths.json": list,
+}
+
+LL_PROGRESS_COLUMNS = ("env_steps", "success_rate", "wall_clock_s")
+
+
+def _fix(name: str) -> str:
+    return (f"regenerate it with the make target that writes {name} (or restore the shipped one with "
+            f"git checkout data/results/{name})")
+
+
+def _schema(name: str) -> Schema | type:
+    try:
+        return SCHEMAS[name]
+    except KeyError:
+        raise KeyError(f"no schema for results file {name!r}; add one to results.SCHEMAS") from None
+
+
+def check(name: str, value: Any, path: str | Path | None = None) -> Any:
+    """``value`` must fit the schema of results file ``name`` (a list schema: a JSON array)."""
+    schema, where = _schema(name), path or name
+    if isinstance(schema, type):
+        if not isinstance(value, schema):
+            raise fail(where, f"expected a JSON {schema.__name__}, found {type(value).__name__}", _fix(name))
+        return value
+    return check_schema(value, schema, where, _fix(name))
+
+
+def read(name: str) -> Any | None:
+    """Results file ``name`` (``paths.shipped``), validated; None when there is none yet."""
+    path = paths.shipped(f"results/{name}")
+    if not path.exists():
+        return None
+    return check(name, read_json(path, fix=_fix(name)), path)
+
+
+def write(name: str, value: Any, **dumps: Any) -> Path:
+    """Validate ``value`` and write it as ``paths.results_dir()/name``, atomically."""
+    path = paths.results_dir() / name
+    check(name, value, path)
+    return atomic.write_json(path, value, **dumps)
+
+
+def read_all(names: Sequence[str]) -> dict[str, Any]:
+    """Every existing one of ``names``, all validated before the caller uses any of them."""
+    return {name: read(name) for name in names}
+
+
+def ll_progress(path: str | Path) -> list[dict[str, float]]:
+    """The shipped LL ``progress.csv`` (learning curve): numeric, complete rows, or a DataError."""
+    return read_numeric_csv(path, LL_PROGRESS_COLUMNS,
+                            fix="restore it with git checkout, or retrain with make train-ll")
