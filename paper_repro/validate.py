@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import zipfile
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -94,3 +95,21 @@ def check_finite_arrays(path: str | Path, arrays: Mapping[str, Any], fix: str) -
         if array.dtype.kind in "fc" and not np.all(np.isfinite(array)):
             bad = int(np.size(array) - np.count_nonzero(np.isfinite(array)))
             raise fail(path, f"array {name!r} holds {bad} NaN/inf value(s)", fix)
+
+
+def read_npz(path: str | Path, fix: str, *, finite: bool = True) -> dict[str, np.ndarray]:
+    """Every array of a ``.npz`` file (no pickles); a truncated or garbage file, or (``finite``)
+    weights holding NaN/inf, give a :class:`DataError` naming the file instead of a bare
+    ``BadZipFile`` or a NaN action later."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: np.asarray(data[name]) for name in data.files}
+    except FileNotFoundError:
+        raise fail(path, "file not found", fix) from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as error:
+        raise fail(path, f"not a readable .npz ({type(error).__name__}: {error}); the file is truncated or "
+                         "corrupt", fix) from None
+    if finite:
+        check_finite_arrays(path, arrays, fix)
+    return arrays

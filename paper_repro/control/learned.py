@@ -19,7 +19,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from paper_repro import paths
+from paper_repro import atomic, paths
+from paper_repro.validate import DataError, check_finite_arrays
 
 CHECKPOINT_NAME = "ll_sac_her"
 POLICY_FILE = "policy.npz"
@@ -30,8 +31,9 @@ HOW_TO_GET_ONE = ("train one with `make train-ll` (python -m paper_repro train-l
                   "or restore data/checkpoints/ll_sac_her/ from the repository")
 
 
-class CheckpointError(RuntimeError):
-    """A low-level policy checkpoint is missing or unreadable; the message says how to get one."""
+class CheckpointError(RuntimeError, DataError):
+    """A low-level policy checkpoint is missing, unreadable or holds NaN/inf weights; the message
+    says how to get one (a DataError, so the CLI prints it as one line)."""
 
 
 def shipped_checkpoint_dir() -> Path:
@@ -106,10 +108,20 @@ def save_policy(path: Path, hidden: Sequence[tuple[np.ndarray, np.ndarray]],
     meta = {"format": FORMAT, "observation_keys": list(OBSERVATION_KEYS), "n_hidden": len(hidden), **metadata}
     arrays["metadata"] = np.array(json.dumps(meta))
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as handle:  # a file handle keeps numpy from appending ".npz"
+    with atomic.replacing(path) as temporary, open(temporary, "wb") as handle:  # a handle: no ".npz" appended
         np.savez_compressed(handle, **arrays)
     return path
+
+
+def _finite(path: Path, hidden: Sequence[tuple[np.ndarray, np.ndarray]],
+            head: tuple[np.ndarray, np.ndarray]) -> None:
+    """Refuse NaN/inf weights by file and array name (they would act as NaN thrusts)."""
+    arrays = {f"hidden_{i}_{kind}": a for i, layer in enumerate(hidden) for kind, a in zip(("weight", "bias"), layer)}
+    arrays.update(head_weight=head[0], head_bias=head[1])
+    try:
+        check_finite_arrays(path, arrays, HOW_TO_GET_ONE)
+    except DataError as error:
+        raise CheckpointError(str(error)) from None
 
 
 def actor_layers(model) -> tuple[list[tuple[np.ndarray, np.ndarray]], tuple[np.ndarray, np.ndarray]]:
@@ -150,6 +162,7 @@ def _load_npz(path: Path) -> LearnedController:
     except Exception as error:  # noqa: BLE001 - any unreadable file gets the same advice
         raise CheckpointError(f"the low-level policy file {path} is corrupt or unreadable "
                               f"({type(error).__name__}: {error}); {HOW_TO_GET_ONE}") from error
+    _finite(path, hidden, head)
     return LearnedController(hidden, head, meta)
 
 
@@ -171,6 +184,7 @@ def _load_sb3_zip(path: Path) -> LearnedController:
         raise CheckpointError(f"the SB3 model {path} is corrupt or unreadable ({type(error).__name__}: "
                               f"{error}); {HOW_TO_GET_ONE}") from error
     hidden, head = actor_layers(model)
+    _finite(path, hidden, head)
     return LearnedController(hidden, head, {"source": str(path), "num_timesteps": int(model.num_timesteps)})
 
 

@@ -9,6 +9,10 @@ what differs, instead of failing later with a shape error (or not at all).
 A policy file holds only what acting needs, the critic's encoder heads and the actor, in
 float16 (a few hundred kB for the CPU preset); the frozen trunk ships beside it
 (``encoder.npz``).
+
+Files are written atomically; reading one that is truncated, garbage or holds NaN/inf weights
+raises :class:`CheckpointError` naming the file. A training run's checkpoint folder (these
+files plus the buffer and counters) is built and verified by ``paper_repro.manifest``.
 """
 
 from __future__ import annotations
@@ -22,17 +26,20 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from paper_repro import config as config_lib
+from paper_repro import atomic, config as config_lib
 from paper_repro.agents.high_level.encoder import config_hash, flatten, unflatten
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import RLPDConfig
+from paper_repro.validate import DataError, read_npz
 
 AGENT_FILE = "agent.npz"
 POLICY_FILE = "policy.npz"
 
 
-class CheckpointError(ValueError):
-    """A checkpoint that does not belong to the configuration it is loaded into."""
+class CheckpointError(DataError):
+    """A checkpoint that is unreadable or does not belong to the configuration it is loaded into."""
+
+FIX = "retrain with `make train-hl` (--fresh for a new run) or restore the shipped policy with git checkout"
 
 
 def _header(config: RLPDConfig, feature_shapes: Mapping[str, tuple[int, ...]], **extra: Any) -> dict:
@@ -42,20 +49,21 @@ def _header(config: RLPDConfig, feature_shapes: Mapping[str, tuple[int, ...]], *
 
 
 def _write(path: Path, header: dict, arrays: Mapping[str, np.ndarray]) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "wb") as handle:
+    with atomic.replacing(path) as temporary, open(temporary, "wb") as handle:
         np.savez(handle, __header__=np.array(json.dumps(header, default=str)), **arrays)
-    temporary.replace(path)
     return path
 
 
 def _read(path: Path) -> tuple[dict, dict]:
     if not path.exists():
         raise FileNotFoundError(f"no checkpoint at {path}")
-    with np.load(path, allow_pickle=False) as data:
-        header = json.loads(str(data["__header__"]))
-        arrays = {k: np.asarray(data[k]) for k in data.files if k != "__header__"}
+    try:
+        arrays = read_npz(path, FIX)
+        header = json.loads(str(arrays.pop("__header__")))
+    except DataError as error:
+        raise CheckpointError(str(error)) from None
+    except (KeyError, json.JSONDecodeError):
+        raise CheckpointError(f"{path}: no readable checkpoint header; {FIX}") from None
     return header, arrays
 
 

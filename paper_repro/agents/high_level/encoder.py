@@ -28,11 +28,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from paper_repro import atomic, paths
 from paper_repro import config as config_lib
-from paper_repro import paths
 from paper_repro.agents.high_level import augment
 from paper_repro.agents.high_level.networks import ResNetTrunk, trunk_output_shape
 from paper_repro.config import TrunkConfig
+from paper_repro.validate import DataError, read_npz
 
 IMAGE_KEYS = ("camera", "sonar")
 IMAGE_SHAPES = {"camera": (84, 84, 3), "sonar": (100, 100, 3)}
@@ -40,8 +41,8 @@ ENCODER_FILE = "encoder.npz"
 SHIPPED_DIR = "hl_rlpd"
 
 
-class EncoderError(ValueError):
-    """Trunk weights that do not fit, or images of the wrong shape."""
+class EncoderError(DataError):
+    """Trunk weights that do not fit or cannot be read, or images of the wrong shape."""
 
 
 def make_trunk(config: TrunkConfig) -> ResNetTrunk:
@@ -220,10 +221,8 @@ def save_trunk(path: str | Path, params: Mapping[str, Any], config: TrunkConfig,
     flat = {k: v.astype(np.float16) for k, v in flatten({k: params[k] for k in IMAGE_KEYS}).items()}
     meta = {"trunk": config_lib.describe(config), "trunk_hash": config_hash(config),
             "weights_sha": weights_digest(params), **metadata}
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "wb") as handle:
+    with atomic.replacing(path) as temporary, open(temporary, "wb") as handle:
         np.savez(handle, __metadata__=np.array(json.dumps(meta, default=str)), **flat)
-    temporary.replace(path)
     return path
 
 
@@ -233,9 +232,15 @@ def load_trunk(path: str | Path, config: TrunkConfig) -> tuple[dict, dict]:
     if not path.exists():
         raise FileNotFoundError(f"no trunk weights at {path}; run `make pretrain-encoder` or pass "
                                 "--encoder-weights PATH to SERL's resnet10_params.pkl")
-    with np.load(path, allow_pickle=False) as data:
-        meta = json.loads(str(data["__metadata__"]))
-        flat = {k: np.asarray(data[k], np.float32) for k in data.files if k != "__metadata__"}
+    fix = "run `make pretrain-encoder`, or restore the shipped trunk with git checkout"
+    try:
+        arrays = read_npz(path, fix)
+        meta = json.loads(str(arrays.pop("__metadata__")))
+    except (KeyError, json.JSONDecodeError):
+        raise EncoderError(f"{path}: no readable trunk metadata; {fix}") from None
+    except DataError as error:
+        raise EncoderError(str(error)) from None
+    flat = {k: np.asarray(v, np.float32) for k, v in arrays.items()}
     saved = meta.get("trunk", {})
     without_reduce = (config.reduce_channels == 0 and saved.get("reduce_channels", 0) > 0
                       and list(saved.get("stage_sizes", [])) == list(config.stage_sizes)
