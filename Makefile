@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -77,8 +77,11 @@ expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on th
 pretrain-encoder: $(VENV_STAMP) ## Pretrain the HL camera/sonar ResNet-10 trunks on simulator imagery (~20 min)
 	$(PY) -m paper_repro pretrain-encoder $(ARGS)
 
-train-hl: $(VENV_STAMP) ## Train the HL RLPD policy from the demos and ship it (resumes; ARGS="--fresh" restarts)
+train-hl: $(VENV_STAMP) ## Train the HL RLPD policy from the demos; a finished run ships it (resumes; ARGS="--fresh" restarts)
 	$(PY) -m paper_repro train-hl $(ARGS)
+
+ship-hl: $(VENV_STAMP) ## Ship a train-hl run's best policy to data/checkpoints/hl_rlpd (atomic; ARGS="--run-name NAME")
+	$(PY) -m paper_repro ship-hl $(ARGS)
 
 table-tests: $(VENV_STAMP) ## Table: HL success rates, seen and unseen goal areas (paper beside ours)
 	$(PY) -m paper_repro table-tests $(ARGS)

@@ -154,13 +154,18 @@ COMMANDS: dict[str, Command] = {
     ),
     "train-hl": Command(
         "paper_repro.agents.high_level.train:main",
-        "train the HL RLPD policy from the demos (resumes) and ship it to data/checkpoints/hl_rlpd",
+        "train the HL RLPD policy from the demos (resumes); a finished paper-scale run ships it to data/checkpoints/hl_rlpd",
         (option("--fresh", action="store_true", help="discard the run's checkpoints and start over"),
          option("--encoder-weights", default=None, metavar="PATH",
                 help="SERL's ImageNet ResNet-10 parameters (resnet10_params.pkl) instead of the kit's trunk"),
          option("--demos", default=None, metavar="PATH", help="demo dataset folder (default data/demos/expert_demos)"),
          option("--record", action="store_true", help="rerun recordings of evaluation episodes (build/recordings/)"),
          option("--max-minutes", type=positive_float, default=None, help="wall-clock budget (default 120)")),
+    ),
+    "ship-hl": Command(
+        "paper_repro.agents.high_level.ship:main",
+        "replace data/checkpoints/hl_rlpd with the best policy of a train-hl run (one atomic swap)",
+        (option("--run-name", default=None, help="run folder under data/runs (default: train-hl's run)"),),
     ),
     "table-tests": Command(
         "paper_repro.experiments.table_tests:run",

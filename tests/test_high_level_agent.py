@@ -23,6 +23,7 @@ from paper_repro.agents.high_level import train as train_lib
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import ConfigError, HighLevelEnvConfig, HLTrainConfig, RLPDConfig, TrunkConfig
 from paper_repro.report.stats import wilson_interval
+from paper_repro.validate import DataError
 
 TINY_TRUNK = TrunkConfig(num_filters=8, reduce_channels=4)
 TINY = RLPDConfig.preset("cpu", batch_size=8, utd=3, critic_hidden=(16, 16), actor_hidden=(16, 16),
@@ -376,8 +377,9 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
                             allow_random_trunk=True, env=env)
     run = Path(first["run"])
     assert first["env_steps"] >= 6 and first["updates"] >= 1 and first["stop_reason"] == "total_env_steps"
-    for name in ("progress.csv", "agent.npz", "state.json", "policy.npz", "encoder.npz", "online_buffer/buffer.json",
-                 "demo_buffer/buffer.json", "summary.json"):
+    for name in ("progress.csv", "encoder.npz", "demo_buffer/buffer.json", "summary.json", "checkpoint/agent.npz",
+                 "checkpoint/state.json", "checkpoint/policy.npz", "checkpoint/encoder.npz",
+                 "checkpoint/online_buffer/buffer.json", "checkpoint/progress.csv", "checkpoint/manifest.json"):
         assert (run / name).exists(), name
     with open(run / "progress.csv") as handle:
         rows = list(csv.DictReader(handle))
@@ -399,19 +401,23 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
         train_lib.train(dataclasses.replace(config, learning_starts=3), demo_path=tmp_path / "demos",
                         progress=False, env=env)
     # The saved policy acts in the env's bounds.
-    header, params = checkpoint.load_policy_arrays(run / "policy.npz")
+    header, params = checkpoint.load_policy_arrays(run / "checkpoint" / "policy.npz")
     trunk, _ = encoder.load_trunk(run / "encoder.npz", TINY_TRUNK)
     extractor = encoder.FeatureExtractor(TINY_TRUNK, trunk)
     pol = policy_lib.HLPolicy(policy_lib.rlpd_config_from(header), extractor, params)
     obs, _ = env.reset(seed=0)
     action = pol.act(obs)
     assert action.shape == (4,) and np.all(np.abs(action[:3]) <= 1.9) and abs(action[3]) <= np.pi
-    assert np.array_equal(policy_lib.load_policy(run).act(obs), action)  # policy.npz + encoder.npz of the run
+    # policy.npz + encoder.npz of the run's checkpoint, a policy folder verified by its manifest
+    assert np.array_equal(policy_lib.load_policy(run / "checkpoint").act(obs), action)
     # A policy beside a trunk it was not trained on (e.g. re-pretrained) is refused.
     import shutil
 
-    shutil.copytree(run, tmp_path / "copy", ignore=shutil.ignore_patterns("*buffer*"))
+    shutil.copytree(run / "checkpoint", tmp_path / "copy", ignore=shutil.ignore_patterns("*buffer*"))
     encoder.save_trunk(tmp_path / "copy" / "encoder.npz", encoder.init_trunk_params(TINY_TRUNK, seed=5), TINY_TRUNK)
+    with pytest.raises(DataError, match=r"encoder\.npz: does not match the checkpoint's manifest"):
+        policy_lib.load_policy(tmp_path / "copy")
+    (tmp_path / "copy" / "manifest.json").unlink()
     with pytest.raises(checkpoint.CheckpointError, match="trunk weights"):
         policy_lib.load_policy(tmp_path / "copy")
     env.close()

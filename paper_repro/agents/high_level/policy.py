@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from paper_repro import paths
+from paper_repro import manifest, paths
 from paper_repro.agents.high_level import checkpoint, encoder
 from paper_repro.agents.high_level.encoder import SHIPPED_DIR, FeatureExtractor
 from paper_repro.agents.high_level.networks import tanh_gaussian_sample
@@ -110,6 +110,8 @@ def load_policy(folder: str | Path | None = None, stochastic: bool = False, seed
     else:
         raise FileNotFoundError(f"no trained HL policy ({checkpoint.POLICY_FILE}) in {[str(c) for c in candidates]}; "
                                 "train one with `make train-hl`")
+    if (Path(folder) / manifest.MANIFEST).exists():  # a shipped folder (ship-hl) or a run's checkpoint
+        manifest.verify(folder, checkpoint.FIX)
     header, params = checkpoint.load_policy_arrays(folder / checkpoint.POLICY_FILE)
     rlpd = rlpd_config_from(header)
     trunk_params, _ = encoder.load_trunk(folder / encoder.ENCODER_FILE, rlpd.trunk)

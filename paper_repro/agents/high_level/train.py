@@ -1,14 +1,22 @@
 """``make train-hl``: RLPD from the demonstrations in the training scenario, resumable.
 
-One run lives in ``data/runs/<run_name>/``:
+One run lives in ``data/runs/<run_name>/`` (``build/<scale>/data/runs/`` below paper scale):
   config.json          the HLTrainConfig, its hash, the trunk's source and the demos used
   encoder.npz          the frozen trunk this run uses (float16), so a resume uses the same one
   demo_buffer/         the demos' cached trunk features (computed once)
-  online_buffer/       the agent's own transitions (chunked; a checkpoint writes changed chunks)
-  agent.npz            the full agent state; state.json: counters, rng states, wall clock
   progress.csv         one row per evaluation: env steps, wall clock, updates, success rate, returns
-  policy.npz           the best evaluated policy so far (float16), shipped to data/checkpoints/hl_rlpd/
+  checkpoint/          the last checkpoint, one folder swapped in by one rename (``manifest``):
+    agent.npz          the full agent state; state.json: counters, rng states, wall clock
+    online_buffer/     the agent's own transitions (chunked; unchanged chunks hard-linked)
+    policy.npz         the best evaluated policy so far (float16) + encoder.npz: a policy folder
+    progress.csv       the rows up to this checkpoint; manifest.json: the step, sha256 of each file
   summary.json         what the run reached, for the report
+
+Nothing is shipped while training: a finished run (``ship``, default at paper scale) or
+``make ship-hl`` copies the checkpoint's best policy to ``data/checkpoints/hl_rlpd/`` in one
+atomic folder swap (``ship.py``). A kill at any instant (SIGINT, SIGKILL, also mid-save) leaves
+the previous checkpoint, which resume verifies against its manifest; killed before the first
+checkpoint, the run starts over from its trunk and demo features.
 
 The loop, every env step: the stochastic policy acts on the unshifted trunk features of the
 current frame; the next frame's features are computed once (``views`` of them) and stored as
@@ -30,8 +38,8 @@ from typing import Any
 import jax
 import numpy as np
 
+from paper_repro import atomic, manifest, paths
 from paper_repro import config as config_lib
-from paper_repro import paths
 from paper_repro.agents.high_level import buffers, checkpoint, encoder
 from paper_repro.agents.high_level import evaluate as evaluation
 from paper_repro.agents.high_level import policy as policy_lib
@@ -42,6 +50,9 @@ PROGRESS_FIELDS = ("env_steps", "wall_clock_s", "updates", "episodes", "eval_suc
                    "eval_episodes", "eval_return_mean", "eval_collisions", "train_return_mean",
                    "train_success_rate", "critic_loss", "q", "actor_loss", "entropy", "temperature")
 STATE_FILE = "state.json"
+CHECKPOINT_DIR = "checkpoint"
+PROGRESS_FILE = "progress.csv"
+RESUME_FIX = "pass --fresh to start the run over (or use another run name)"
 
 
 class DemoError(ValueError):
@@ -56,9 +67,7 @@ def _json(value: Any) -> Any:
 
 
 def _write_json(path: Path, value: Any) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(json.dumps(value, indent=2, default=str) + "\n")
-    temporary.replace(path)
+    atomic.write_json(path, value, indent=2, default=str)
 
 
 def demo_buffer(episodes: list, extractor: encoder.FeatureExtractor, views: int, batch: int,
@@ -129,12 +138,18 @@ def _read_progress(path: Path, up_to_steps: int) -> list[dict]:
 
 
 def _write_progress(path: Path, rows: list[dict]) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "w", newline="") as handle:
+    with atomic.replacing(path) as temporary, open(temporary, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS)
         writer.writeheader()
         writer.writerows(rows)
-    temporary.replace(path)
+
+
+def load_checkpoint(run: Path) -> dict[str, Any] | None:
+    """The run's last checkpoint, verified against its manifest (None before the first one)."""
+    if (run / checkpoint.AGENT_FILE).exists() and not (run / CHECKPOINT_DIR).exists():
+        raise checkpoint.CheckpointError(f"{run} is a run of an older kit layout (agent.npz beside config.json, "
+                                         f"no {CHECKPOINT_DIR}/ folder); {RESUME_FIX}")
+    return manifest.load_verified(run / CHECKPOINT_DIR, RESUME_FIX)
 
 
 def read_progress(path: str | Path) -> list[dict[str, float]]:
@@ -177,8 +192,9 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
           ship: bool | None = None, allow_random_trunk: bool = False, env=None) -> dict[str, Any]:
     """Train (or resume) the HL policy; returns the run summary (also ``summary.json``).
 
-    ``ship`` (default: at paper scale) copies the best policy and its trunk to
-    ``data/checkpoints/hl_rlpd/``. ``allow_random_trunk`` lets tests run without a
+    ``ship`` (default: at paper scale): once the run has finished, its checkpoint's best policy
+    and trunk replace ``data/checkpoints/hl_rlpd/`` in one atomic swap; nothing is shipped
+    while it trains. ``allow_random_trunk`` lets tests run without a
     pretrained trunk. ``env`` replaces the training env (tests).
     """
     from tqdm import tqdm
@@ -240,12 +256,13 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
     example = {"camera": np.zeros(shapes["camera"], np.float16), "sonar": np.zeros(shapes["sonar"], np.float16),
                "state": np.zeros(21, np.float32)}
     agent = RLPDAgent.create(agent_cfg, example, action_dim=4, seed=config.seed)
-    state_path = run / STATE_FILE
     rng = np.random.default_rng(config.seed)
-    if state_path.exists() and (run / checkpoint.AGENT_FILE).exists():
-        state = json.loads(state_path.read_text())
-        agent = checkpoint.load_agent(run / checkpoint.AGENT_FILE, agent, shapes)
-        online = buffers.FeatureBuffer.load(run / "online_buffer", "online buffer", config.buffer_capacity)
+    saved = run / CHECKPOINT_DIR
+    best = {"agent": None}  # the best evaluated agent since the last checkpoint (immutable: a reference)
+    if load_checkpoint(run) is not None:
+        state = json.loads((saved / STATE_FILE).read_text())
+        agent = checkpoint.load_agent(saved / checkpoint.AGENT_FILE, agent, shapes)
+        online = buffers.FeatureBuffer.load(saved / "online_buffer", "online buffer", config.buffer_capacity)
         rng.bit_generator.state = state["rng"]
         extractor.rng.bit_generator.state = state["extractor_rng"]
     else:
@@ -254,7 +271,8 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
                  "target_streak": 0, "first_target": None, "recent_returns": [], "recent_successes": [],
                  "evaluations": 0, "done": False, "stop_reason": None}
         online = buffers.FeatureBuffer(config.buffer_capacity, shapes, agent_cfg.augment_views, name="online buffer")
-    rows = _read_progress(run / "progress.csv", state["env_steps"])
+    rows = _read_progress(saved / PROGRESS_FILE, state["env_steps"])  # rows after the checkpoint come again
+    _write_progress(run / PROGRESS_FILE, rows)
     wall_before = float(state["wall_clock_s"])
     act_key = jax.random.PRNGKey(config.seed + 7)
     batch_rows = agent_cfg.utd * agent_cfg.batch_size
@@ -293,17 +311,10 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
                "train_success_rate": float(np.mean(state["recent_successes"])) if state["recent_successes"] else "",
                **{k: last_info.get(k, "") for k in ("critic_loss", "q", "actor_loss", "entropy", "temperature")}}
         rows.append(row)
-        _write_progress(run / "progress.csv", rows)
-        if rate >= state["best_success"]:
+        _write_progress(run / PROGRESS_FILE, rows)
+        if rate >= state["best_success"]:  # kept for the next checkpoint, never shipped from here
             state["best_success"], state["best_env_steps"] = rate, state["env_steps"]
-            checkpoint.save_policy(run / checkpoint.POLICY_FILE, agent, shapes, env_steps=state["env_steps"],
-                                   eval_success_rate=rate, trunk=trunk_info, demos=demo_info,
-                                   trunk_weights_sha=trunk_digest)
-            if ship:
-                out = policy_lib.output_dir()
-                out.mkdir(parents=True, exist_ok=True)
-                shutil.copyfile(run / checkpoint.POLICY_FILE, out / checkpoint.POLICY_FILE)
-                shutil.copyfile(run_encoder, out / encoder.ENCODER_FILE)
+            best["agent"] = agent
         if rate >= config.success_target:
             state["target_streak"] += 1
             if state["first_target"] is None:
@@ -315,12 +326,24 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
                   f"({row['eval_successes']}/{len(records)}), collisions {row['eval_collisions']}")
 
     def save_checkpoint() -> None:
+        """Agent, buffer, best policy, progress and counters as one folder, swapped in by one rename."""
         state["wall_clock_s"] = wall()
         state["rng"] = rng.bit_generator.state
         state["extractor_rng"] = extractor.rng.bit_generator.state
-        checkpoint.save_agent(run / checkpoint.AGENT_FILE, agent, shapes, env_steps=state["env_steps"])
-        online.save(run / "online_buffer")
-        _write_json(state_path, state)
+        with manifest.staged(saved, state["env_steps"], best_success=state["best_success"]) as folder:
+            checkpoint.save_agent(folder / checkpoint.AGENT_FILE, agent, shapes, env_steps=state["env_steps"])
+            manifest.carry(saved, folder, "online_buffer")  # unchanged chunks: links, not copies
+            online.save(folder / "online_buffer")
+            if best["agent"] is not None:
+                checkpoint.save_policy(folder / checkpoint.POLICY_FILE, best["agent"], shapes,
+                                       env_steps=state["best_env_steps"], eval_success_rate=state["best_success"],
+                                       trunk=trunk_info, demos=demo_info, trunk_weights_sha=trunk_digest)
+            else:
+                manifest.carry(saved, folder, checkpoint.POLICY_FILE)
+            manifest.link_or_copy(run_encoder, folder / encoder.ENCODER_FILE)
+            _write_progress(folder / PROGRESS_FILE, rows)
+            _write_json(folder / STATE_FILE, state)
+        best["agent"] = None
 
     reason = stop_reason()  # a finished run given a bigger budget continues
     try:
@@ -363,6 +386,10 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
         bar.close()
         if own_env:
             env.close()
+    if ship:
+        from paper_repro.agents.high_level import ship as ship_lib
+
+        ship_lib.ship(run)
     summary = {
         "run": str(run), "stop_reason": reason, "env_steps": state["env_steps"], "updates": state["updates"],
         "episodes": state["episodes"], "wall_clock_s": round(float(state["wall_clock_s"]), 1),
