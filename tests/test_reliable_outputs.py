@@ -161,3 +161,13 @@ def test_table_tests_caption_says_what_ran(root, monkeypatch):
     assert "1 episode(s) per area" in text and "20 episodes" not in text
     assert out["table"]["md"].parent == root.resolve() / "build" / "smoke" / "figures"
     assert json.loads(out["records"].read_text())["protocol"]["episodes_per_area"] == 1
+
+
+def test_reproduce_reports_a_corrupt_input_as_one_line(monkeypatch):
+    from paper_repro.experiments import reproduce
+
+    def corrupt(step):
+        raise DataError("data/results/table_tests.json: not valid JSON; regenerate it")
+
+    monkeypatch.setattr(reproduce, "run_step", corrupt)
+    assert reproduce._attempt(reproduce.STEPS[0]) == "error: data/results/table_tests.json: not valid JSON; regenerate it"

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from paper_repro import cli
+from paper_repro.config import ConfigError
+from paper_repro.validate import DataError
 
 
 @dataclass(frozen=True)
@@ -60,6 +62,8 @@ def _attempt(step: Step) -> str | None:
     """Run one step; None when it succeeded, else the traceback (a failure never stops the rest)."""
     try:
         run_step(step)
+    except (ConfigError, DataError) as error:  # the kit's own errors: one line, as the CLI prints them
+        return f"error: {error}"
     except SystemExit as error:
         if error.code:
             return traceback.format_exc()

@@ -21,6 +21,8 @@ from typing import Mapping
 
 import numpy as np
 
+from paper_repro import atomic
+
 IMAGE_KEYS = ("camera", "sonar")
 STATE_KEY = "state"
 OBS_KEYS = IMAGE_KEYS + (STATE_KEY,)
@@ -150,14 +152,10 @@ class FeatureBuffer:
         for chunk in sorted(c for c in self._dirty if c < used_chunks):
             start, stop = chunk * CHUNK_ROWS, min((chunk + 1) * CHUNK_ROWS, self.capacity)
             stop = min(stop, self.size) if self.size < self.capacity else stop
-            temporary = folder / f"chunk_{chunk:05d}.npz.tmp"
-            with open(temporary, "wb") as handle:
+            with atomic.replacing(folder / f"chunk_{chunk:05d}.npz") as temporary, open(temporary, "wb") as handle:
                 np.savez(handle, **{k.replace("/", "__"): v[start:stop] for k, v in self.arrays.items()})
-            temporary.replace(folder / f"chunk_{chunk:05d}.npz")
         self._dirty.clear()
-        meta = folder / "buffer.json"
-        meta.with_suffix(".json.tmp").write_text(json.dumps(self._meta(), indent=1))
-        meta.with_suffix(".json.tmp").replace(meta)
+        atomic.write_json(folder / "buffer.json", self._meta(), indent=1)
         return folder
 
     @classmethod

@@ -204,10 +204,8 @@ def load_or_generate(config: PretrainConfig, progress: bool = True) -> dict[str,
         with np.load(path) as data:
             return {k: data[k] for k in data.files}
     data = generate(config, progress)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".tmp"), "wb") as handle:
+    with atomic.replacing(path) as temporary, open(temporary, "wb") as handle:
         np.savez(handle, **data)
-    path.with_name(path.name + ".tmp").replace(path)
     return data
 
 
@@ -340,9 +338,8 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
                                 "opt": {str(i): np.asarray(x) for i, x in enumerate(jax.tree_util.tree_leaves(opt_state))}})
         meta = {"config_hash": encoder.config_hash(config), "epoch": epoch + 1, "history": history}
         output.parent.mkdir(parents=True, exist_ok=True)
-        with open(state_path.with_name(state_path.name + ".tmp"), "wb") as handle:
+        with atomic.replacing(state_path) as temporary, open(temporary, "wb") as handle:
             np.savez(handle, __meta__=np.array(json.dumps(meta)), **flat)
-        state_path.with_name(state_path.name + ".tmp").replace(state_path)
     metrics = {"frames": n, "validation_frames": int(n_val), "epochs": config.epochs, "history": history,
                "baseline_mean_predictor": baseline, "final": history[-1] if history else {},
                "seconds": time.perf_counter() - started, "config": describe(config)}
