@@ -19,6 +19,12 @@ the goal (facing the way there).
 ``info`` carries the true (noise-free) world pose, the goal, the distance and heading
 error, success and collision flags, the subgoal, and ``ll_poses``: the true poses after
 each LL step of the HL step (10 Hz), from which trajectory lengths are measured.
+
+Inputs are checked (``envs/common.py``): ``reset`` options are ``goal`` [x, y, z], ``goal_area``
+(a name) and ``start_pose`` [x, y, z, yaw], inside the workspace; anything else is an error.
+An episode also ends (terminated, counted as a collision: the same penalty) when the vehicle
+leaves the workspace (``info["out_of_workspace"]``) or MuJoCo reports a divergent state
+(``info["physics_error"]``); after that, ``step`` needs a ``reset`` first.
 """
 
 from __future__ import annotations
@@ -27,16 +33,19 @@ from collections import deque
 from typing import Any
 
 import numpy as np
+from dm_control.rl.control import PhysicsError
 from gymnasium import spaces
 
 from paper_repro import control
 from paper_repro.config import HighLevelEnvConfig, NoiseConfig
-from paper_repro.envs.common import ComposerAdapter, ll_observation, validate_action
+from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
+                                     pose_option, validate_action)
 from paper_repro.geometry import relative_pose, wrap_angle
 from paper_repro.scenario import get_scenario
 from paper_repro.sim.task import make_environment
 
 STATE_SIZE = 21
+RESET_OPTIONS = ("goal", "goal_area", "start_pose")
 
 
 class HighLevelEnv(ComposerAdapter):
@@ -73,6 +82,7 @@ class HighLevelEnv(ComposerAdapter):
         self.goal_area: str | None = None
         self._steps = 0
         self._raw: dict = {}
+        self._needs_reset = "call reset() before the first step"
 
     @property
     def goal(self) -> np.ndarray:
@@ -82,27 +92,39 @@ class HighLevelEnv(ComposerAdapter):
     # ---------------------------------------------------------------- gym API
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        options = check_options(options, RESET_OPTIONS, type(self).__name__)
+        start_pose = self._start_pose(options)  # every option checked before anything is reseeded
+        explicit_goal = self._goal_option(options)
         self._seed(seed)
-        options = options or {}
-        self._goal, self.goal_area = self._choose_goal(options)
-        self._task.start_pose = self._start_pose(options)
+        self._goal, self.goal_area = self._choose_goal(options, explicit_goal)
+        self._task.start_pose = start_pose
         timestep = self._env.reset()
+        self._needs_reset = None
         self._raw = timestep.observation
         self._steps = 0
         frame = self._task.read_sonar(self._env.physics, self._env.random_state)
         self._sonar_frames.clear()
         self._sonar_frames.extend([frame] * self.config.sonar_stack)
         obs = self._observation()
+        check_finite(obs)
         return obs, self._info(obs, subgoal=None)
 
     def step(self, action):
+        if self._needs_reset:
+            raise RuntimeError(f"{type(self).__name__}.step: {self._needs_reset}")
         subgoal = validate_action(action, self.action_space)
         anchor = np.asarray(self._raw["auv/pose"], dtype=np.float64)
         ll_poses = []  # true poses at the 10 Hz LL rate, for trajectory lengths
+        physics_error = None
         for _ in range(self.config.ll_steps_per_hl_step):
             ll_obs = ll_observation(self._raw["auv/pose"], self._velocity(), self._raw["auv/linear_acceleration"],
                                     anchor, subgoal)
-            timestep = self._env.step(self.controller.act(ll_obs))
+            try:
+                timestep = self._env.step(self.controller.act(ll_obs))
+            except PhysicsError as error:  # MuJoCo has reset its state: this episode is over
+                physics_error = str(error)
+                self._needs_reset = f"the episode ended on a physics error ({error}); call reset() first"
+                break
             self._raw = timestep.observation
             ll_poses.append(self._task.auv.world_pose(self._env.physics))
             if self._task.collided:
@@ -112,18 +134,21 @@ class HighLevelEnv(ComposerAdapter):
         obs = self._observation()
         distance, heading_error = self._errors()
         cfg = self.config
-        success = distance < cfg.success_radius
-        collided = self._task.collided
+        outside = not in_workspace(self._task.auv.world_pose(self._env.physics), self.scenario.start_position)
+        success = distance < cfg.success_radius and physics_error is None
+        failed = self._task.collided or outside or physics_error is not None
         reward = -(cfg.distance_weight * distance + cfg.heading_weight * heading_error)
         if success:
             reward += cfg.success_bonus
-        if collided:
+        if failed:
             reward -= cfg.collision_penalty
-        terminated = bool(success or collided)
+        terminated = bool(success or failed)
         truncated = (not terminated) and self._steps >= cfg.max_episode_steps
         info = self._info(obs, subgoal=subgoal)
-        info["ll_poses"] = np.array(ll_poses)
-        return obs, float(cfg.reward_scale * reward), terminated, truncated, info
+        info.update(ll_poses=np.array(ll_poses), out_of_workspace=outside, physics_error=physics_error)
+        reward = float(cfg.reward_scale * reward)
+        check_finite(obs, reward)
+        return obs, reward, terminated, truncated, info
 
 
     # ---------------------------------------------------------------- internals
@@ -132,17 +157,25 @@ class HighLevelEnv(ComposerAdapter):
         """The scenario's start, or ``options["start_pose"]`` = [x, y, z, yaw] (e.g. a perturbed start)."""
         if "start_pose" not in options:
             return np.array([*self.scenario.start_position, 0.0, 0.0, self.scenario.start_yaw])
-        start = np.asarray(options["start_pose"], dtype=np.float64)
-        if start.shape != (4,) or not np.all(np.isfinite(start)):
-            raise ValueError(f"options['start_pose'] = {options['start_pose']!r} must be 4 finite numbers [x, y, z, yaw]")
+        start = pose_option(options, "start_pose", 4, "[x, y, z, yaw]", self.scenario.start_position)
         return np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]])
 
-    def _choose_goal(self, options: dict) -> tuple[np.ndarray, str | None]:
-        start = np.asarray(self.scenario.start_position)
+    def _goal_option(self, options: dict) -> np.ndarray | None:
+        """``options["goal"]`` [x, y, z] checked (None when absent); a ``goal_area`` name checked."""
         if "goal" in options:
-            position = np.asarray(options["goal"], dtype=np.float64)
-            if position.shape != (3,) or not np.all(np.isfinite(position)):
-                raise ValueError(f"options['goal'] = {options['goal']!r} must be 3 finite numbers [x, y, z]")
+            if options.get("goal_area") is not None:
+                raise ValueError("options 'goal' and 'goal_area' exclude each other: give one")
+            return pose_option(options, "goal", 3, "[x, y, z]", self.scenario.start_position)
+        name = options.get("goal_area")  # None: a random one of the config's areas
+        if name is not None:
+            if not isinstance(name, str):
+                raise ValueError(f"options['goal_area'] = {name!r} must be a goal area's name or None")
+            self.scenario.goal_area(name)  # unknown names: an error listing the known ones
+        return None
+
+    def _choose_goal(self, options: dict, position: np.ndarray | None) -> tuple[np.ndarray, str | None]:
+        start = np.asarray(self.scenario.start_position)
+        if position is not None:
             area_name = None
         else:
             area_name = options.get("goal_area")
@@ -193,7 +226,8 @@ def _with_conditions(config: HighLevelEnvConfig, fog_density, noise) -> HighLeve
 
     sim = config.sim
     if fog_density is not None:
-        sim = dataclasses.replace(sim, camera=dataclasses.replace(sim.camera, fog_density=float(fog_density)))
+        # no float(): CameraConfig refuses bools and text (fog_density=True is not fog 1.0)
+        sim = dataclasses.replace(sim, camera=dataclasses.replace(sim.camera, fog_density=fog_density))
     if noise is not None:
         noise_config = NoiseConfig.preset(noise) if isinstance(noise, str) else noise
         if not isinstance(noise_config, NoiseConfig):

@@ -15,7 +15,8 @@ import numpy as np
 from gymnasium import spaces
 
 from paper_repro.config import LowLevelEnvConfig
-from paper_repro.envs.common import ComposerAdapter, goal_errors, ll_observation, ll_spaces, validate_action
+from paper_repro.envs.common import (ComposerAdapter, check_options, goal_errors, ll_observation, ll_spaces,
+                                     pose_option, validate_action)
 from paper_repro.scenario import OPEN_WATER, Scenario
 from paper_repro.sim.task import make_environment
 
@@ -24,6 +25,7 @@ class LowLevelEnv(ComposerAdapter):
     """Goal-conditioned pose reaching with the 8-thruster vehicle."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    RESET_OPTIONS = ("goal",)  # any other key is an error naming these
 
     def __init__(self, config: LowLevelEnvConfig = LowLevelEnvConfig(), scenario: Scenario = OPEN_WATER,
                  render_mode: str | None = None):
@@ -44,12 +46,11 @@ class LowLevelEnv(ComposerAdapter):
         return self._goal.copy()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        options = check_options(options, self.RESET_OPTIONS, type(self).__name__)  # before any reseeding
+        start = self._task.start_pose[:3]
+        goal = pose_option(options, "goal", 4, "[x, y, z, yaw]", start, offset=start) if "goal" in options else None
         self._seed(seed)
-        options = options or {}
-        if "goal" in options:
-            goal = np.asarray(options["goal"], dtype=np.float64)
-            if goal.shape != (4,) or not np.all(np.isfinite(goal)):
-                raise ValueError(f"options['goal'] = {options['goal']!r} must be 4 finite numbers [x, y, z, yaw]")
+        if goal is not None:
             self._goal = goal
         else:
             h = self.config.goal_half_extent

@@ -1,0 +1,139 @@
+"""Issue 12: env inputs checked before they touch the simulator; outputs always finite; a physics
+error or leaving the workspace ends the episode, and the next step needs a reset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from dm_control.rl.control import PhysicsError
+
+import paper_repro  # noqa: F401  (headless GL before MuJoCo)
+from paper_repro.config import ConfigError
+from paper_repro.envs import common
+from paper_repro.envs.high_level import HighLevelEnv
+from paper_repro.envs.low_level import LowLevelEnv
+
+
+@pytest.fixture(scope="module")
+def ll_env():
+    return LowLevelEnv()
+
+
+@pytest.fixture(scope="module")
+def hl_env():
+    return HighLevelEnv(controller="pd")
+
+
+@pytest.mark.parametrize(("env_name", "options", "message"), [
+    ("hl", {"gaol": [5.0, 0.0, 2.0]}, r"unknown option\(s\) 'gaol'; allowed: 'goal', 'goal_area', 'start_pose'"),
+    ("ll", {"gaol": [1.0, 0.0, 0.0, 0.0]}, r"unknown option\(s\) 'gaol'; allowed: 'goal'"),
+    ("hl", {"goal": [1e300, 0.0, 2.0]}, "outside the workspace"),
+    ("hl", {"goal": [float("nan"), 0.0, 2.0]}, "3 finite numbers"),
+    ("hl", {"goal": ["5", "0", "2"]}, "must be real numbers, not text"),
+    ("hl", {"goal": [True, False, True]}, "must be real numbers, not bools"),
+    ("hl", {"start_pose": [0.0, 0.0, 265.0, 0.0]}, "outside the workspace"),
+    ("hl", {"goal_area": 3}, "goal area's name"),
+    ("hl", {"goal_area": "nowhere"}, "known:"),
+    ("ll", {"goal": [1e300, 0.0, 0.0, 0.0]}, "outside the workspace"),
+    ("ll", {"goal": [1.0, 0.0, float("inf"), 0.0]}, "4 finite numbers"),
+])
+def test_bad_reset_options_are_errors_naming_what_is_allowed(ll_env, hl_env, env_name, options, message):
+    env = hl_env if env_name == "hl" else ll_env
+    with pytest.raises(ValueError, match=message):
+        env.reset(seed=0, options=options)
+
+
+def test_a_refused_reset_reseeds_nothing(ll_env):
+    ll_env.reset(seed=3)
+    before = ll_env.np_random.bit_generator.state, ll_env._env.random_state.get_state()[1].copy()
+    with pytest.raises(ValueError):
+        ll_env.reset(seed=99, options={"gaol": 1})
+    assert ll_env.np_random.bit_generator.state == before[0]
+    assert np.array_equal(ll_env._env.random_state.get_state()[1], before[1])
+
+
+@pytest.mark.parametrize("seed", [2**32, 2**64 + 7, 10**40])
+def test_seeds_of_any_size_are_taken_and_repeat(ll_env, seed):
+    first, _ = ll_env.reset(seed=seed)
+    again, _ = ll_env.reset(seed=seed)
+    assert np.array_equal(first["desired_goal"], again["desired_goal"])
+    other, _ = ll_env.reset(seed=seed + 1)
+    assert not np.array_equal(first["desired_goal"], other["desired_goal"])
+
+
+def test_small_seeds_keep_the_shipped_streams(ll_env):
+    """Seeds below 2**32 seed the composer RandomState directly, as the shipped results were made."""
+    ll_env.reset(seed=12345)
+    reference = np.random.RandomState(12345).get_state()[1]
+    ll_env.reset(seed=12345)  # the reset itself may draw: compare a fresh seeding instead
+    ll_env._seed(12345)
+    assert np.array_equal(ll_env._env.random_state.get_state()[1], reference)
+
+
+@pytest.mark.parametrize("seed", [-1, True, 1.5, "7"])
+def test_bad_seeds_are_refused(ll_env, seed):
+    with pytest.raises(ValueError, match="non-negative integer"):
+        ll_env.reset(seed=seed)
+
+
+@pytest.mark.parametrize("action", [["1", "0", "0", "0"], [True, False, False, True], np.array(["a"] * 4)])
+def test_actions_must_be_real_numbers(ll_env, hl_env, action):
+    ll_env.reset(seed=0)
+    hl_env.reset(seed=0)
+    for env in (ll_env, hl_env):
+        with pytest.raises(ValueError, match="action .* must be real numbers"):
+            env.step(action)
+
+
+def test_fog_density_true_is_not_fog_one():
+    with pytest.raises(ConfigError, match="fog_density = True"):
+        HighLevelEnv(controller="pd", fog_density=True)
+
+
+def test_a_physics_error_ends_the_episode_and_the_next_step_needs_a_reset(hl_env, monkeypatch):
+    hl_env.reset(seed=0)
+
+    def diverge(action):
+        raise PhysicsError("Physics state is invalid. Warning(s) raised: mjWARN_BADQACC")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(hl_env._env, "step", diverge)
+        obs, reward, terminated, truncated, info = hl_env.step([1.0, 0.0, 0.0, 0.0])
+    assert terminated and not info["is_success"] and "mjWARN_BADQACC" in info["physics_error"]
+    assert np.isfinite(reward) and reward < 0
+    with pytest.raises(RuntimeError, match="physics error.*call reset"):
+        hl_env.step([1.0, 0.0, 0.0, 0.0])
+    hl_env.reset(seed=0)
+    assert not hl_env.step([1.0, 0.0, 0.0, 0.0])[4]["physics_error"]
+
+
+def test_a_step_before_the_first_reset_is_a_clear_error():
+    env = HighLevelEnv(controller="pd")
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step([1.0, 0.0, 0.0, 0.0])
+    env.close()
+
+
+def test_leaving_the_workspace_ends_the_episode(hl_env, monkeypatch):
+    hl_env.reset(seed=0, options={"goal": [20.0, 0.0, 2.0]})
+    monkeypatch.setattr(common, "WORKSPACE_HALF_WIDTH_M", 0.01)  # any forward motion leaves it
+    obs, reward, terminated, truncated, info = hl_env.step([1.9, 0.0, 0.0, 0.0])
+    assert terminated and info["out_of_workspace"] and not info["is_success"]
+
+
+def test_non_finite_observations_are_refused_by_name(monkeypatch):
+    bad = {"state": np.array([0.0, np.nan], np.float32), "camera": np.zeros((2, 2, 3), np.uint8)}
+    monkeypatch.setenv(common.CHECK_FINITE_ENV_VAR, "1")
+    with pytest.raises(FloatingPointError, match=r"observation\['state'\] holds NaN"):
+        common.check_finite(bad, 0.0)
+    with pytest.raises(FloatingPointError, match="reward -inf"):
+        common.check_finite({"state": np.zeros(2)}, float("-inf"))
+    monkeypatch.setenv(common.CHECK_FINITE_ENV_VAR, "0")  # switchable, like VecCheckNan
+    common.check_finite(bad, float("nan"))
+
+
+def test_the_hl_env_checks_its_outputs(hl_env, monkeypatch):
+    hl_env.reset(seed=0)
+    monkeypatch.setattr(hl_env, "_errors", lambda: (float("inf"), 0.0))  # a reward that would be -inf
+    with pytest.raises(FloatingPointError, match="reward"):
+        hl_env.step([1.0, 0.0, 0.0, 0.0])
