@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -52,6 +52,9 @@ test: $(VENV_STAMP) ## Unit tests and every notebook, at smoke scale
 
 reproduce: $(VENV_STAMP) ## Regenerate every table and figure built so far (the main job)
 	$(PY) -m paper_repro reproduce $(ARGS)
+
+reproduce-check: $(VENV_STAMP) ## Rerun the evaluations; every table cell vs the committed one (counts: 95 % interval, numbers: 1 %)
+	$(PY) -m paper_repro reproduce-check $(ARGS)
 
 notebooks: $(VENV_STAMP) ## Execute every notebook at the current scale into build/notebooks/
 	$(PY) -m paper_repro notebooks $(ARGS)

@@ -17,6 +17,11 @@ bad one fails before any work or write; counts and budgets are typed :func:`posi
 
 To add a command, add one line to ``COMMANDS``, for example::
 
+    "reproduce-check": Command(
+        "paper_repro.experiments.reproduce_check:main",
+        "rerun the evaluations into build/reproduce-check and judge every cell against the committed tables",
+        (option("steps", nargs="*", metavar="STEP", help="table steps to rerun (default: all of them)"),),
+    ),
     "train-ll": Command("paper_repro.agents.low_level:train", "train the LL SAC+HER policy"),
 
 and, for a make target, one rule in the Makefile calling ``$(PY) -m paper_repro train-ll``.
