@@ -114,3 +114,12 @@ def test_a_corrupt_input_file_is_one_line_without_traceback(monkeypatch, capsys)
     monkeypatch.setitem(cli.COMMANDS, "broken", cli.Command("paper_repro.config:scale", "raises a DataError"))
     assert cli.main(["broken"]) == 2
     assert capsys.readouterr().err == "error: data/results/x.json: not valid JSON; regenerate it\n"
+
+
+def test_a_smoke_run_writes_only_under_build_smoke(tmp_path):
+    """The issue's finding: a smoke table-ll rewrote the committed figures/ and data/results/."""
+    result = kit("table-ll", PAPER_REPRO_SCALE="smoke", PAPER_REPRO_ROOT=str(tmp_path))
+    assert result.returncode == 0, result.stdout + result.stderr
+    written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
+    assert "build/smoke/figures/table_ll.md" in written and "build/smoke/data/results/ll_eval.json" in written
+    assert all(name.startswith("build/") for name in written), written

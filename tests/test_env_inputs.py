@@ -11,17 +11,7 @@ import paper_repro  # noqa: F401  (headless GL before MuJoCo)
 from paper_repro.config import ConfigError
 from paper_repro.envs import common
 from paper_repro.envs.high_level import HighLevelEnv
-from paper_repro.envs.low_level import LowLevelEnv
-
-
-@pytest.fixture(scope="module")
-def ll_env():
-    return LowLevelEnv()
-
-
-@pytest.fixture(scope="module")
-def hl_env():
-    return HighLevelEnv(controller="pd")
+from test_envs import hl_env, ll_env  # noqa: F401 - the shared module-scoped env fixtures
 
 
 @pytest.mark.parametrize(("env_name", "options", "message"), [

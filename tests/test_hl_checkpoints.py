@@ -37,6 +37,7 @@ def config(name, total=6):
 
 if __name__ == "__main__":
     name, demos, signal_name, nth = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C as in a terminal, even if started ignored
     original, calls = buffers.FeatureBuffer.save, []
 
     def save(self, folder):

@@ -13,7 +13,7 @@ import json
 import shutil
 from pathlib import Path
 
-from paper_repro import manifest, paths
+from paper_repro import manifest, paths, runlock
 from paper_repro.agents.high_level import checkpoint, encoder
 from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.train import CHECKPOINT_DIR, load_checkpoint
@@ -54,7 +54,8 @@ def main(run_name: str | None = None) -> None:
     run = paths.runs_dir() / (run_name or HLTrainConfig.for_scale().run_name)
     if not run.is_dir():
         raise SystemExit(f"ship-hl: no run folder {run}; train one with `make train-hl`")
-    target = ship(run)
+    with runlock.hold(run):  # not while a trainer swaps the run's checkpoint
+        target = ship(run)
     header, _ = checkpoint.load_policy_arrays(target / checkpoint.POLICY_FILE)
     print(f"ship-hl: {target} now holds the best policy of {run} ({header.get('env_steps')} env steps, "
           f"evaluation success {header.get('eval_success_rate')})")

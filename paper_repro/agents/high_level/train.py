@@ -38,7 +38,7 @@ from typing import Any
 import jax
 import numpy as np
 
-from paper_repro import atomic, manifest, paths
+from paper_repro import atomic, manifest, paths, runlock
 from paper_repro import config as config_lib
 from paper_repro.agents.high_level import buffers, checkpoint, encoder
 from paper_repro.agents.high_level import evaluate as evaluation
@@ -187,10 +187,21 @@ def _check_run(run: Path, config: HLTrainConfig) -> None:
 # ---------------------------------------------------------------------- the loop
 
 
-def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | None = None,
-          demo_path: str | Path | None = None, fresh: bool = False, progress: bool = True,
-          ship: bool | None = None, allow_random_trunk: bool = False, env=None) -> dict[str, Any]:
+def train(config: HLTrainConfig | None = None, **options: Any) -> dict[str, Any]:
     """Train (or resume) the HL policy; returns the run summary (also ``summary.json``).
+
+    One process per run: the run's lock (``runlock``) is held throughout; a second process on
+    the same run is refused at once. The options are those of :func:`_train`.
+    """
+    config = config or HLTrainConfig.for_scale()
+    with runlock.hold(paths.run_dir(config.run_name)):
+        return _train(config, **options)
+
+
+def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
+           demo_path: str | Path | None = None, fresh: bool = False, progress: bool = True,
+           ship: bool | None = None, allow_random_trunk: bool = False, env=None) -> dict[str, Any]:
+    """The training loop of :func:`train`, under the run's lock.
 
     ``ship`` (default: at paper scale): once the run has finished, its checkpoint's best policy
     and trunk replace ``data/checkpoints/hl_rlpd/`` in one atomic swap; nothing is shipped
@@ -199,7 +210,6 @@ def train(config: HLTrainConfig | None = None, *, encoder_weights: str | Path | 
     """
     from tqdm import tqdm
 
-    config = config or HLTrainConfig.for_scale()
     ship = (not config_lib.is_smoke()) if ship is None else ship
     agent_cfg = config.agent
     if agent_cfg.end_to_end:
