@@ -171,3 +171,23 @@ def test_reproduce_reports_a_corrupt_input_as_one_line(monkeypatch):
 
     monkeypatch.setattr(reproduce, "run_step", corrupt)
     assert reproduce._attempt(reproduce.STEPS[0]) == "error: data/results/table_tests.json: not valid JSON; regenerate it"
+
+
+def test_table_ll_refuses_a_truncated_progress_csv_before_evaluating_or_writing(root, monkeypatch):
+    import shutil
+
+    from paper_repro.control import learned
+    from paper_repro.experiments import table_ll
+
+    shipped = paths.shipped_data_dir() / "checkpoints" / learned.CHECKPOINT_NAME
+    copy = paths.checkpoints_dir() / learned.CHECKPOINT_NAME  # this scale's copy wins over the shipped one
+    copy.mkdir()
+    for name in ("policy.npz", "summary.json"):
+        shutil.copy2(shipped / name, copy / name)
+    text = (shipped / "progress.csv").read_text()
+    half = text[: len(text) // 2]
+    (copy / "progress.csv").write_text(half[: half.rindex(",")])  # a write cut short mid-row
+    monkeypatch.setattr(table_ll, "evaluate_checkpoint", lambda **_: pytest.fail("evaluated a corrupt input"))
+    with pytest.raises(DataError, match=r"progress\.csv: line \d+ is truncated"):
+        table_ll.run()
+    assert list(paths.figures_dir().iterdir()) == [] and list(paths.results_dir().iterdir()) == []
