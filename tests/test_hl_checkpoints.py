@@ -177,3 +177,10 @@ def test_nan_ll_policy_weights_are_refused_by_name(tmp_path):
         learned.load_controller(path)
     assert isinstance(learned.CheckpointError("x"), DataError)  # printed by the CLI as one line
 
+
+
+def test_a_garbage_run_config_is_refused_by_name(root):
+    run = paths.run_dir("hl_garbage_config")
+    (run / "config.json").write_text('{"config": {"seed": 1')  # truncated
+    with pytest.raises(DataError, match=r"config\.json: not valid JSON.*--fresh"):
+        resume(root, "hl_garbage_config", ship=False)

@@ -45,6 +45,7 @@ from paper_repro.agents.high_level import evaluate as evaluation
 from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import ConfigError, HLTrainConfig
+from paper_repro.validate import read_json
 
 PROGRESS_FIELDS = ("env_steps", "wall_clock_s", "updates", "episodes", "eval_success_rate", "eval_successes",
                    "eval_episodes", "eval_return_mean", "eval_collisions", "train_return_mean",
@@ -175,7 +176,7 @@ def _check_run(run: Path, config: HLTrainConfig) -> None:
     meta_path = run / "config.json"
     if not meta_path.exists():
         return
-    saved = json.loads(meta_path.read_text())
+    saved = read_json(meta_path, {"config": dict, "config_hash": str}, fix=RESUME_FIX)
     if saved.get("config_hash") != run_hash(config):
         old, new = saved.get("config", {}), _json(config_lib.describe(config))
         old, new = ({k: v for k, v in d.items() if k not in RESUMABLE_FIELDS} for d in (old, new))
@@ -246,7 +247,7 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
     demo_dir = run / "demo_buffer"
     if started_run and (demo_dir / "buffer.json").exists():
         demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
-        demo_info = json.loads((run / "config.json").read_text()).get("demos", {})
+        demo_info = read_json(run / "config.json", fix=RESUME_FIX).get("demos", {})
     else:
         episodes, demo_info = load_demos(demo_path)
         demos = demo_buffer(episodes, extractor, agent_cfg.augment_views, config.demo_batch, progress)
