@@ -32,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from paper_repro import paths
+from paper_repro import atomic, paths
 from paper_repro.agents.high_level import augment, encoder
 from paper_repro.config import PretrainConfig, SimConfig, describe
 
@@ -204,10 +204,8 @@ def load_or_generate(config: PretrainConfig, progress: bool = True) -> dict[str,
         with np.load(path) as data:
             return {k: data[k] for k in data.files}
     data = generate(config, progress)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".tmp"), "wb") as handle:
+    with atomic.replacing(path) as temporary, open(temporary, "wb") as handle:
         np.savez(handle, **data)
-    path.with_name(path.name + ".tmp").replace(path)
     return data
 
 
@@ -340,15 +338,14 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
                                 "opt": {str(i): np.asarray(x) for i, x in enumerate(jax.tree_util.tree_leaves(opt_state))}})
         meta = {"config_hash": encoder.config_hash(config), "epoch": epoch + 1, "history": history}
         output.parent.mkdir(parents=True, exist_ok=True)
-        with open(state_path.with_name(state_path.name + ".tmp"), "wb") as handle:
+        with atomic.replacing(state_path) as temporary, open(temporary, "wb") as handle:
             np.savez(handle, __meta__=np.array(json.dumps(meta)), **flat)
-        state_path.with_name(state_path.name + ".tmp").replace(state_path)
     metrics = {"frames": n, "validation_frames": int(n_val), "epochs": config.epochs, "history": history,
                "baseline_mean_predictor": baseline, "final": history[-1] if history else {},
                "seconds": time.perf_counter() - started, "config": describe(config)}
     encoder.save_trunk(output, _trunk_subtree(jax.tree_util.tree_map(np.asarray, params)), trunk_config,
                        source="pretrained", pretext=metrics)
-    (output.with_name("encoder.json")).write_text(json.dumps(metrics, indent=2) + "\n")
+    atomic.write_json(output.with_name("encoder.json"), metrics, indent=2)
     state_path.unlink(missing_ok=True)
     return metrics
 
