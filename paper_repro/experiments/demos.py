@@ -18,7 +18,6 @@ paper-scale dataset or results.
 
 from __future__ import annotations
 
-import json
 import time
 from typing import Any
 
@@ -34,6 +33,7 @@ from paper_repro.experiments import results
 
 TABLE_STEM = "table_expert_success"
 PATHS_STEM = "table_expert_paths"
+EXPERT_PATHS_NAME = "expert_paths.json"
 EXPERT_PATH_RUNS = 3  # per trajectory goal
 EXPERT_PATH_SEED = 90_000
 
@@ -191,8 +191,10 @@ def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PA
                             controller=config.controller)
         reference = shortest.plan(TRAINING.start_position[:2], goal[:2]).length
         lengths = [polyline_length(r["positions"][:, :2]) for r in runs if r["success"]]
+        kept = [float(np.min(TRAINING.clearance(r["positions"][:, :2]))) for r in runs if r["success"]]
         goals[name] = {"shortest_m": reference, "lengths_m": lengths, "reached": len(lengths), "runs": len(runs),
                        "collisions": sum(r["collided"] for r in runs),
+                       "min_clearance_m": min(kept) if kept else None,
                        "mean_over_shortest": float(np.mean(lengths)) / reference - 1.0 if lengths else None}
     return {"clearance_m": config.expert.clearance, "route_planner": config.expert.route_planner,
             "controller": config.controller, "goals": goals}
@@ -201,17 +203,17 @@ def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PA
 def write_expert_paths(result: dict[str, Any]) -> dict[str, Any]:
     from paper_repro.report import tables
 
-    header = ["Goal", "Shortest at the clearance (m)", "Expert flown, mean (m)", "Over shortest (%)", "Reached",
-              "Collisions"]
+    header = ["Goal", "Shortest at the clearance (m)", "Expert flown, mean (m)", "Over shortest (%)",
+              "Closest to a footprint (m)", "Reached", "Collisions"]
     rows = [[name, g["shortest_m"], float(np.mean(g["lengths_m"])) if g["lengths_m"] else None,
-             None if g["mean_over_shortest"] is None else 100 * g["mean_over_shortest"], f"{g['reached']}/{g['runs']}",
-             g["collisions"]] for name, g in result["goals"].items()]
+             None if g["mean_over_shortest"] is None else 100 * g["mean_over_shortest"], g["min_clearance_m"],
+             f"{g['reached']}/{g['runs']}", g["collisions"]] for name, g in result["goals"].items()]
     notes = [f"Scripted expert, route planner '{result['route_planner']}' keeping {result['clearance_m']} m from "
              f"every footprint, LL controller '{result['controller']}'; runs start at the scenario's start (seeded "
              "5 cm offset) and end within 0.2 m of the goal, as the trajectory table's learned runs.",
-             "Shortest: the visibility-graph optimum on the footprints inflated by the clearance. Target: within 2 %."]
-    written = tables.write_table(PATHS_STEM + _suffix(), header, rows,
+             "Shortest: the visibility-graph optimum on the footprints inflated by the clearance. Target: within 2 %. "
+             "Negative: the carrot (1.9 m ahead on the route) cuts the route's corners; the closest approach says "
+             "by how much (the hull's half-diagonal is about 0.43 m)."]
+    written = tables.write_table(PATHS_STEM, header, rows,
                                  caption="Scripted expert's path lengths to the trajectory goals", notes=notes)
-    path = paths.results_dir() / f"expert_paths{_suffix()}.json"
-    path.write_text(json.dumps(result, indent=2) + "\n")
-    return {**written, "results": path}
+    return {**written, "results": results.write(EXPERT_PATHS_NAME, result, indent=2)}

@@ -25,6 +25,8 @@ SCHEMAS: dict[str, Schema | type] = {
     "expert_success.json": {"config": dict, "successes": int, "episodes": int, "per_area": dict},
     "demos_summary.json": {"demos": int, "requested": int},
     "demo_paths.json": list,
+    "ll_tracking.json": {"start": list, "commands": list, "paths": list},
+    "expert_paths.json": {"route_planner": str, "controller": str, "goals": dict},
 }
 
 LL_PROGRESS_COLUMNS = ("env_steps", "success_rate", "wall_clock_s")

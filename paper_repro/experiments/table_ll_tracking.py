@@ -13,13 +13,13 @@ shipped learned LL and the PD controller on the same commands:
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 import numpy as np
 
 from paper_repro import paths
 from paper_repro.agents.low_level import tracking
+from paper_repro.experiments import results
 from paper_repro.report import plots, tables
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
@@ -146,8 +146,7 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
                "(OMPL, 5000 iterations, 1 m map), in the body frame, with the heading turned along the path there; "
                "the run ends within 0.5 m of the path's end.",
                "Cross-track: distance to the path; heading error: against the path's tangent; 10 Hz true poses."])
-    results_path = paths.results_dir() / RESULTS_NAME
-    results_path.write_text(json.dumps(records) + "\n")
+    results_path = results.write(RESULTS_NAME, records, separators=(",", ":"))
     png = plots.save_png(figure(records), paths.figures_dir() / FIGURE_NAME)
     return {"tables": {**commands, **{f"paths_{k}": v for k, v in path_tables.items()}}, "results": results_path,
             "figure": png}
@@ -169,7 +168,6 @@ def run() -> dict[str, Any]:
 
 
 def read_records() -> dict[str, Any] | None:
-    """The committed records (for ``make figures``), or None."""
-    path = paths.shipped(f"results/{RESULTS_NAME}")
-    return json.loads(path.read_text()) if path.exists() else None
+    """The committed records (for ``make figures``), validated, or None."""
+    return results.read(RESULTS_NAME)
 

@@ -20,11 +20,14 @@ END = "<!-- results:end -->"
 # (heading, table stems, figures) in the paper's order.
 SECTIONS = (
     ("Low-level policy (SAC + HER)", ("table_ll",), ("ll_learning_curve.png",)),
-    ("Scripted expert for the demonstrations", ("table_expert_success",), ("demo_trajectories.png",)),
+    ("Low-level policy under the HL's use: re-issued subgoals, against PD",
+     ("table_ll_tracking", "table_ll_tracking_paths"), ("ll_tracking.png",)),
+    ("Scripted expert for the demonstrations", ("table_expert_success", "table_expert_paths"),
+     ("demo_trajectories.png",)),
     ("High-level policy: seen and unseen goals", ("table_tests",),
      ("trajectories_seen.png", "trajectories_unseen.png")),
     ("Trajectory length: RRT* + PD vs ours vs potential field", ("table_trajectory_length",),
-     ("rrt_star_planner.png",)),
+     ("rrt_star_planner.png", "learned_paths_behind_cone.png", "learned_paths_far_behind_cone.png")),
     ("Robustness to sensor noise", ("table_sensor_noise", "table_tests_noise"), ("trajectories_seen_noise.png",
                                                                                  "sonar_noise.png")),
     ("Decreased visibility: fog 0.1 and noise on all sensors but the sonar", ("table_tests_fog",),

@@ -80,7 +80,7 @@ def make_env(controller: Any, max_episode_steps: int = 400, dynamics: str | None
 
 
 def _far_goal(start: np.ndarray, bearing: float) -> list[float]:
-    return [start[0] + 200.0 * math.cos(bearing), start[1] + 200.0 * math.sin(bearing), start[2]]
+    return [start[0] + 30.0 * math.cos(bearing), start[1] + 30.0 * math.sin(bearing), start[2]]  # beyond 8 s of travel
 
 
 def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed: int = 0) -> dict[str, Any]:

@@ -43,6 +43,22 @@ unless noted; env steps at the first evaluation, every 2.5k, where all 20 protoc
   velocity and heading, half re-anchor the goal every 5 steps (the same subgoal re-issued or a new
   one); trained only from rest on held goals, the policy reached every goal of the 20-goal test but
   spun when the HL re-issued a subgoal every 0.5 s (``agents/low_level/tracking.py``).
+* Pilot runs for these episodes (seed 1, 2 shared cores; "yaw" = the smallest, over evaluations, of
+  the largest heading excursion on 6 random re-issued validation commands, PD: 0 deg):
+
+    HL-use episodes, target entropy -4 (SB3's default)      first 20/20 at 55k, yaw 37 deg (72k steps)
+    + subgoal-like goals                                    no 20/20 by 92k, yaw 79 deg
+    + subgoal-like goals, gamma 0.98                        no 20/20 by 25k (stopped)
+    + subgoal-like, held/re-issued re-anchors, entropy -2   first 20/20 at 55k, yaw 102 deg (60k)
+    + subgoal-like, held/re-issued re-anchors, entropy 0    first 20/20 at 50k, yaw 39 deg (130k)
+    the same on the "holoocean" dynamics preset             no 20/20 by 62k, yaw 33 deg
+
+  ``target_entropy=0`` reached 20/20 fastest: where the critic is flat in an action (a far goal does
+  not care how the heading goes on the way), the entropy term pulls that action's mean to 0. None
+  held the heading within 5 deg: under the paper's sparse reward a far subgoal's value hardly depends
+  on the heading in transit (our vehicle turns ~1 rad/s at 10 % yaw command and can fix its heading
+  on arrival), and the HL's 1.9 m subgoals are out of reach within one 0.5 s HL step for a 0.9 m/s
+  vehicle, so re-issuing one never rewards holding the heading (``tracking.py``; the README's notes).
 * Model selection and early stop also need every random re-issued *validation* command tracked
   (heading within 5 deg, straight path, >= 90 % of PD's progress; ``tracking.TrackingValidator``).
 * Early stop after 3 evaluations in a row with every *validation* goal held; ``total_steps``
@@ -236,10 +252,10 @@ def record_evaluation(model, run: Path, state: dict, config: LowLevelTrainConfig
     tracking = row.get("track_ok_rate", 1.0)  # 1.0 where no tracking validation ran
     perfect = row["val_success_rate"] >= 1.0 and tracking >= 1.0
     state["perfect_streak"] = state["perfect_streak"] + 1 if perfect else 0
-    # Best: most validation goals held plus re-issued commands tracked, then the smallest mean final
-    # error (metres + degrees/50). A policy that reaches goals from rest but spins under re-issued
+    # Best: most validation goals held plus re-issued commands tracked, then the smallest heading
+    # excursion under re-issued commands, then the smallest mean final error (metres + degrees/50). A policy that reaches goals from rest but spins under re-issued
     # subgoals is no use to the HL.
-    score = (row["val_success_rate"] + tracking,
+    score = (row["val_success_rate"] + tracking, -row.get("track_max_yaw_deg", 0.0),
              -(row["val_mean_final_position_error_m"] + row["val_mean_final_yaw_error_deg"] / 50.0))
     if state["best"] is None or score > tuple(state["best"]["score"]):
         state["best"] = {"score": list(score), **row}
