@@ -127,3 +127,42 @@ def test_the_hl_env_checks_its_outputs(hl_env, monkeypatch):
     monkeypatch.setattr(hl_env, "_errors", lambda: (float("inf"), 0.0))  # a reward that would be -inf
     with pytest.raises(FloatingPointError, match="reward"):
         hl_env.step([1.0, 0.0, 0.0, 0.0])
+
+
+def test_ll_physics_error_ends_the_episode_and_the_next_step_needs_a_reset(ll_env, monkeypatch):
+    ll_env.reset(seed=0)
+
+    def diverge(action):
+        raise PhysicsError("Physics state is invalid. Warning(s) raised: mjWARN_BADQACC")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(ll_env._env, "step", diverge)
+        obs, reward, terminated, truncated, info = ll_env.step([1.0, 0.0, 0.0, 0.0])
+    assert terminated and not truncated and "mjWARN_BADQACC" in info["physics_error"]
+    with pytest.raises(RuntimeError, match="physics error.*call reset"):
+        ll_env.step([1.0, 0.0, 0.0, 0.0])
+    ll_env.reset()  # a new run: the error does not carry over into a continued one
+    assert not ll_env.step([1.0, 0.0, 0.0, 0.0])[4]["physics_error"]
+
+
+def test_ll_step_before_the_first_reset_is_a_clear_error():
+    from paper_repro.envs.low_level import LowLevelEnv
+
+    env = LowLevelEnv()
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step([1.0, 0.0, 0.0, 0.0])
+    env.close()
+
+
+def test_ll_leaving_the_workspace_ends_the_episode(ll_env, monkeypatch):
+    ll_env.reset(seed=0)
+    monkeypatch.setattr(common, "WORKSPACE_Z_M", (3.99, 4.01))  # any heave leaves it
+    for _ in range(10):
+        obs, reward, terminated, truncated, info = ll_env.step([0.0, 0.0, 1.0, 0.0])
+        if terminated:
+            break
+    assert terminated and info["out_of_workspace"] and not truncated
+    with pytest.raises(RuntimeError, match="left the workspace"):
+        ll_env.step([0.0, 0.0, 0.0, 0.0])
+    monkeypatch.undo()
+    ll_env.reset(seed=0)

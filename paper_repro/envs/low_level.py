@@ -26,8 +26,10 @@ import numpy as np
 from gymnasium import spaces
 
 from paper_repro.config import LowLevelEnvConfig
-from paper_repro.envs.common import (ComposerAdapter, check_options, goal_errors, ll_observation, ll_spaces,
-                                     pose_option, validate_action)
+from dm_control.rl.control import PhysicsError
+
+from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, goal_errors, in_workspace,
+                                     ll_observation, ll_spaces, pose_option, validate_action)
 from paper_repro.geometry import compose_pose, relative_pose
 from paper_repro.scenario import OPEN_WATER, Scenario
 from paper_repro.sim.task import make_environment
@@ -56,6 +58,7 @@ class LowLevelEnv(ComposerAdapter):
         self._run_steps = 0  # since the world was reset
         self._reissue = False  # whether this run re-anchors its goal
         self._continue_run = False  # the last episode ended at a re-anchor; reset() continues the run
+        self._needs_reset: str | None = "call reset() before the first step"
         self._last = None
 
     @property
@@ -90,7 +93,9 @@ class LowLevelEnv(ComposerAdapter):
         self._anchor = self._task.start_pose.copy()
         self._steps = self._run_steps = 0
         self._continue_run = False
+        self._needs_reset = None
         obs = self._observe(timestep.observation)
+        check_finite(obs)
         return obs, self._info(obs)
 
     def _random_goal(self) -> np.ndarray:
@@ -122,17 +127,34 @@ class LowLevelEnv(ComposerAdapter):
         return obs, self._info(obs)
 
     def step(self, action):
+        """One 10 Hz step. A physics error or leaving the workspace (``envs/common.py``) ends the
+        episode (terminated) and the next ``step`` needs a ``reset``; else episodes are truncated."""
+        if self._needs_reset:
+            raise RuntimeError(f"{type(self).__name__}.step: {self._needs_reset}")
         command = validate_action(action, self.action_space)
-        timestep = self._env.step(command)
+        physics_error = None
+        try:
+            timestep = self._env.step(command)
+            raw = timestep.observation
+        except PhysicsError as error:  # MuJoCo has reset its state: this episode is over
+            physics_error = str(error)
+            self._needs_reset = f"the episode ended on a physics error ({error}); call reset() first"
+            raw = self._last
         self._steps += 1
         self._run_steps += 1
-        obs = self._observe(timestep.observation)
+        obs = self._observe(raw)
         info = self._info(obs)
+        outside = not in_workspace(info["pose"], self.scenario_start[:3])
+        if outside:
+            self._needs_reset = "the vehicle left the workspace; call reset() first"
+        info.update(out_of_workspace=outside, physics_error=physics_error)
         reward = 0.0 if info["is_success"] else -1.0  # = compute_reward(...) for this one transition
+        terminated = bool(outside or physics_error is not None)
         run_over = self._run_steps >= self.config.max_episode_steps
-        reanchor = self._reissue and self._steps >= self.config.reissue_interval and not run_over
+        reanchor = self._reissue and self._steps >= self.config.reissue_interval and not run_over and not terminated
         self._continue_run = reanchor
-        return obs, reward, False, bool(run_over or reanchor), info
+        check_finite(obs, reward)
+        return obs, reward, terminated, bool(not terminated and (run_over or reanchor)), info
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
         """Vectorised sparse reward: 0 where the goal is reached, -1 elsewhere."""

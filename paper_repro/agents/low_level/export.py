@@ -15,6 +15,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
+from paper_repro import atomic
 from paper_repro.control.learned import POLICY_FILE, actor_layers, save_policy
 
 
@@ -29,12 +30,15 @@ def export_policy(model, out_dir: Path, metadata: Mapping[str, Any]) -> Path:
 
 
 def ship(source: Path, out_dir: Path, run_dir: Path, summary: Mapping[str, Any]) -> Path:
-    """Copy an exported policy folder plus the run's config and progress into ``out_dir``."""
+    """The exported policy plus the run's config, progress and summary as ``out_dir``: built in a
+    temporary sibling and swapped in by one rename, so a kill never leaves a mixed shipped policy."""
     source, out_dir = Path(source), Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name in (POLICY_FILE, "model.zip"):
-        shutil.copyfile(source / name, out_dir / name)
-    for name in ("config.json", "progress.csv"):
-        shutil.copyfile(Path(run_dir) / name, out_dir / name)
-    (out_dir / "summary.json").write_text(json.dumps(dict(summary), indent=2) + "\n")
+    atomic.recover_dir(out_dir)
+    with atomic.temporary_sibling(out_dir, directory=True) as staging:
+        for name in (POLICY_FILE, "model.zip"):
+            shutil.copyfile(source / name, staging / name)
+        for name in ("config.json", "progress.csv"):
+            shutil.copyfile(Path(run_dir) / name, staging / name)
+        (staging / "summary.json").write_text(json.dumps(dict(summary), indent=2) + "\n")
+        atomic.replace_dir(staging, out_dir)
     return out_dir

@@ -81,7 +81,7 @@ from typing import Any
 
 import numpy as np
 
-from paper_repro import paths
+from paper_repro import paths, runlock
 from paper_repro.agents.low_level import evaluation
 from paper_repro.agents.low_level.export import export_policy, ship
 from paper_repro.config import LowLevelEnvConfig, LowLevelTrainConfig, by_scale, describe
@@ -298,12 +298,24 @@ def save_checkpoint(model, run: Path, state: dict) -> None:
     files = {"model": f"model_{step}.zip", "replay_buffer": f"replay_buffer_{step}.pkl"}
     model.save(folder / files["model"])
     model.save_replay_buffer(folder / files["replay_buffer"])
+    if (run / "best").is_dir():  # the best policy so far belongs to this checkpoint (restored on resume)
+        files["best"] = f"best_{step}"
+        shutil.copytree(run / "best", folder / files["best"], dirs_exist_ok=True)
     state = {**state, "num_timesteps": step, "checkpoint": files}
     (folder / "state_tmp.json").write_text(json.dumps(state, indent=2) + "\n")
     os.replace(folder / "state_tmp.json", folder / "state.json")
-    for old in [*folder.glob("model_*.zip"), *folder.glob("replay_buffer_*.pkl")]:
+    for old in [*folder.glob("model_*.zip"), *folder.glob("replay_buffer_*.pkl"), *folder.glob("best_*")]:
         if old.name not in files.values():
-            old.unlink()
+            shutil.rmtree(old) if old.is_dir() else old.unlink()
+
+
+def _restore_best(run: Path, state: dict) -> None:
+    """Make ``run/best`` the best policy the checkpoint knows (a later best, exported after the last
+    checkpoint, is dropped with the evaluations that found it: they are run again)."""
+    saved = (state.get("checkpoint") or {}).get("best")
+    shutil.rmtree(run / "best", ignore_errors=True)
+    if saved and (run / "checkpoints" / saved).is_dir():
+        shutil.copytree(run / "checkpoints" / saved, run / "best")
 
 
 def checkpoint_files(run: Path) -> tuple[Path, Path]:
@@ -318,8 +330,17 @@ def has_checkpoint(run: Path) -> bool:
     return (run / "checkpoints" / "state.json").is_file()
 
 
-def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = None, resume: bool = False,
-          out: str | Path | None = None, callback=None, fresh: bool = False) -> TrainResult:
+def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = None, **options: Any) -> TrainResult:
+    """:func:`_train` holding the run's lock (``runlock``): a second process on the same run is refused
+    at once instead of writing one interleaved ``progress.csv``."""
+    config = config or default_config()
+    run_name = run_name or run_name_for(config)
+    with runlock.hold(paths.run_dir(run_name)):
+        return _train(config, run_name=run_name, **options)
+
+
+def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = None, resume: bool = False,
+           out: str | Path | None = None, callback=None, fresh: bool = False) -> TrainResult:
     """Train (or resume) SAC + HER on the LL env; evaluate, checkpoint, and ship the best policy to ``out``.
 
     ``callback(model) -> bool`` is called every env step; returning False interrupts the run as
@@ -338,10 +359,16 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
         shutil.rmtree(run)
         run = paths.run_dir(run_name)
 
+    if resume and not has_checkpoint(run):
+        if not (run / "config.json").exists() and not (run / "progress.csv").exists():
+            raise SystemExit(f"train-ll: nothing to resume in {run} (no such run); start it without --resume")
+        # Killed before its first checkpoint: nothing resumable was written, so the run starts over.
+        print(f"train-ll: {run} has no checkpoint yet; starting it over from step 0")
+        for stale in ("progress.csv", "config.json"):
+            (run / stale).unlink(missing_ok=True)
+        shutil.rmtree(run / "best", ignore_errors=True)
+        resume = False
     if resume:
-        if not has_checkpoint(run):
-            raise SystemExit(f"train-ll: nothing to resume in {run} (no checkpoints/state.json); "
-                             f"start it without --resume")
         saved = config_from_dict(json.loads((run / "config.json").read_text()))
         if saved.seed != config.seed:
             raise SystemExit(f"train-ll: run {run_name} was trained with seed {saved.seed}, not {config.seed}")
@@ -349,10 +376,11 @@ def train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = N
         state = json.loads((run / "checkpoints" / "state.json").read_text())
         state["stopped_early"] = False
         _truncate_progress(run / "progress.csv", state["num_timesteps"])
+        _restore_best(run, state)
     else:
         if has_checkpoint(run) or (run / "progress.csv").exists():
             raise SystemExit(f"train-ll: run {run_name} already exists at {run}; pass --resume to continue it "
-                             f"or --run-name NAME for a new one")
+                             f"(one killed before its first checkpoint starts over) or --run-name NAME for a new one")
         state = {"num_timesteps": 0, "wall_clock_s": 0.0, "next_eval": config.eval_interval,
                  "next_checkpoint": config.checkpoint_interval, "first_perfect_step": None,
                  "first_perfect_wall_clock_s": None, "perfect_streak": 0, "best": None, "stopped_early": False,
