@@ -49,7 +49,8 @@ def test_tiny_training_run_writes_config_progress_checkpoints(tiny_run, root):
     model_file, buffer_file = ll_train.checkpoint_files(run)
     assert model_file.name == "model_400.zip" and buffer_file.name == "replay_buffer_400.pkl"
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
-        "model_400.zip", "replay_buffer_400.pkl", "state.json"]  # older checkpoints are removed
+        "best_400", "model_400.zip", "replay_buffer_400.pkl", "state.json"]  # older checkpoints are removed
+    assert (run / "checkpoints" / "best_400" / "policy.npz").is_file()  # the best policy is part of it
     assert tiny_run.num_timesteps == 400 and tiny_run.replay_buffer_size == 400
     for name in ("policy.npz", "model.zip", "config.json", "progress.csv", "summary.json"):
         assert (root / "export" / name).is_file(), name
