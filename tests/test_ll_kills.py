@@ -99,3 +99,14 @@ def test_a_second_process_on_the_same_run_is_refused(root):
 def test_resuming_a_run_that_never_started_is_a_clear_error(root):
     with pytest.raises(SystemExit, match="nothing to resume"):
         train.train(train.default_config(), run_name="ll_never", resume=True)
+
+
+def test_a_damaged_checkpoint_is_refused_by_name(root):
+    name = "ll_damaged"
+    killed = killed_run(root, name, "buffer", "SIGKILL", 2)  # leaves the first checkpoint
+    assert killed.returncode != 0
+    run = paths.runs_dir() / name
+    model_file, _ = train.checkpoint_files(run)
+    model_file.write_bytes(model_file.read_bytes()[:100])  # truncated
+    with pytest.raises(SystemExit, match=r"model_\d+\.zip is missing or damaged"):
+        train.train(train.default_config(), run_name=name, resume=True)

@@ -81,7 +81,7 @@ from typing import Any
 
 import numpy as np
 
-from paper_repro import paths, runlock
+from paper_repro import manifest, paths, runlock
 from paper_repro.agents.low_level import evaluation
 from paper_repro.agents.low_level.export import export_policy, ship
 from paper_repro.config import LowLevelEnvConfig, LowLevelTrainConfig, by_scale, describe
@@ -301,12 +301,27 @@ def save_checkpoint(model, run: Path, state: dict) -> None:
     if (run / "best").is_dir():  # the best policy so far belongs to this checkpoint (restored on resume)
         files["best"] = f"best_{step}"
         shutil.copytree(run / "best", folder / files["best"], dirs_exist_ok=True)
-    state = {**state, "num_timesteps": step, "checkpoint": files}
+    hashed = [folder / files["model"], folder / files["replay_buffer"]]
+    if "best" in files:
+        hashed += sorted(p for p in (folder / files["best"]).iterdir() if p.is_file())
+    # The manifest: resume verifies every file against it (a damaged checkpoint is refused by name).
+    sha = {str(p.relative_to(folder)): manifest.sha256(p) for p in hashed}
+    state = {**state, "num_timesteps": step, "checkpoint": files, "sha256": sha}
     (folder / "state_tmp.json").write_text(json.dumps(state, indent=2) + "\n")
     os.replace(folder / "state_tmp.json", folder / "state.json")
     for old in [*folder.glob("model_*.zip"), *folder.glob("replay_buffer_*.pkl"), *folder.glob("best_*")]:
         if old.name not in files.values():
             shutil.rmtree(old) if old.is_dir() else old.unlink()
+
+
+def _verify_checkpoint(run: Path, state: dict) -> None:
+    """Every file the checkpoint's manifest lists is there with its sha256 (older runs have none)."""
+    folder = run / "checkpoints"
+    for name, digest in (state.get("sha256") or {}).items():
+        path = folder / name
+        if not path.is_file() or manifest.sha256(path) != digest:
+            raise SystemExit(f"train-ll: checkpoint file {path} is missing or damaged (sha256 differs from "
+                             f"state.json); delete {folder} and resume to start the run over")
 
 
 def _restore_best(run: Path, state: dict) -> None:
@@ -374,6 +389,7 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
             raise SystemExit(f"train-ll: run {run_name} was trained with seed {saved.seed}, not {config.seed}")
         config = dataclasses.replace(saved, total_steps=config.total_steps)  # only the budget may change
         state = json.loads((run / "checkpoints" / "state.json").read_text())
+        _verify_checkpoint(run, state)
         state["stopped_early"] = False
         _truncate_progress(run / "progress.csv", state["num_timesteps"])
         _restore_best(run, state)
