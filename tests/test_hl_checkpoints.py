@@ -184,3 +184,15 @@ def test_a_garbage_run_config_is_refused_by_name(root):
     (run / "config.json").write_text('{"config": {"seed": 1')  # truncated
     with pytest.raises(DataError, match=r"config\.json: not valid JSON.*--fresh"):
         resume(root, "hl_garbage_config", ship=False)
+
+
+def test_ship_keeps_the_pretraining_report_when_only_the_trunk_metadata_differs(tmp_path):
+    """Same weights, metadata naming another path (or lacking a digest): still the same trunk."""
+    from paper_repro.agents.high_level.ship import _weights_sha
+
+    weights = {"conv": np.arange(6, dtype=np.float32)}
+    np.savez(tmp_path / "a.npz", __metadata__=np.array('{"path": "/one/place"}'), **weights)
+    np.savez(tmp_path / "b.npz", __metadata__=np.array('{"path": "/another", "weights_sha": "x"}'), **weights)
+    np.savez(tmp_path / "c.npz", __metadata__=np.array('{"path": "/one/place"}'), conv=np.ones(6, np.float32))
+    assert _weights_sha(tmp_path / "a.npz") == _weights_sha(tmp_path / "b.npz")
+    assert _weights_sha(tmp_path / "a.npz") != _weights_sha(tmp_path / "c.npz")

@@ -208,3 +208,18 @@ def test_a_held_goal_stays_put_in_the_world_across_re_anchors():
         env.reset()
         assert np.allclose(compose_pose(env._anchor, env.goal)[[0, 1, 2, 5]], world[[0, 1, 2, 5]], atol=1e-6)
     env.close()
+
+
+def test_the_20_goal_protocol_always_runs_from_rest():
+    from paper_repro.agents.low_level import evaluation
+    from paper_repro.control import PDController
+
+    train_env = LowLevelTrainConfig().env
+    goals = evaluation.protocol_goals(2, 20_260)
+    records = evaluation.evaluate(PDController().act, goals, env_config=train_env, keep_path=True)
+    for r in records:  # every episode starts at the start, at rest, and holds one goal for 100 steps
+        assert np.allclose(r.path[0][:3], 0.0, atol=0.05) and len(r.path) == 100
+    env = LowLevelEnv(train_env)
+    with pytest.raises(ValueError, match="from rest"):
+        evaluation.evaluate(PDController().act, goals, env=env)
+    env.close()

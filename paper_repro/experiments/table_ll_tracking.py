@@ -93,7 +93,9 @@ def path_rows(records: dict[str, Any]) -> list[list[Any]]:
         for controller, label in CONTROLLERS.items():
             r = runs.get((goal, controller))
             if r is not None:
-                rows.append([goal, label, "yes" if r["reached"] else "no", r["mean_cross_track_m"],
+                ended = "yes" if r["reached"] else (f"no: hit the {r.get('collision_with') or 'scene'}"
+                                                   if r["collided"] else "no: time limit")
+                rows.append([goal, label, ended, r["mean_cross_track_m"],
                              r["max_cross_track_m"], r["mean_heading_error_deg"], r["planned_length_m"],
                              r["path_length_m"], r["duration_s"]])
     return rows
@@ -145,7 +147,8 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
         notes=["Every HL step the subgoal is the path point 1.9 m past the vehicle's progress along one RRT* path "
                "(OMPL, 5000 iterations, 1 m map), in the body frame, with the heading turned along the path there; "
                "the run ends within 0.5 m of the path's end.",
-               "Cross-track: distance to the path; heading error: against the path's tangent; 10 Hz true poses."])
+               "Cross-track: distance to the path (2D); heading error: against the path's tangent; 10 Hz true poses. "
+               "The subgoals keep the depth (dz = 0): a run that sinks onto the seafloor ends there."])
     results_path = results.write(RESULTS_NAME, records, separators=(",", ":"))
     png = plots.save_png(figure(records), paths.figures_dir() / FIGURE_NAME)
     return {"tables": {**commands, **{f"paths_{k}": v for k, v in path_tables.items()}}, "results": results_path,

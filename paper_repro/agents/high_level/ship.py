@@ -9,9 +9,12 @@ old policy, never a mix. A finished ``train-hl`` run at paper scale ships itself
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
+
+import numpy as np
 
 from paper_repro import manifest, paths, runlock
 from paper_repro.agents.high_level import checkpoint, encoder
@@ -24,9 +27,16 @@ CARRIED = ("encoder.json",)  # the trunk's pretraining report, kept while the tr
 
 
 def _weights_sha(path: Path) -> str | None:
+    """A digest of the trunk's weight arrays alone (not its metadata, which names paths), computed
+    here so trunks written before metadata carried a digest compare too."""
     if not path.exists():
         return None
-    return json.loads(str(read_npz(path, checkpoint.FIX)["__metadata__"])).get("weights_sha")
+    arrays = read_npz(path, checkpoint.FIX)
+    digest = hashlib.sha256()
+    for key in sorted(k for k in arrays if k != "__metadata__"):
+        digest.update(key.encode())
+        digest.update(np.ascontiguousarray(arrays[key]).tobytes())
+    return digest.hexdigest()
 
 
 def ship(run: str | Path, target: str | Path | None = None) -> Path:

@@ -94,12 +94,16 @@ def evaluate(act: Callable[[Mapping[str, np.ndarray]], np.ndarray], goals: np.nd
              env_config: LowLevelEnvConfig = LowLevelEnvConfig(), success_distance_m: float = 0.2,
              success_yaw_deg: float = 11.0, keep_path: bool = False, seed: int = 0) -> list[EpisodeRecord]:
     """One episode per goal with the controller function ``act``; episode i is reset with ``seed + i``;
-    the env is made if not given."""
+    the env is made if not given, always with the paper's episodes (from rest, goal held:
+    ``env_config.from_rest()``), whatever episodes the config trains on."""
     own_env = env is None
     if own_env:
         from paper_repro.envs.low_level import LowLevelEnv
 
-        env = LowLevelEnv(env_config)
+        env = LowLevelEnv(env_config.from_rest())
+    elif env.config.moving_start_probability > 0 or env.config.reissue_probability > 0:
+        raise ValueError("evaluate() runs the paper's protocol from rest; pass an env made with "
+                         "config.from_rest(), not a training env with moving starts or re-anchored goals")
     try:
         return [run_episode(env, act, goal, i, success_distance_m, success_yaw_deg, keep_path, seed + i)
                 for i, goal in enumerate(np.asarray(goals, dtype=np.float64))]

@@ -164,7 +164,8 @@ def track_path(env, waypoints: np.ndarray, lookahead: float = 1.9, end_tolerance
         tangent = route.point_at(s + 0.25) - route.point_at(s - 0.25)
         heading.append(abs(float(wrap_angle(p[5] - math.atan2(tangent[1], tangent[0])))))
     return {
-        "reached": reached, "collided": bool(info["collision"]), "planned_length_m": route.length,
+        "reached": reached, "collided": bool(info["collision"]), "collision_with": info.get("collision_with"),
+        "planned_length_m": route.length,
         "path_length_m": float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))),
         "duration_s": 0.1 * (len(poses) - 1), "mean_cross_track_m": float(np.mean(cross)),
         "max_cross_track_m": float(np.max(cross)), "mean_heading_error_deg": float(np.degrees(np.mean(heading))),
