@@ -443,3 +443,14 @@ def test_success_table_and_trajectory_figure_from_records(tmp_path, monkeypatch)
     picture = cv2.imread(str(image))
     assert picture is not None and picture.shape[0] > 100
     assert np.any(np.all(picture == table_tests.FAILURE_BGR, axis=-1))  # failed paths drawn in red
+
+
+def test_the_trunk_source_is_recorded_relative_to_the_checkout():
+    """Shipped trunk metadata must read the same in every clone (no absolute paths)."""
+    from paper_repro.agents.high_level import encoder as encoder_lib
+    from paper_repro.config import RLPD_PRESETS
+
+    if not encoder_lib.shipped_encoder_path().exists():
+        pytest.skip("no shipped trunk in this checkout")
+    _, source = encoder_lib.resolve_trunk(RLPD_PRESETS["cpu"].trunk)
+    assert source["source"] == "pretrained" and not Path(source["path"]).is_absolute(), source

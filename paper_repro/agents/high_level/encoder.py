@@ -327,7 +327,8 @@ def resolve_trunk(config: TrunkConfig, encoder_weights: str | Path | None = None
                   allow_random: bool = False, seed: int = 0) -> tuple[dict, dict]:
     """(params, description) from SERL's file, else the kit's pretrained trunk, else (if allowed) random."""
     if encoder_weights:
-        return load_serl_params(encoder_weights, config, seed), {"source": "serl-imagenet", "path": str(encoder_weights)}
+        return load_serl_params(encoder_weights, config, seed), {"source": "serl-imagenet",
+                                                                 "path": paths.portable(encoder_weights)}
     mismatch: EncoderError | None = None
     for candidate in (output_encoder_path(), shipped_encoder_path()):
         if candidate.exists():
@@ -336,7 +337,8 @@ def resolve_trunk(config: TrunkConfig, encoder_weights: str | Path | None = None
             except EncoderError as error:
                 mismatch = error
                 continue
-            return params, {"source": meta.get("source", "pretrained"), "path": str(candidate)}
+            # A path relative to the checkout: shipped trunks must read the same in every clone.
+            return params, {"source": meta.get("source", "pretrained"), "path": paths.portable(candidate)}
     if allow_random:
         return init_trunk_params(config, seed), {"source": "random", "path": None}
     if mismatch is not None:
