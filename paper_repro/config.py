@@ -875,7 +875,11 @@ class HLTrainConfig:
     env: HighLevelEnvConfig = HighLevelEnvConfig()
     controller: str = "default"  # the LL controller: the trained SAC+HER policy once shipped
     seed: int = 0
-    total_env_steps: int = 60_000
+    # A fixed budget, no early stop: training on after the success target shortens the learned paths
+    # (the shipped policy: 95 % at 4k env steps; at 16k its paths behind the cone came within 1 % of
+    # RRT* + PD, from 6 % for the best policy of the same run stopped early, at 8k env steps, after 3
+    # evaluations >= 95 %; the same seed gives the same run up to there).
+    total_env_steps: int = 16_000
     max_wall_clock_s: float = 7200.0
     learning_starts: int = 500
     buffer_capacity: int = 100_000
@@ -884,7 +888,7 @@ class HLTrainConfig:
     eval_seed: int = 50_000  # differs from the table's seed: the reported goals never pick the policy
     checkpoint_every: int = 2_000
     success_target: float = 0.95
-    stop_after_target_evals: int = 3
+    stop_after_target_evals: int = 0
     record_eval: bool = False  # rerun .rrd of the first evaluation episode per area, each evaluation
     demo_batch: int = 32  # frames per trunk call when caching demo features
     run_name: str = "hl_rlpd"
