@@ -80,15 +80,20 @@ def test_fog_density_true_is_not_fog_one():
         HighLevelEnv(controller="pd", fog_density=True)
 
 
-def test_a_physics_error_ends_the_episode_and_the_next_step_needs_a_reset(hl_env, monkeypatch):
-    hl_env.reset(seed=0)
+def _step_into_a_physics_error(env, monkeypatch):
+    """One step of ``env`` (just reset) during which MuJoCo reports a diverged state."""
+    env.reset(seed=0)
 
     def diverge(action):
         raise PhysicsError("Physics state is invalid. Warning(s) raised: mjWARN_BADQACC")
 
     with monkeypatch.context() as patch:
-        patch.setattr(hl_env._env, "step", diverge)
-        obs, reward, terminated, truncated, info = hl_env.step([1.0, 0.0, 0.0, 0.0])
+        patch.setattr(env._env, "step", diverge)
+        return env.step([1.0, 0.0, 0.0, 0.0])
+
+
+def test_a_physics_error_ends_the_episode_and_the_next_step_needs_a_reset(hl_env, monkeypatch):
+    obs, reward, terminated, truncated, info = _step_into_a_physics_error(hl_env, monkeypatch)
     assert terminated and not info["is_success"] and "mjWARN_BADQACC" in info["physics_error"]
     assert np.isfinite(reward) and reward < 0
     with pytest.raises(RuntimeError, match="physics error.*call reset"):
@@ -130,14 +135,7 @@ def test_the_hl_env_checks_its_outputs(hl_env, monkeypatch):
 
 
 def test_ll_physics_error_ends_the_episode_and_the_next_step_needs_a_reset(ll_env, monkeypatch):
-    ll_env.reset(seed=0)
-
-    def diverge(action):
-        raise PhysicsError("Physics state is invalid. Warning(s) raised: mjWARN_BADQACC")
-
-    with monkeypatch.context() as patch:
-        patch.setattr(ll_env._env, "step", diverge)
-        obs, reward, terminated, truncated, info = ll_env.step([1.0, 0.0, 0.0, 0.0])
+    obs, reward, terminated, truncated, info = _step_into_a_physics_error(ll_env, monkeypatch)
     assert terminated and not truncated and "mjWARN_BADQACC" in info["physics_error"]
     with pytest.raises(RuntimeError, match="physics error.*call reset"):
         ll_env.step([1.0, 0.0, 0.0, 0.0])
