@@ -156,9 +156,9 @@ def test_carrot_subgoal_points_along_the_route():
     from paper_repro.demos.route import Route
 
     route = Route(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]))
-    action = tracking.carrot_subgoal(route, np.array([2.0, 0.0, 2.0, 0.0, 0.0, 0.0]), 2.0, 1.9)
+    action = tracking.carrot_subgoal(route, np.array([2.0, 0.0, 2.0, 0.0, 0.0, 0.0]), 2.0, 1.9, 1.9)
     assert action[0] == pytest.approx(1.9, abs=1e-5) and abs(action[1]) < 1e-6 and abs(action[3]) < 1e-6
-    turned = tracking.carrot_subgoal(route, np.array([9.5, 0.0, 2.0, 0.0, 0.0, 0.0]), 9.5, 1.9)
+    turned = tracking.carrot_subgoal(route, np.array([9.5, 0.0, 2.0, 0.0, 0.0, 0.0]), 9.5, 1.9, 1.9)
     assert turned[1] > 0 and turned[3] == pytest.approx(math.pi / 2, abs=1e-3)  # around the corner, to the left
 
 

@@ -65,9 +65,9 @@ def test_a_20_degree_tilt_settles_within_10_s(env, axis):
 
 def test_without_linear_rotational_damping_a_roll_keeps_ringing(env, monkeypatch):
     """The identified BlueROV2 coefficients alone leave the roll ringing after 10 s (why the term is there)."""
-    lin = list(hydrodynamics._LIN)
-    lin[3:] = list(vehicle.LINEAR_DAMPING[3:] - vehicle.ANGULAR_DAMPING_RATE * vehicle._ROTATIONAL_INERTIA)
-    monkeypatch.setattr(hydrodynamics, "_LIN", lin)
+    lin, quad = hydrodynamics._COEFFICIENTS["fossen"]
+    lin = lin[:3] + list(vehicle.LINEAR_DAMPING[3:] - vehicle.ANGULAR_DAMPING_RATE * vehicle._ROTATIONAL_INERTIA)
+    monkeypatch.setitem(hydrodynamics._COEFFICIENTS, "fossen", (lin, quad))
     _reset(env, (0, 0, 4, np.deg2rad(20), 0, 0))
     rolls = np.array([_run(env, np.zeros(4), 1).observation["auv/pose"][3] for _ in range(100)])
     assert np.abs(rolls[-5:]).max() > np.deg2rad(0.5)

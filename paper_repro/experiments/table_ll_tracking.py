@@ -28,19 +28,19 @@ PATHS_STEM = "table_ll_tracking_paths"
 RESULTS_NAME = "ll_tracking.json"
 FIGURE_NAME = "ll_tracking.png"
 CONTROLLERS = {"learned": "learned SAC+HER", "pd": "PD"}
-RRT_SEED = 1  # the first of the trajectory table's RRT* plans per goal
 
 
 def rrt_star_paths() -> dict[str, np.ndarray]:
-    """One RRT* path per trajectory goal (OMPL, the baseline's settings and 1 m map)."""
-    from paper_repro.config import RRTStarConfig
+    """Per trajectory goal, the trajectory table's first RRT* plan (its seed, settings and map)."""
+    from paper_repro.experiments import table_trajectory
     from paper_repro.planning import rrt_star
     from paper_repro.planning.map2d import ObstacleMap
 
-    config = RRTStarConfig()
-    obstacle_map = ObstacleMap.from_scenario(TRAINING, inflate=config.inflate)
-    return {name: rrt_star.plan(obstacle_map, TRAINING.start_position, goal, config, seed=RRT_SEED + k).waypoints
-            for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items())}
+    config = table_trajectory.default_config()
+    obstacle_map = ObstacleMap.from_scenario(TRAINING, config.rrt.inflate, config.rrt.bounds_margin)
+    return {name: rrt_star.plan(obstacle_map, TRAINING.start_position, table_trajectory.goal_point(name), config.rrt,
+                                table_trajectory.plan_seed(config, k, 0)).waypoints
+            for k, name in enumerate(config.goals)}
 
 
 def measure(controllers: tuple[str, ...] = tuple(CONTROLLERS)) -> dict[str, Any]:

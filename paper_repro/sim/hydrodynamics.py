@@ -28,8 +28,6 @@ def buoyancy_force_world() -> np.ndarray:
 
 _BUOYANCY = float(buoyancy_force_world()[2])
 _RIGHTING_ARM = float(vehicle.CENTER_OF_BUOYANCY[2]) * _BUOYANCY  # h * B (N m)
-_LIN = [float(c) for c in vehicle.LINEAR_DAMPING]
-_QUAD = [float(c) for c in vehicle.QUADRATIC_DAMPING]
 _COEFFICIENTS = {d.name: ([float(c) for c in d.linear_damping], [float(c) for c in d.quadratic_damping])
                  for d in vehicle.DYNAMICS.values()}
 
@@ -44,7 +42,7 @@ def generalized_force(rotation: np.ndarray, linear_velocity_world: np.ndarray,
     model (``vehicle.DYNAMICS``). This runs every physics substep, the simulator's hot loop,
     so it is plain float arithmetic: for 3-vectors it is several times faster than numpy calls.
     """
-    lin, quad = (_LIN, _QUAD) if dynamics == "fossen" else _COEFFICIENTS[dynamics]
+    lin, quad = _COEFFICIENTS[dynamics]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation.ravel().tolist()
     vx, vy, vz = linear_velocity_world.tolist()
     p, q, rr = angular_velocity_body.tolist()

@@ -27,7 +27,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from paper_repro.geometry import wrap_angle
+from paper_repro.geometry import wrap_angle, yaw_rotation
 
 TRACKING_START = (0.0, 20.0, 2.0, 0.0)  # x, y, z, yaw: open water 8 m beside the training scene's obstacles
 
@@ -116,14 +116,11 @@ def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[s
     }
 
 
-def carrot_subgoal(route, pose: np.ndarray, progress: float, lookahead: float, max_subgoal: float = 1.9):
+def carrot_subgoal(route, pose: np.ndarray, progress: float, lookahead: float, max_subgoal: float):
     """The HL action toward the route point ``lookahead`` m past ``progress``: (dx, dy) in the
     heading frame within the bound, dz 0, dpsi along the route there."""
     yaw = float(pose[5])
-    carrot = route.point_at(progress + lookahead)
-    offset = carrot - pose[:2]
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]])
+    local = yaw_rotation(yaw).T @ (route.point_at(progress + lookahead) - pose[:2])
     norm = float(np.linalg.norm(local))
     if norm > max_subgoal:
         local *= max_subgoal / norm
@@ -152,7 +149,7 @@ def track_path(env, waypoints: np.ndarray, lookahead: float = 1.9, end_tolerance
         if np.linalg.norm(pose[:2] - goal) < end_tolerance:
             reached = True
             break
-        _, _, _, truncated, info = env.step(carrot_subgoal(route, pose, progress, lookahead))
+        _, _, _, truncated, info = env.step(carrot_subgoal(route, pose, progress, lookahead, env.config.max_subgoal))
         poses.extend(np.asarray(p) for p in info["ll_poses"])
         if info["collision"] or truncated:
             break
