@@ -132,8 +132,10 @@ COMMANDS: dict[str, Command] = {
          option("--seed", type=non_negative_int, default=None, help="training seed (default 1)"),
          option("--resume", action="store_true", help="continue the run from its last checkpoint"),
          option("--run-name", default=None, help="run folder under data/runs (default LowLevel-v0__sac_her__seed<seed>)"),
-         option("--out", default=None, help="where to ship the best policy (default data/checkpoints/ll_sac_her; "
-                                            "smoke scale: <run>/export)")),
+         option("--out", default=None, help="where to ship the best policy (default data/checkpoints/ll_sac_her, "
+                                            "or ll_sac_her_<preset> for --dynamics; smoke scale: <run>/export)"),
+         option("--dynamics", choices=config.DYNAMICS_PRESETS, default=None,
+                help="vehicle preset to train on (default fossen; sim/vehicle.py)")),
     ),
     "demos": Command(
         "paper_repro.experiments.demos:record",

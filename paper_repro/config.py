@@ -128,9 +128,11 @@ class CameraConfig:
 
     width: int = 84
     height: int = 84
-    fovy_deg: float = 70.0  # vertical field of view
-    fog_density: float = 0.03  # beta per metre; paper: 0.03 training, 0.1 test; 0 = clear
+    fovy_deg: float = 90.0  # vertical field of view; HoloOcean's 90 deg horizontal on a square image
+    fog_density: float = 0.03  # beta per metre (green); paper: 0.03 training, 0.1 test; 0 = clear
     fog_rgb: tuple[float, float, float] = (0.05, 0.28, 0.36)  # water colour B_inf (0..1)
+    # Per-channel attenuation relative to green: red fastest, blue slowest (sim/fog.py says why).
+    fog_channel_weights: tuple[float, float, float] = (2.0, 1.0, 0.8)
 
     def __post_init__(self) -> None:
         check_number(self, "width", low=8, high=1024, integer=True)
@@ -138,6 +140,25 @@ class CameraConfig:
         check_number(self, "fovy_deg", low=1.0, high=170.0)
         check_number(self, "fog_density", low=0.0, high=10.0)
         check_shape(self, "fog_rgb", 3)
+        check_shape(self, "fog_channel_weights", 3)
+        if any(w < 0 for w in self.fog_channel_weights):
+            _fail(self, "fog_channel_weights", "must be 3 non-negative weights (red, green, blue)")
+
+    @property
+    def horizontal_fov_deg(self) -> float:
+        """The horizontal field of view that ``fovy_deg`` gives at this aspect ratio."""
+        half = math.radians(self.fovy_deg) / 2.0
+        return math.degrees(2.0 * math.atan(math.tan(half) * self.width / self.height))
+
+
+SONAR_MODELS = ("holoocean", "kit")  # sim/sonar.py
+# Per-model intensity settings (SonarConfig.for_model). "holoocean": its ImagingSonar as coded, R^2 of
+# its default material (0.94) and landscape (0.66), no range attenuation. "kit": the kit's first model,
+# OceanSim-style absorption exp(-0.05 r) and reflectivities 1.0 / 0.6.
+SONAR_MODEL_DEFAULTS = {
+    "holoocean": {"attenuation_per_m": 0.0, "obstacle_reflectivity": 0.94, "seafloor_reflectivity": 0.66},
+    "kit": {"attenuation_per_m": 0.05, "obstacle_reflectivity": 1.0, "seafloor_reflectivity": 0.6},
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -145,10 +166,12 @@ class SonarConfig:
     """Forward-looking imaging sonar: a fan of rays binned into range x azimuth.
 
     Defaults follow HoloOcean's ImagingSonar (azimuth 120 deg, elevation 20 deg,
-    range 0.1-10 m) at the paper's 100 x 100 image size. ``tilt_deg`` pitches the fan
-    down so that the seafloor is in view, as a real FLS is mounted.
+    range 0.1-10 m, its intensity and noise model) at the paper's 100 x 100 image size.
+    ``tilt_deg`` pitches the fan down so that the seafloor is in view, as a real FLS is
+    mounted. ``SonarConfig.for_model("kit")`` is the kit's first model (sim/sonar.py).
     """
 
+    model: str = "holoocean"
     n_range_bins: int = 100
     n_azimuth_bins: int = 100
     azimuth_deg: float = 120.0
@@ -158,11 +181,14 @@ class SonarConfig:
     tilt_deg: float = 10.0
     rays_per_azimuth_bin: int = 1
     elevation_rays: int = 8
-    attenuation_per_m: float = 0.05  # intensity *= exp(-a * r), OceanSim-style absorption
-    seafloor_reflectivity: float = 0.6
-    obstacle_reflectivity: float = 1.0
+    attenuation_per_m: float = 0.0  # intensity *= exp(-a * r) (HoloOcean: none; "kit": 0.05)
+    seafloor_reflectivity: float = 0.66  # R^2 of the seafloor (HoloOcean's landscape)
+    obstacle_reflectivity: float = 0.94  # R^2 of everything else (HoloOcean's default material)
+    scale_noise: bool = True  # HoloOcean's ScaleNoise (C++ default): speckle grows as (r / Rmax)^2
+    azimuth_streaks: int = 0  # HoloOcean's AzimuthStreaks: -1 remove, 0 off, 1 add
 
     def __post_init__(self) -> None:
+        check_choice(self, "model", SONAR_MODELS)
         check_number(self, "n_range_bins", low=2, high=2048, integer=True)
         check_number(self, "n_azimuth_bins", low=2, high=2048, integer=True)
         check_number(self, "azimuth_deg", low=1.0, high=180.0)
@@ -175,6 +201,16 @@ class SonarConfig:
         check_number(self, "attenuation_per_m", low=0.0)
         check_number(self, "seafloor_reflectivity", low=0.0, high=1.0)
         check_number(self, "obstacle_reflectivity", low=0.0, high=1.0)
+        if not isinstance(self.scale_noise, bool):
+            _fail(self, "scale_noise", "must be True or False")
+        check_choice(self, "azimuth_streaks", (-1, 0, 1))
+
+    @classmethod
+    def for_model(cls, model: str, **overrides: Any) -> "SonarConfig":
+        """The sonar with a model's intensity settings (``SONAR_MODEL_DEFAULTS``), then ``overrides``."""
+        if model not in SONAR_MODEL_DEFAULTS:
+            raise ConfigError(f"sonar model {model!r} is unknown; allowed: {', '.join(SONAR_MODELS)}")
+        return cls(**{"model": model, **SONAR_MODEL_DEFAULTS[model], **overrides})
 
     @property
     def range_resolution(self) -> float:
@@ -233,6 +269,9 @@ NOISE_PRESETS["paper_no_sonar"] = dataclasses.replace(
 )
 
 
+MAX_CURRENT = 3.0  # m/s: strong tidal streams reach 2-3 m/s
+
+
 @dataclasses.dataclass(frozen=True)
 class SimConfig:
     """The composer world: timing, sensors and noise."""
@@ -243,9 +282,13 @@ class SimConfig:
     sonar: SonarConfig = SonarConfig()
     noise: NoiseConfig = NoiseConfig()
     dynamics: str = "fossen"  # "fossen" (ours, a real vehicle's damping) or "holoocean" (its code's); sim/vehicle.py
+    current: tuple[float, float, float] = (0.0, 0.0, 0.0)  # steady water current, world frame (m/s)
 
     def __post_init__(self) -> None:
         check_choice(self, "dynamics", DYNAMICS_PRESETS)
+        check_shape(self, "current", 3)
+        if any(not math.isfinite(c) or abs(c) > MAX_CURRENT for c in self.current):
+            _fail(self, "current", f"must be 3 finite speeds (u, v, w) in m/s, each within +-{MAX_CURRENT}")
         check_number(self, "physics_timestep", low=1e-4, high=0.05)
         check_number(self, "control_timestep", low=self.physics_timestep)
         ratio = self.control_timestep / self.physics_timestep
@@ -259,8 +302,13 @@ class SimConfig:
 
 
 # Random start velocities for LL training (body frame): about the vehicle's top speeds in surge and
-# sway (sim/vehicle.py), less in heave, no roll or pitch rate, a brisk yaw rate.
-START_VELOCITY_LIMITS = (0.9, 0.75, 0.5, 0.0, 0.0, 0.6)
+# sway (sim/vehicle.py), less in heave, no roll or pitch rate, a brisk yaw rate. The "holoocean" preset
+# is several times faster (terminal ~7 m/s); its limits are the HL subgoal bound's 3.8 m/s.
+START_VELOCITY_LIMITS_BY_DYNAMICS = {
+    "fossen": (0.9, 0.75, 0.5, 0.0, 0.0, 0.6),
+    "holoocean": (3.8, 3.8, 2.0, 0.0, 0.0, 1.0),
+}
+START_VELOCITY_LIMITS = START_VELOCITY_LIMITS_BY_DYNAMICS["fossen"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -541,6 +589,14 @@ class LowLevelTrainConfig:
                                                subgoal_probability=0.5, repeat_probability=0.5,
                                                hold_probability=0.25)
     tracking_validation_commands: int = 6  # random re-issued commands checked at every evaluation
+
+    def for_dynamics(self, dynamics: str) -> "LowLevelTrainConfig":
+        """The same training on another vehicle preset, with that preset's start-velocity limits."""
+        if dynamics not in START_VELOCITY_LIMITS_BY_DYNAMICS:
+            raise ConfigError(f"dynamics {dynamics!r} is unknown; allowed: {', '.join(START_VELOCITY_LIMITS_BY_DYNAMICS)}")
+        env = dataclasses.replace(self.env, sim=dataclasses.replace(self.env.sim, dynamics=dynamics),
+                                  start_velocity_limits=START_VELOCITY_LIMITS_BY_DYNAMICS[dynamics])
+        return dataclasses.replace(self, env=env)
 
     def __post_init__(self) -> None:
         check_number(self, "total_steps", low=1, integer=True)

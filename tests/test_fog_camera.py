@@ -50,21 +50,63 @@ def world():
     return env
 
 
+def _expected_fog(clear, distance, density, camera):
+    """The fog formula per channel, written out: J exp(-beta_c d) + B (1 - exp(-beta_c d))."""
+    t = np.exp(-density * np.asarray(camera.fog_channel_weights) * distance)
+    return clear * t + 255 * np.asarray(camera.fog_rgb) * (1 - t)
+
+
 def test_rendered_camera_with_fog(world):
     task, physics = world.task, world.physics
+    camera = task.config.camera
     clear, distance = task.clear_image(physics)
     assert clear.shape == (84, 84, 3) and clear.dtype == np.uint8
     foggy = task.read_camera(physics)
-    fog_colour = 255 * np.asarray(task.config.camera.fog_rgb)
-    # Pixels that hit nothing (open water) show the fog colour; the cone (about 8 m ahead,
-    # image centre) is blended by exp(-0.1 d) with its true distance from the depth buffer.
+    # Pixels that hit nothing are open water, the water colour with fog and without; the cone (about
+    # 8 m ahead, image centre) is blended per channel with its true distance from the depth buffer.
     sky = ~np.isfinite(distance)
-    assert sky.any() and np.allclose(foggy[sky], fog_colour, atol=1.0)
+    assert sky.any()
+    water = 255 * np.asarray(camera.fog_rgb)
+    assert np.allclose(foggy[sky], water, atol=1.0) and np.allclose(clear[sky], water, atol=1.5)
     cy, cx = 45, 42
     d = distance[cy, cx]
     assert 6.0 < d < 9.5
-    t = np.exp(-0.1 * d)
-    assert np.allclose(foggy[cy, cx], clear[cy, cx] * t + fog_colour * (1 - t), atol=1.0)
+    assert np.allclose(foggy[cy, cx], _expected_fog(clear[cy, cx].astype(float), d, 0.1, camera), atol=1.0)
     task.fog_density = 0.0
     assert np.array_equal(task.read_camera(physics), clear)
     task.fog_density = 0.1
+
+
+def test_camera_has_holooceans_90_degree_horizontal_field_of_view(world):
+    camera = world.task.config.camera
+    assert camera.horizontal_fov_deg == pytest.approx(90.0)
+    model = world.physics.model
+    assert model.cam_fovy[model.camera("auv/front_camera").id] == pytest.approx(camera.fovy_deg)
+
+
+def test_fog_has_no_jump_from_clear_water():
+    """From clear water to the training fog the image moves smoothly: open water (no hit) keeps the water
+    colour, objects fade a little per step of density."""
+    camera = CameraConfig()
+    rgb = np.random.default_rng(1).integers(0, 255, (16, 16, 3), dtype=np.uint8)
+    rgb[:, :8] = np.rint(255 * np.asarray(camera.fog_rgb)).astype(np.uint8)  # open water, as rendered
+    distance = np.where(np.arange(16)[None, :] < 8, np.inf, 6.0) * np.ones((16, 1))
+    previous = rgb.astype(int)
+    for density in np.linspace(0.001, 0.03, 30):
+        image = fog.apply_camera_fog(rgb, distance, density, camera).astype(int)
+        assert np.abs(image - previous).max() <= 8  # about 2 % of the range per 0.001 of density
+        previous = image
+
+
+def test_red_fades_fastest_and_contrast_falls_with_distance():
+    """A white target against the water: its contrast per channel is exp(-beta_c d), red lowest."""
+    camera = CameraConfig()
+    white = np.full((1, 6, 3), 255, np.uint8)
+    distances = np.array([[1.0, 2.0, 5.0, 10.0, 20.0, 40.0]])
+    water = 255 * np.asarray(camera.fog_rgb)
+    image = fog.apply_camera_fog(white, distances, 0.1, camera).astype(float)[0]
+    contrast = (image - water) / (255 - water)
+    expected = np.exp(-0.1 * np.outer(distances[0], camera.fog_channel_weights))
+    assert np.allclose(contrast, expected, atol=0.01)
+    assert np.all(np.diff(contrast, axis=0) < 0)  # falls with distance in every channel
+    assert np.all(contrast[1:, 0] < contrast[1:, 1]) and np.all(contrast[1:, 1] < contrast[1:, 2])  # R < G < B

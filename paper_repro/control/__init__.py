@@ -6,12 +6,13 @@ from paper_repro.control.pd import PDController, PDGains
 __all__ = ["mix", "PDController", "PDGains", "resolve_controller"]
 
 
-def resolve_controller(spec="default"):
+def resolve_controller(spec="default", dynamics=None):
     """Turn a controller spec into an object with ``act``.
 
     ``"pd"``: the PD controller. ``"learned"``: the shipped SAC+HER low-level policy
     (``paper_repro.control.learned``). ``"default"``: the learned policy when its
-    checkpoint is shipped, else the PD controller. Anything with ``act`` is returned as is.
+    checkpoint is shipped, else the PD controller. Anything with ``act`` is returned as is. A learned
+    policy is the one trained on the vehicle preset ``dynamics`` (None: the kit's default).
     """
     if hasattr(spec, "act"):
         return spec
@@ -22,12 +23,12 @@ def resolve_controller(spec="default"):
             from paper_repro.control import learned
         except ImportError:
             learned = None
-        if learned is not None and learned.shipped_checkpoint_exists():
-            return learned.load_controller()
+        if learned is not None and learned.shipped_checkpoint_exists(dynamics):
+            return learned.load_controller(dynamics=dynamics)
         if spec == "learned":
             raise FileNotFoundError(
-                "no trained low-level policy is shipped yet; train one with `make train-ll` "
-                "or use controller='pd'"
+                f"no trained low-level policy is shipped for dynamics={dynamics or 'fossen'!r}; train one with "
+                f"`make train-ll` (ARGS='--dynamics {dynamics or 'fossen'}') or use controller='pd'"
             )
         return PDController()
     raise ValueError(f"controller {spec!r} is not allowed: use 'default', 'learned', 'pd' or an object with act()")

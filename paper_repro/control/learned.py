@@ -36,15 +36,21 @@ class CheckpointError(RuntimeError, DataError):
     says how to get one (a DataError, so the CLI prints it as one line)."""
 
 
-def shipped_checkpoint_dir() -> Path:
-    """Where the trained low-level policy is shipped: ``data/checkpoints/ll_sac_her`` under the current
-    root if one was retrained there, else the one in the source checkout (``paths.shipped``)."""
-    return paths.shipped(f"checkpoints/{CHECKPOINT_NAME}")
+def checkpoint_name(dynamics: str | None = None) -> str:
+    """The shipped folder's name for a vehicle preset: ``ll_sac_her`` for "fossen" (the kit's first
+    vehicle), ``ll_sac_her_<preset>`` for any other; a policy only controls the vehicle it trained on."""
+    return CHECKPOINT_NAME if dynamics in (None, "fossen") else f"{CHECKPOINT_NAME}_{dynamics}"
 
 
-def shipped_checkpoint_exists() -> bool:
+def shipped_checkpoint_dir(dynamics: str | None = None) -> Path:
+    """Where the trained low-level policy for a preset is shipped: ``data/checkpoints/<name>`` under the
+    current root if one was retrained there, else the one in the source checkout (``paths.shipped``)."""
+    return paths.shipped(f"checkpoints/{checkpoint_name(dynamics)}")
+
+
+def shipped_checkpoint_exists(dynamics: str | None = None) -> bool:
     """Whether the shipped policy file is present (not whether it is valid: loading checks that)."""
-    return (shipped_checkpoint_dir() / POLICY_FILE).is_file()
+    return (shipped_checkpoint_dir(dynamics) / POLICY_FILE).is_file()
 
 
 class LearnedController:
@@ -188,10 +194,10 @@ def _load_sb3_zip(path: Path) -> LearnedController:
     return LearnedController(hidden, head, {"source": str(path), "num_timesteps": int(model.num_timesteps)})
 
 
-def load_controller(path: str | Path | None = None) -> LearnedController:
-    """Load the low-level policy: the shipped one by default, else a checkpoint folder,
-    a ``policy.npz`` file or an SB3 ``model.zip``. Missing or corrupt: :class:`CheckpointError`."""
-    path = Path(path) if path is not None else shipped_checkpoint_dir()
+def load_controller(path: str | Path | None = None, dynamics: str | None = None) -> LearnedController:
+    """Load the low-level policy: the shipped one for ``dynamics`` by default, else a checkpoint
+    folder, a ``policy.npz`` file or an SB3 ``model.zip``. Missing or corrupt: :class:`CheckpointError`."""
+    path = Path(path) if path is not None else shipped_checkpoint_dir(dynamics)
     if path.is_dir():
         path = path / POLICY_FILE
     if not path.is_file():

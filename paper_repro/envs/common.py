@@ -71,6 +71,19 @@ class ComposerAdapter(gym.Env):
         self._env.close()
 
 
+def with_water(sim, dynamics: str | None = None, current: Iterable[float] | None = None):
+    """A SimConfig with the envs' ``dynamics=`` and ``current=`` keywords applied (None keeps the
+    config's); SimConfig checks both and names a bad value."""
+    import dataclasses
+
+    if dynamics is not None:
+        sim = dataclasses.replace(sim, dynamics=dynamics)
+    if current is not None:
+        values = tuple(current) if isinstance(current, (list, tuple, np.ndarray)) else current
+        sim = dataclasses.replace(sim, current=values)
+    return sim
+
+
 def real_array(value: Any, what: str) -> np.ndarray:
     """``value`` as float64, refusing what only looks numeric: bools, strings, None, objects."""
     raw = np.asarray(value)

@@ -39,7 +39,7 @@ from gymnasium import spaces
 from paper_repro import control
 from paper_repro.config import HighLevelEnvConfig, NoiseConfig
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
-                                     pose_option, validate_action)
+                                     pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
 from paper_repro.scenario import get_scenario
 from paper_repro.sim.task import make_environment
@@ -55,21 +55,24 @@ class HighLevelEnv(ComposerAdapter):
 
     def __init__(self, config: HighLevelEnvConfig = HighLevelEnvConfig(), controller: Any = "default",
                  fog_density: float | None = None, noise: str | NoiseConfig | None = None,
-                 render_mode: str | None = None, dynamics: str | None = None):
+                 render_mode: str | None = None, dynamics: str | None = None,
+                 current: tuple[float, float, float] | None = None):
         self._check_render_mode(render_mode)
-        config = _with_conditions(config, fog_density, noise, dynamics)
+        config = _with_conditions(config, fog_density, noise, dynamics, current)
         self.config = config
         self.scenario = get_scenario(config.scenario)
         for name in config.goal_areas:
             self.scenario.goal_area(name)  # clear error for unknown areas
-        self.controller = control.resolve_controller(controller)
+        self.controller = control.resolve_controller(controller, dynamics=config.sim.dynamics)
         self._env = make_environment(self.scenario, config.sim)
         self._task = self._env.task
         cam, son = config.sim.camera, config.sim.sonar
         self.observation_space = spaces.Dict(
             {
                 "camera": spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8),
-                "sonar": spaces.Box(0.0, 1.0, (son.n_range_bins, son.n_azimuth_bins, config.sonar_stack), np.float32),
+                # HoloOcean's sonar is not clipped (noise can push a bin past 1); the kit's model is.
+                "sonar": spaces.Box(0.0, np.inf if son.model == "holoocean" else 1.0,
+                                    (son.n_range_bins, son.n_azimuth_bins, config.sonar_stack), np.float32),
                 "state": spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32),
             }
         )
@@ -220,8 +223,8 @@ class HighLevelEnv(ComposerAdapter):
         }
 
 
-def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=None) -> HighLevelEnvConfig:
-    """Apply the fog, noise and dynamics constructor options to a config."""
+def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=None, current=None) -> HighLevelEnvConfig:
+    """Apply the fog, noise, dynamics and current constructor options to a config."""
     import dataclasses
 
     sim = config.sim
@@ -233,6 +236,4 @@ def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=No
         if not isinstance(noise_config, NoiseConfig):
             raise ValueError(f"noise {noise!r} is not allowed: use a preset name or a NoiseConfig")
         sim = dataclasses.replace(sim, noise=noise_config)
-    if dynamics is not None:
-        sim = dataclasses.replace(sim, dynamics=dynamics)  # SimConfig checks the name
-    return dataclasses.replace(config, sim=sim)
+    return dataclasses.replace(config, sim=with_water(sim, dynamics, current))

@@ -29,7 +29,7 @@ from paper_repro.config import LowLevelEnvConfig
 from dm_control.rl.control import PhysicsError
 
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, goal_errors, in_workspace,
-                                     ll_observation, ll_spaces, pose_option, validate_action)
+                                     ll_observation, ll_spaces, pose_option, validate_action, with_water)
 from paper_repro.geometry import compose_pose, relative_pose
 from paper_repro.scenario import OPEN_WATER, Scenario
 from paper_repro.sim.task import make_environment
@@ -42,10 +42,11 @@ class LowLevelEnv(ComposerAdapter):
     RESET_OPTIONS = ("goal",)  # any other key is an error naming these
 
     def __init__(self, config: LowLevelEnvConfig = LowLevelEnvConfig(), scenario: Scenario = OPEN_WATER,
-                 render_mode: str | None = None, dynamics: str | None = None):
+                 render_mode: str | None = None, dynamics: str | None = None,
+                 current: tuple[float, float, float] | None = None):
         self._check_render_mode(render_mode)
-        if dynamics is not None:  # the keyword wins over the config: gymnasium.make(..., dynamics="holoocean")
-            config = dataclasses.replace(config, sim=dataclasses.replace(config.sim, dynamics=dynamics))
+        # The keywords win over the config: gymnasium.make(..., dynamics="holoocean", current=(0, 0.2, 0)).
+        config = dataclasses.replace(config, sim=with_water(config.sim, dynamics, current))
         self.config = config
         self._env = make_environment(scenario, config.sim)
         self._task = self._env.task

@@ -10,7 +10,7 @@ FLOOR_HALF_SIZE = 60.0  # m
 
 
 class OceanArena(composer.Arena):
-    """The composer arena: seafloor plane at z = 0, a sun from above and a water-coloured sky."""
+    """The composer arena: seafloor plane at z = 0, a sun from above and water-coloured open water."""
 
     def _build(self, name: str = "ocean", water_rgb=CameraConfig().fog_rgb) -> None:  # noqa: D401
         root = mjcf.RootElement(model=name)
@@ -33,9 +33,11 @@ class OceanArena(composer.Arena):
         root.visual.map.zfar = 5.0
         root.statistic.extent = 30.0
         root.statistic.center = [8, 0, 2]
+        # Open water looks like the water colour at any fog density (what infinitely deep water
+        # backscatters, sim/fog.py), so the clear image has no sky that fog would suddenly replace.
         water = list(water_rgb)
-        root.asset.add("texture", name="skybox", type="skybox", builtin="gradient",
-                       rgb1=[min(1.0, c * 1.6) for c in water], rgb2=water, width=64, height=64)
+        root.asset.add("texture", name="skybox", type="skybox", builtin="flat", rgb1=water, rgb2=water,
+                       width=8, height=8)
         sand = root.asset.add("texture", name="sand", type="2d", builtin="checker", width=256, height=256,
                               rgb1=[0.76, 0.70, 0.5], rgb2=[0.66, 0.6, 0.42], mark="random",
                               markrgb=[0.5, 0.45, 0.3], random=0.05)

@@ -32,8 +32,10 @@ class HoveringAUV(composer.Entity):
     """HoloOcean's HoveringAUV: 31.02 kg, 8 thrusters, neutrally buoyant, bottom-heavy."""
 
     def _build(self, name: str = "auv", camera: CameraConfig = CameraConfig(),
-               sonar: SonarConfig = SonarConfig(), dynamics: str = "fossen") -> None:
+               sonar: SonarConfig = SonarConfig(), dynamics: str = "fossen",
+               current: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         self.dynamics = vehicle.dynamics(dynamics).name  # the damping / added-mass model (vehicle.DYNAMICS)
+        self.current = tuple(float(c) for c in current)  # world-frame water velocity (hydrodynamics.py)
         self.camera_config = camera
         self.sonar = ImagingSonar(sonar)
         root = mjcf.RootElement(model=name)
@@ -107,7 +109,7 @@ class HoveringAUV(composer.Entity):
         # dm_control keeps kinematics (xmat) consistent with qpos before and after each step.
         rotation = data.xmat[self._body_id].reshape(3, 3)
         data.qfrc_applied[v:v + 6] = hydrodynamics.generalized_force(
-            rotation, data.qvel[v:v + 3], data.qvel[v + 3:v + 6], self.dynamics)
+            rotation, data.qvel[v:v + 3], data.qvel[v + 3:v + 6], self.dynamics, self.current)
 
     def set_thrust(self, physics, command: np.ndarray) -> None:
         """Apply a 4-DOF command [Tx, Ty, Tz, Tpsi] through the paper's mixing."""
@@ -142,14 +144,14 @@ class HoveringAUV(composer.Entity):
         gravity_body = self.rotation(physics).T @ physics.model.ptr.opt.gravity
         return specific_force + gravity_body
 
-    def sonar_frame(self, physics) -> np.ndarray:
-        """One noise-free sonar image from the sonar site."""
+    def sonar_frame(self, physics, noise=None, random_state=None) -> np.ndarray:
+        """One sonar image from the sonar site, noise-free unless a ``sim/noise`` sonar noise is given."""
         data = physics.data.ptr
         if self._reflectivity is None:
             self._reflectivity = sonar_reflectivity(physics, self.sonar.config)
         rotation = data.site_xmat[self._sonar_site_id].reshape(3, 3)
         return self.sonar.render(physics.model.ptr, data, data.site_xpos[self._sonar_site_id], rotation,
-                                 self._body_id, self._reflectivity)
+                                 self._body_id, self._reflectivity, noise=noise, random_state=random_state)
 
 
 def sonar_reflectivity(physics, config: SonarConfig) -> np.ndarray:
@@ -186,5 +188,5 @@ class AUVObservables(composer.Observables):
 
     @composer.observable
     def sonar(self):
-        """One imaging-sonar frame (range x azimuth)."""
+        """One noise-free imaging-sonar frame (range x azimuth); the task reads it with noise."""
         return observable.Generic(self._entity.sonar_frame)

@@ -16,7 +16,7 @@ from paper_repro.sim import fog
 
 
 class FoggyCamera:
-    """Renders a named MuJoCo camera as uint8 RGB with Beer-Lambert fog."""
+    """Renders a named MuJoCo camera as uint8 RGB with per-channel Beer-Lambert fog and backscatter."""
 
     def __init__(self, model: mujoco.MjModel, camera: str | int, config: CameraConfig):
         self.config = config
@@ -40,7 +40,7 @@ class FoggyCamera:
         """The camera image with fog (``fog_density`` overrides the configured one)."""
         density = self.config.fog_density if fog_density is None else fog_density
         rgb, distance = self.render_rgb_distance(data)
-        return fog.apply_fog(rgb, distance, density, self.config.fog_rgb)
+        return fog.apply_camera_fog(rgb, distance, density, self.config)
 
     def close(self) -> None:
         self._renderer.close()

@@ -7,6 +7,12 @@ model in the body frame, -(D_l + D_q |nu|) nu. Added mass is not a force here: i
 into MuJoCo's mass matrix as joint armature (``apply_added_mass``), which keeps the
 integration implicit in it and stable even though the added mass exceeds the vehicle's
 own in heave.
+
+Currents: a uniform, steady water current c (world frame) enters through the relative
+velocity v - c in the damping, so the water drags the vehicle along. Added mass acts on
+the relative acceleration, which for a steady current in the world frame is the vehicle's
+own: the armature is exact for it (we neglect the Coriolis-like terms of a rotating body in
+a current, as we neglect Coriolis terms throughout).
 """
 
 from __future__ import annotations
@@ -33,20 +39,23 @@ _COEFFICIENTS = {d.name: ([float(c) for c in d.linear_damping], [float(c) for c 
 
 
 def generalized_force(rotation: np.ndarray, linear_velocity_world: np.ndarray,
-                      angular_velocity_body: np.ndarray, dynamics: str = "fossen") -> list[float]:
+                      angular_velocity_body: np.ndarray, dynamics: str = "fossen",
+                      current: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> list[float]:
     """Hydrodynamic generalized force for a free joint (MuJoCo's qfrc layout).
 
     A free joint's first three DOFs are world-frame translations, the last three
     body-frame rotations, so the result is [world force (3); body torque (3)].
     ``rotation`` is the body-to-world rotation matrix (3, 3); ``dynamics`` names the damping
-    model (``vehicle.DYNAMICS``). This runs every physics substep, the simulator's hot loop,
+    model (``vehicle.DYNAMICS``); ``current`` is the water's velocity in the world frame (m/s).
+    This runs every physics substep, the simulator's hot loop,
     so it is plain float arithmetic: for 3-vectors it is several times faster than numpy calls.
     """
     lin, quad = _COEFFICIENTS[dynamics]
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation.ravel().tolist()
     vx, vy, vz = linear_velocity_world.tolist()
+    vx, vy, vz = vx - current[0], vy - current[1], vz - current[2]  # relative to the water
     p, q, rr = angular_velocity_body.tolist()
-    # Body-frame linear velocity: R^T v.
+    # Body-frame linear velocity relative to the water: R^T (v - c).
     u = r00 * vx + r10 * vy + r20 * vz
     v = r01 * vx + r11 * vy + r21 * vz
     w = r02 * vx + r12 * vy + r22 * vz

@@ -36,7 +36,8 @@ class NavigationTask(composer.Task):
         self.props = [ObstacleProp(o) for o in scenario.obstacles]
         for prop in self.props:
             self._arena.attach(prop)
-        self.auv = HoveringAUV(camera=config.camera, sonar=config.sonar, dynamics=config.dynamics)
+        self.auv = HoveringAUV(camera=config.camera, sonar=config.sonar, dynamics=config.dynamics,
+                               current=config.current)
         self._arena.add_free_entity(self.auv)
         self.set_timesteps(control_timestep=config.control_timestep, physics_timestep=config.physics_timestep)
         self.start_pose = np.array([*scenario.start_position, 0.0, 0.0, scenario.start_yaw])
@@ -54,7 +55,9 @@ class NavigationTask(composer.Task):
         obs.body_velocity.corruptor = noise_lib.gaussian_corruptor(n.velocity)
         obs.angular_velocity.corruptor = noise_lib.gaussian_corruptor(n.angular_velocity)
         obs.linear_acceleration.corruptor = noise_lib.gaussian_corruptor(n.linear_acceleration)
-        obs.sonar.corruptor = noise_lib.sonar_corruptor(n, self.config.sonar.range_resolution)
+        # The sonar's noise acts inside its binning (range shift per return), not on the image:
+        # read_sonar passes it to the sonar with the env's random state.
+        self._sonar_noise = noise_lib.sonar_noise(n, self.config.sonar)
         substeps = int(round(self.config.control_timestep / self.config.physics_timestep))
         for name in PROPRIOCEPTIVE:
             # Read once per control step (at its end), not after every physics substep.
@@ -136,7 +139,7 @@ class NavigationTask(composer.Task):
 
     def read_sonar(self, physics, random_state) -> np.ndarray:
         """One sonar frame with the configured noise: float32 (range bins, azimuth bins)."""
-        return self.auv.observables.sonar(physics, random_state)
+        return self.auv.sonar_frame(physics, noise=self._sonar_noise, random_state=random_state)
 
     def clear_image(self, physics) -> tuple[np.ndarray, np.ndarray]:
         """Fog-free RGB and per-pixel distance, for figures and tests."""

@@ -90,7 +90,7 @@ class PretextRenderer:
 
         physics = self.env.physics
         rgb, distance = self.task.clear_image(physics)
-        image = fog.apply_fog(rgb, distance, fog_density, self.sim.camera.fog_rgb)
+        image = fog.apply_camera_fog(rgb, distance, fog_density, self.sim.camera)
         self._seg.update_scene(physics.data.ptr, self._camera_name)
         seg = self._seg.render()
         obstacle = (seg[..., 1] == int(self._mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(seg[..., 0], self.obstacle_geoms)

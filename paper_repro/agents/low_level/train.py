@@ -85,10 +85,11 @@ from paper_repro import manifest, paths, runlock
 from paper_repro.agents.low_level import evaluation
 from paper_repro.agents.low_level.export import export_policy, ship
 from paper_repro.config import LowLevelEnvConfig, LowLevelTrainConfig, by_scale, describe
+from paper_repro.control import learned
 
 ENV_ID = "paper_repro/LowLevel-v0"
 ALGO = "sac_her"
-SHIPPED_NAME = "ll_sac_her"
+SHIPPED_NAME = learned.CHECKPOINT_NAME  # the "fossen" policy; learned.checkpoint_name(dynamics) in general
 PROGRESS_FIELDS = (
     "env_steps", "wall_clock_s", "success_rate", "successes", "success_any_step_rate",
     "mean_final_position_error_m", "max_final_position_error_m",
@@ -99,8 +100,9 @@ PROGRESS_FIELDS = (
 )
 
 
-def default_config(**overrides: Any) -> LowLevelTrainConfig:
-    """The configuration for the current scale; ``smoke`` is a few hundred steps with a tiny net."""
+def default_config(dynamics: str | None = None, **overrides: Any) -> LowLevelTrainConfig:
+    """The configuration for the current scale; ``smoke`` is a few hundred steps with a tiny net.
+    ``dynamics`` trains on another vehicle preset (``LowLevelTrainConfig.for_dynamics``)."""
     base = by_scale(
         smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
                                   learning_starts=150, eval_interval=200, eval_episodes=2,
@@ -108,12 +110,17 @@ def default_config(**overrides: Any) -> LowLevelTrainConfig:
                                   tracking_validation_commands=1),
         paper=LowLevelTrainConfig(),
     )
+    if dynamics is not None:
+        base = base.for_dynamics(dynamics)
     return dataclasses.replace(base, **overrides)
 
 
 def run_name_for(config: LowLevelTrainConfig) -> str:
-    """CleanRL-style run name: env, algorithm, seed (no timestamp, so a run can be resumed by name)."""
-    return f"{ENV_ID.split('/')[-1]}__{ALGO}__seed{config.seed}"
+    """CleanRL-style run name: env, algorithm, seed, and the vehicle preset unless it is "fossen" (no
+    timestamp, so a run can be resumed by name)."""
+    dynamics = config.env.sim.dynamics
+    suffix = "" if dynamics == "fossen" else f"__{dynamics}"
+    return f"{ENV_ID.split('/')[-1]}__{ALGO}__seed{config.seed}{suffix}"
 
 
 def config_from_dict(data: dict[str, Any]) -> LowLevelTrainConfig:
@@ -473,17 +480,19 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
 
 
 def cli(steps: int | None = None, seed: int | None = None, resume: bool = False, run_name: str | None = None,
-        out: str | None = None) -> TrainResult:
+        out: str | None = None, dynamics: str | None = None) -> TrainResult:
     """``train-ll``: train from scratch (or ``--resume``) and ship the best policy.
 
-    At paper scale the policy goes to ``data/checkpoints/ll_sac_her/`` (the shipped one);
-    at smoke scale to ``<run dir>/export`` unless ``--out`` says otherwise.
+    At paper scale the policy goes to ``data/checkpoints/ll_sac_her/`` (the shipped one; another
+    ``--dynamics`` preset to ``ll_sac_her_<preset>/``); at smoke scale to ``<run dir>/export``
+    unless ``--out`` says otherwise.
     """
     overrides = {k: v for k, v in (("total_steps", steps), ("seed", seed)) if v is not None}
-    config = default_config(**overrides)
+    config = default_config(dynamics=dynamics, **overrides)
     name = run_name or run_name_for(config)
     if out is None:
-        out = by_scale(smoke=paths.run_dir(name) / "export", paper=paths.checkpoints_dir() / SHIPPED_NAME)
+        shipped_name = learned.checkpoint_name(config.env.sim.dynamics)
+        out = by_scale(smoke=paths.run_dir(name) / "export", paper=paths.checkpoints_dir() / shipped_name)
     result = train(config, run_name=name, resume=resume, out=out)
     if result.interrupted:
         raise SystemExit(1)
