@@ -25,7 +25,7 @@ TORCH_INDEX ?=
 ARGS ?=
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog figures readme train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents table-vehicles figures readme train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -100,6 +100,12 @@ table-noise: $(VENV_STAMP) ## Tables: the paper's sensor-noise preset and HL suc
 
 table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all sensors but the sonar
 	$(PY) -m paper_repro table-fog $(ARGS)
+
+table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)
+	$(PY) -m paper_repro table-currents $(ARGS)
+
+table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
+	$(PY) -m paper_repro table-vehicles $(ARGS)
 
 figures: $(VENV_STAMP) ## Redraw every figure from the simulator and data/results (no re-evaluation)
 	$(PY) -m paper_repro figures $(ARGS)

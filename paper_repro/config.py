@@ -231,7 +231,7 @@ class NoiseConfig:
     angular_velocity: float = 0.0  # rad/s, IMU gyro
     velocity: float = 0.0  # m/s, DVL
     sonar_add: float = 0.0  # Rayleigh scale of additive speckle
-    sonar_mult: float = 0.0  # std of the multiplicative factor (1 + N(0, s))
+    sonar_mult: float = 0.0  # std of the multiplicative factor (HoloOcean: 0.5 + N(0, s); the kit model: 1 + N(0, s))
     sonar_range: float = 0.0  # m, mean of the exponential range shift (always farther)
 
     def __post_init__(self) -> None:
@@ -573,6 +573,9 @@ class LowLevelTrainConfig:
     n_sampled_goal: int = 4  # HER: relabelled goals per real transition ("future")
     ent_coef: str = "auto"  # SAC temperature: "auto" (learned) or "auto_<init>"
     target_entropy: float | str = 0.0  # the learned temperature's target: "auto" (SB3: -|A|) or a number
+    # Actor-loss penalty on the deterministic action, lambda x mean(tanh(mu)^2), as OpenAI Baselines' HER
+    # (action_l2 = 1); 0 = plain SAC. agents/low_level/action_l2.py says why.
+    action_l2: float = 1.0
     eval_interval: int = 2_500  # env steps between evaluations
     eval_episodes: int = 20  # the paper's 20 test goals
     eval_seed: int = 20_260  # seed of the protocol's goals (fixed for every run)
@@ -617,6 +620,7 @@ class LowLevelTrainConfig:
             _fail(self, "ent_coef", "must be 'auto' or 'auto_<initial value>'")
         if self.target_entropy != "auto":
             check_number(self, "target_entropy", low=-100.0, high=100.0)
+        check_number(self, "action_l2", low=0.0, high=100.0)
         check_number(self, "eval_interval", low=1, integer=True)
         check_number(self, "eval_episodes", low=1, high=1000, integer=True)
         check_number(self, "eval_seed", low=0, integer=True)

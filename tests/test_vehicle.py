@@ -191,3 +191,55 @@ def test_both_envs_take_dynamics_as_a_keyword(env_id):
 
     with pytest.raises(ConfigError, match="dynamics"):
         gym.make(env_id, dynamics="warp", **kwargs)
+
+
+# ------------------------------------------------------------------------------------ currents
+
+
+@pytest.mark.parametrize("dynamics", ["fossen", "holoocean"])
+def test_a_current_carries_an_idle_vehicle_along_at_its_speed(dynamics):
+    """Damping acts on the velocity relative to the water: without thrust the vehicle ends up moving
+    with the current, and a vehicle moving with it feels no drag."""
+    from paper_repro.config import SimConfig
+
+    current = (0.0, 0.3, 0.0)
+    env = make_environment(scenario.OPEN_WATER, SimConfig(dynamics=dynamics, current=current), seed=0)
+    _reset(env)
+    _run(env, np.zeros(4), 300)  # 30 s, several damping time constants
+    velocity = env.task.auv.rotation(env.physics) @ env.task.auv.body_velocity(env.physics)[:3]
+    assert np.allclose(velocity, current, atol=0.01)
+    rotation = np.eye(3)
+    force = hydrodynamics.generalized_force(rotation, np.array(current), np.zeros(3), dynamics, current)
+    still = hydrodynamics.generalized_force(rotation, np.array(current), np.zeros(3), dynamics)
+    assert np.allclose(force[:2], 0.0) and still[1] < 0  # in still water the same motion is damped
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["paper_repro/LowLevel-v0", "paper_repro/HighLevel-v0"])
+def test_both_envs_take_a_current_and_name_a_bad_one(env_id):
+    import gymnasium as gym
+
+    from paper_repro.config import ConfigError
+
+    kwargs = {"controller": "pd"} if "High" in env_id else {}
+    env = gym.make(env_id, current=(0.0, 0.5, 0.0), **kwargs).unwrapped
+    assert env.config.sim.current == (0.0, 0.5, 0.0) and env._task.auv.current == (0.0, 0.5, 0.0)
+    env.close()
+    with pytest.raises(ConfigError, match=r"current = \(0.0, 7.0, 0.0\).*within"):
+        gym.make(env_id, current=(0.0, 7.0, 0.0), **kwargs)
+    with pytest.raises(ConfigError, match="current"):
+        gym.make(env_id, current=(0.5, 0.0), **kwargs)
+
+
+@pytest.mark.parametrize("dynamics", ["fossen", "holoocean"])
+def test_vehicle_table_response_matches_the_presets(dynamics):
+    from paper_repro.experiments import table_vehicles
+
+    preset = vehicle.dynamics(dynamics)
+    surge = table_vehicles.step_response(dynamics, "surge")
+    force = float((vehicle.thrust_wrench_matrix() @ np.r_[np.zeros(4), np.ones(4)])[0]) * vehicle.MAX_THRUST
+    assert surge["terminal"] == pytest.approx(
+        vehicle.steady_speed(force, preset.linear_damping[0], preset.quadratic_damping[0]), rel=0.03)
+    assert 0.0 < surge["rise_time_s"] < table_vehicles.RESPONSE_SECONDS
+    settle = table_vehicles.roll_settling_time(dynamics)
+    assert settle is not None and settle < 10.0  # a 20 deg roll under 0.5 deg within 10 s

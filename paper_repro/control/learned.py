@@ -37,9 +37,13 @@ class CheckpointError(RuntimeError, DataError):
 
 
 def checkpoint_name(dynamics: str | None = None) -> str:
-    """The shipped folder's name for a vehicle preset: ``ll_sac_her`` for "fossen" (the kit's first
-    vehicle), ``ll_sac_her_<preset>`` for any other; a policy only controls the vehicle it trained on."""
-    return CHECKPOINT_NAME if dynamics in (None, "fossen") else f"{CHECKPOINT_NAME}_{dynamics}"
+    """The shipped folder's name for a vehicle preset (None: the default, ``SimConfig().dynamics``):
+    ``ll_sac_her`` for "fossen" (the kit's first vehicle), ``ll_sac_her_<preset>`` for any other;
+    a policy only controls the vehicle it trained on."""
+    from paper_repro.config import SimConfig
+
+    dynamics = dynamics or SimConfig().dynamics
+    return CHECKPOINT_NAME if dynamics == "fossen" else f"{CHECKPOINT_NAME}_{dynamics}"
 
 
 def shipped_checkpoint_dir(dynamics: str | None = None) -> Path:

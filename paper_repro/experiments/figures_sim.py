@@ -2,8 +2,10 @@
 
 - ``figure_scenario``: the training scenario from above, start and goal areas (fog removed).
 - ``figure_auv_frame``: the vehicle's FLU frame with its 8 thrusters and the paper's numbering.
-- ``figure_camera_fog``: the forward camera at fog 0.03 (training) and 0.1 (test).
-- ``figure_sonar_noise``: one sonar frame without and with the paper's noise.
+- ``figure_camera_fog``: the forward camera at fog 0, 0.03 (training) and 0.1 (test), 2, 5 and 10 m
+  from the cone.
+- ``figure_sonar_noise``: one sonar frame without and with the paper's noise, HoloOcean's model (the
+  default) beside the kit's first one.
 - ``pd_manoeuvre``: a short PD-controlled manoeuvre, its trajectory and a plot of it.
 """
 
@@ -15,7 +17,7 @@ import cv2
 import numpy as np
 
 from paper_repro import paths, scenario
-from paper_repro.config import CameraConfig, NoiseConfig, SimConfig
+from paper_repro.config import SONAR_MODELS, CameraConfig, NoiseConfig, SimConfig, SonarConfig
 from paper_repro.report import images
 from paper_repro.sim import vehicle, views
 from paper_repro.sim.task import make_environment
@@ -103,42 +105,38 @@ def camera_at_fog(density: float, pose=(3.0, 0.0, 2.0, 0.0, 0.0, 0.0)) -> np.nda
     return env.task.read_camera(env.physics)
 
 
-def figure_camera_fog(path: Path | None = None, densities=(0.03, 0.1)) -> Path:
-    """Camera views side by side at the training and test fog densities."""
-    panels = [images.label(images.enlarge(images.rgb_to_bgr(camera_at_fog(d))), f"fog {d}") for d in densities]
-    return images.save_png(images.tile(panels), path or paths.figures_dir() / "camera_fog.png")
+def pose_facing_cone(distance: float, height: float = 2.0) -> tuple[float, ...]:
+    """A pose ``distance`` metres in front of the cone's surface at ``height``, facing it."""
+    cone = scenario.CONE
+    radius, cone_height = cone.size
+    surface = radius * (1.0 - height / cone_height)  # the cone's radius at that height
+    return (cone.position[0] - surface - distance, cone.position[1], height, 0.0, 0.0, 0.0)
 
 
-def sonar_frames(noise: NoiseConfig, pose=(3.0, 0.0, 2.0, 0.0, 0.0, 0.0), seed: int = 0) -> np.ndarray:
-    """One sonar frame at ``pose`` with the given noise."""
-    env = _world(config=SimConfig(noise=noise), pose=pose, seed=seed)
+def figure_camera_fog(path: Path | None = None, densities=(0.0, 0.03, 0.1), distances=(2.0, 5.0, 10.0)) -> Path:
+    """The camera at each fog density (rows) and distance from the cone (columns)."""
+    rows = []
+    for density in densities:
+        panels = [images.label(images.enlarge(images.rgb_to_bgr(camera_at_fog(density, pose_facing_cone(d)))),
+                               f"fog {density}, {d:g} m") for d in distances]
+        rows.append(images.tile(panels))
+    return images.save_png(images.stack(rows), path or paths.figures_dir() / "camera_fog.png")
+
+
+def sonar_frames(noise: NoiseConfig, pose=(3.0, 0.0, 2.0, 0.0, 0.0, 0.0), seed: int = 0,
+                 sonar: SonarConfig = SonarConfig()) -> np.ndarray:
+    """One sonar frame at ``pose`` with the given noise and sonar model."""
+    env = _world(config=SimConfig(noise=noise, sonar=sonar), pose=pose, seed=seed)
     return env.task.read_sonar(env.physics, env.random_state)
 
 
-def figure_sonar_noise(path: Path | None = None) -> Path:
-    """The sonar fan without noise and with the paper's sonar noise."""
-    clean = sonar_frames(NoiseConfig())
-    noisy = sonar_frames(NoiseConfig.preset("paper"))
-    panels = [images.label(images.sonar_fan(clean), "FLS without noise"),
-              images.label(images.sonar_fan(noisy), "FLS with the paper's noise")]
-    return images.save_png(images.tile(panels), path or paths.figures_dir() / "sonar_noise.png")
-
-
-def pd_manoeuvre(goal=(2.0, 1.5, 0.5, 1.2), seconds: float = 8.0) -> dict[str, np.ndarray]:
-    """Drive to a goal [x, y, z, yaw] (relative to the start) with the PD controller at 10 Hz."""
-    from paper_repro.control import PDController
-    from paper_repro.envs.low_level import LowLevelEnv
-
-    env = LowLevelEnv()
-    obs, info = env.reset(seed=0, options={"goal": list(goal)})
-    controller = PDController()
-    poses, commands = [info["pose"]], []
-    for _ in range(int(seconds * 10)):
-        command = controller.act(obs)
-        obs, _, _, _, info = env.step(command)
-        poses.append(info["pose"])
-        commands.append(command)
-    env.close()
-    return {"time": np.arange(len(poses)) / 10.0, "pose": np.array(poses), "command": np.array(commands),
-            "goal": np.asarray(goal), "final_position_error": info["position_error"],
-            "final_yaw_error": info["yaw_error"]}
+def figure_sonar_noise(path: Path | None = None, models=SONAR_MODELS) -> Path:
+    """The sonar fan without noise and with the paper's sonar noise, one row per sonar model."""
+    rows = []
+    for model in models:
+        config = SonarConfig.for_model(model)
+        clean = sonar_frames(NoiseConfig(), sonar=config)
+        noisy = sonar_frames(NoiseConfig.preset("paper"), sonar=config)
+        rows.append(images.tile([images.label(images.sonar_fan(clean, config), f"{model} model, no noise"),
+                                 images.label(images.sonar_fan(noisy, config), f"{model} model, the paper's noise")]))
+    return images.save_png(images.stack(rows), path or paths.figures_dir() / "sonar_noise.png")

@@ -20,6 +20,7 @@ SCHEMAS: dict[str, Schema | type] = {
     "table_tests.json": _EPISODES,
     "table_tests_noise.json": _EPISODES,
     "table_tests_fog.json": _EPISODES,
+    "table_tests_currents.json": _EPISODES,
     "ll_eval.json": {"protocol": dict, "summary": dict, "records": list},
     "trajectory_runs.json": {"scale": str, "config": dict, "goals": dict, "plans": list, "runs": list},
     "expert_success.json": {"config": dict, "successes": int, "episodes": int, "per_area": dict},
@@ -27,6 +28,7 @@ SCHEMAS: dict[str, Schema | type] = {
     "demo_paths.json": list,
     "ll_tracking.json": {"start": list, "commands": list, "paths": list},
     "expert_paths.json": {"route_planner": str, "controller": str, "goals": dict},
+    "vehicles.json": {"default": str, "presets": dict},
 }
 
 LL_PROGRESS_COLUMNS = ("env_steps", "success_rate", "wall_clock_s")

@@ -40,20 +40,29 @@ def noise_configuration_rows(noise: NoiseConfig = NoiseConfig.preset("paper")) -
 
 def write_noise_configuration() -> dict[str, Path]:
     notes = ["Gaussian white noise on pose, IMU and DVL (composer observable corruptors); sonar: HoloOcean's "
-             "model (multiplicative 1 + N(0, sigma_mult) on returns, additive Rayleigh speckle, exponential range "
-             "shift, always farther), see paper_repro/sim/noise.py."]
+             "ImagingSonar noise in its order (per return an exponential range shift, always farther, dimmed by "
+             "exp(-X / sigma); per bin the mean times 0.5 + N(0, sigma_mult); then Rayleigh speckle scaled by "
+             "(r / Rmax)^2), see paper_repro/sim/noise.py."]
     return tables.write_table("table_sensor_noise", ["Sensor", "Parameter", "Paper", "Kit preset 'paper'"],
                               noise_configuration_rows(), caption="AUV sensor noise parameters", notes=notes)
 
 
 def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str, policy: Any = None,
-              record: bool = False) -> list[Any]:
-    """Episodes of the shipped HL policy per area (counts may differ per area) in one condition.
+              record: bool = False, current: tuple[float, float, float] | None = None) -> list[Any]:
+    """Episodes of the shipped HL policy per area (counts may differ per area) in one condition
+    (fog, noise preset, and a water current in m/s, world frame, if given).
 
     Area number ``k`` of ``table_tests``' seen + unseen list uses the seeds ``table_tests``
     uses for it, so every condition meets the same goals.
     """
+    import dataclasses
+
     from paper_repro.agents.high_level import evaluate, policy as policy_lib
+    from paper_repro.config import HighLevelEnvConfig
+
+    env_config = HighLevelEnvConfig()
+    if current is not None:
+        env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, current=tuple(current)))
 
     policy = policy or policy_lib.load_policy()
     order = table_tests.SEEN + table_tests.UNSEEN
@@ -67,13 +76,13 @@ def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, n
             recorder = lambda a, i: _Recorder(f"{name}_{a}", table_tests.TRAINING) if i == 0 else None  # noqa: E731
         # evaluate() seeds area number a with seed + 1000 a; give each area its table_tests seed.
         records += evaluate.evaluate(policy, [area], episodes[area], table_tests.SEED + 1000 * index,
-                                     fog_density=fog_density, noise=noise, record=recorder)
+                                     fog_density=fog_density, noise=noise, record=recorder, env_config=env_config)
     return records
 
 
 def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, conditions: dict,
            figure: str, figure_title: str) -> dict[str, Any]:
-    raw = {"protocol": {"seed": table_tests.SEED, **conditions}, "ll_controller": table_tests._ll_controller(),
+    raw = {"protocol": {"seed": table_tests.SEED, **conditions}, "ll_controller": table_tests.ll_controller_name(),
            "records": [r.as_dict() if hasattr(r, "as_dict") else r for r in records]}
     written_results = results.write(f"{stem}.json", raw, default=str)
     notes = [f"Ours: the shipped HL policy, conditions {conditions}; goals drawn from seed {table_tests.SEED} as "

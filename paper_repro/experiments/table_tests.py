@@ -124,7 +124,7 @@ def run(record: bool = False) -> dict[str, Any]:
     meta = {k: policy.metadata.get(k) for k in ("env_steps", "eval_success_rate", "trunk", "demos")}
     raw = {"protocol": {"seed": SEED, "episodes_per_area": episodes, "fog_density": 0.03,
                         "noise": "none", "seen": SEEN, "unseen": UNSEEN},
-           "policy": meta, "ll_controller": _ll_controller(), "records": [r.as_dict() for r in records]}
+           "policy": meta, "ll_controller": ll_controller_name(), "records": [r.as_dict() for r in records]}
     results_path = results.write(f"{STEM}.json", raw, default=str)
     trained = meta.get("env_steps")
     notes = [f"Ours: the shipped HL policy (RLPD, {trained} env steps of training), {episodes} episode(s) per area from "
@@ -141,7 +141,7 @@ def run(record: bool = False) -> dict[str, Any]:
     return {"records": results_path, "table": written, "figures": figures, "counts": summary}
 
 
-def _ll_controller() -> str:
+def ll_controller_name() -> str:
     from paper_repro.control import learned
 
     return "learned SAC+HER" if learned.shipped_checkpoint_exists() else "PD (no learned LL policy shipped)"

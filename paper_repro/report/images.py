@@ -23,8 +23,11 @@ def sonar_to_bgr(frame: np.ndarray, size: int = 300) -> np.ndarray:
     return cv2.resize(coloured, (size, size), interpolation=cv2.INTER_NEAREST)
 
 
-def sonar_fan(frame: np.ndarray, config: SonarConfig = SonarConfig(), size: int = 400) -> np.ndarray:
-    """The sonar frame in its true geometry: a fan with the sensor at the bottom centre."""
+def sonar_fan(frame: np.ndarray, config: SonarConfig = SonarConfig(), size: int = 400,
+              vmax: float | None = None) -> np.ndarray:
+    """The sonar frame in its true geometry: a fan with the sensor at the bottom centre, port on the
+    left whatever the model's column order; ``vmax`` (default: the model's brightest clean value,
+    0.5 for HoloOcean's, 1 for the kit's) maps to the top of the colour map."""
     n_r, n_a = frame.shape
     half = np.deg2rad(config.azimuth_deg) / 2.0
     v, u = np.mgrid[0:size, 0:size]
@@ -32,11 +35,13 @@ def sonar_fan(frame: np.ndarray, config: SonarConfig = SonarConfig(), size: int 
     y = (size / 2.0 - u) / (size / 2.0) * config.max_range * np.sin(half)  # left
     rng, az = np.hypot(x, y), np.arctan2(y, x)
     r_bin = ((rng - config.min_range) / config.range_resolution).astype(int)
-    a_bin = ((half - az) / (2 * half) * n_a).astype(int)
+    fraction = (az + half) / (2 * half) if config.model == "holoocean" else (half - az) / (2 * half)
+    a_bin = (fraction * n_a).astype(int)
     inside = (r_bin >= 0) & (r_bin < n_r) & (a_bin >= 0) & (a_bin < n_a)
     values = np.zeros((size, size), np.float32)
     values[inside] = np.asarray(frame)[r_bin[inside], a_bin[inside]]
-    coloured = cv2.applyColorMap((np.clip(values, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)
+    vmax = vmax if vmax is not None else (0.5 if config.model == "holoocean" else 1.0)
+    coloured = cv2.applyColorMap((np.clip(values / vmax, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)
     coloured[~inside] = (40, 40, 40)
     return coloured
 
@@ -57,6 +62,17 @@ def tile(images: Sequence[np.ndarray], pad: int = 6) -> np.ndarray:
     for im in resized:
         parts += [im, gap]
     return np.hstack(parts[:-1])
+
+
+def stack(images: Sequence[np.ndarray], pad: int = 6) -> np.ndarray:
+    """Images one above the other (same width after resizing), white gaps between them."""
+    width = max(im.shape[1] for im in images)
+    resized = [cv2.resize(im, (width, int(im.shape[0] * width / im.shape[1]))) for im in images]
+    gap = np.full((pad, width, 3), 255, np.uint8)
+    parts = []
+    for im in resized:
+        parts += [im, gap]
+    return np.vstack(parts[:-1])
 
 
 def enlarge(image: np.ndarray, factor: int = 4) -> np.ndarray:

@@ -66,8 +66,13 @@ def sensor_rates() -> list[Row]:
     n_camera = config.by_scale(smoke=20, paper=500)
     sonar = _rate(lambda: task.auv.sonar_frame(physics), n_sonar)
     camera = _rate(lambda: task.read_camera(physics), n_camera)
+    noisy_env = make_environment(scenario.TRAINING, config.SimConfig(noise=config.NoiseConfig.preset("paper")), seed=0)
+    noisy_env.reset()
+    noisy = _rate(lambda: noisy_env.task.read_sonar(noisy_env.physics, noisy_env.random_state), n_sonar)
     rays = task.auv.sonar.n_rays
+    model = task.config.sonar.model
     return [
-        Row(f"sonar frames/s ({rays} rays, 100x100)", sonar, "frames/s", 1000),
+        Row(f"sonar frames/s ({rays} rays, 100x100, {model} model)", sonar, "frames/s", 1000),
+        Row(f"sonar frames/s with the paper's noise ({model} model)", noisy, "frames/s", 1000),
         Row(f"camera frames/s (84x84 RGB+depth, fog {task.fog_density})", camera, "frames/s"),
     ]

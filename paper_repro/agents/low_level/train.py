@@ -371,7 +371,9 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
     ``fresh=True`` deletes an existing run of the same name first (notebooks rerun this way).
     """
     import torch
-    from stable_baselines3 import SAC, HerReplayBuffer
+    from stable_baselines3 import HerReplayBuffer
+
+    from paper_repro.agents.low_level.action_l2 import ActionL2SAC
     from tqdm import tqdm
 
     config = config or default_config()
@@ -426,12 +428,12 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
                                   dynamics=config.env.sim.dynamics)
     if resume:
         model_file, buffer_file = checkpoint_files(run)
-        model = SAC.load(model_file, env=env, device="cpu")
+        model = ActionL2SAC.load(model_file, env=env, device="cpu")
         model.load_replay_buffer(buffer_file)  # HER: the buffer gets the env from the model
         model.set_random_seed(seed)
     else:
-        model = SAC(
-            "MultiInputPolicy", env, seed=config.seed, device="cpu", verbose=0,
+        model = ActionL2SAC(
+            "MultiInputPolicy", env, action_l2=config.action_l2, seed=config.seed, device="cpu", verbose=0,
             learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
             gamma=config.gamma, tau=config.tau, train_freq=(config.train_freq, "step"),
             gradient_steps=config.gradient_steps, learning_starts=config.learning_starts,

@@ -1,0 +1,168 @@
+"""``table-vehicles``: the two vehicle presets side by side, the evidence for the paper tables' choice.
+
+The HL's subgoal bound (1.9 m per 0.5 s HL step) means a different thing on each vehicle: the
+"holoocean" preset (its engine's damping, terminal ~7 m/s) can cover it, the "fossen" one (a real
+vehicle's damping, ~0.9 m/s) cannot. Per preset (``sim/vehicle.DYNAMICS``) this measures:
+
+* the open-loop response to a full command on each axis from rest: terminal speed and 10-90 %
+  rise time; and the time a 20 deg roll takes to settle under 0.5 deg;
+* the shipped LL policy of that preset (``control/learned.checkpoint_name``): the paper's 20-goal
+  test from rest, the env steps to its first 20/20 (its progress.csv), and the tracking protocol's
+  three re-issued commands (``agents/low_level/tracking.py``) against PD on the same vehicle.
+
+  figures/table_vehicles.md|csv|tex   the comparison
+  data/results/vehicles.json          every number behind it
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from paper_repro import geometry, paths, scenario
+from paper_repro.config import DYNAMICS_PRESETS, LowLevelTrainConfig, SimConfig
+from paper_repro.experiments import results
+from paper_repro.report import tables
+
+STEM = "table_vehicles"
+RESULTS_NAME = "vehicles.json"
+AXES = {"surge": (0, "m/s"), "sway": (1, "m/s"), "heave": (2, "m/s"), "yaw": (3, "rad/s")}
+RESPONSE_SECONDS = 20.0
+ROLL_START_DEG, ROLL_SETTLED_DEG = 20.0, 0.5
+
+
+def step_response(dynamics: str, axis: str) -> dict[str, float]:
+    """Full command on one axis from rest in open water: terminal speed and 10-90 % rise time."""
+    from paper_repro.sim.task import make_environment
+
+    index, _ = AXES[axis]
+    env = make_environment(scenario.OPEN_WATER, SimConfig(dynamics=dynamics), seed=0)
+    env.reset()
+    command = np.zeros(4)
+    command[index] = 1.0
+    dt = env.control_timestep()
+    speeds = []
+    for _ in range(int(round(RESPONSE_SECONDS / dt))):
+        env.step(command)
+        nu = env.task.auv.body_velocity(env.physics)
+        speeds.append(nu[5] if axis == "yaw" else nu[index])
+    speeds = np.abs(np.array(speeds))
+    terminal = float(speeds[-1])
+    rise = (np.argmax(speeds >= 0.9 * terminal) - np.argmax(speeds >= 0.1 * terminal)) * dt
+    return {"terminal": terminal, "rise_time_s": float(rise)}
+
+
+def roll_settling_time(dynamics: str) -> float | None:
+    """Seconds until a 20 deg roll stays under 0.5 deg (None: not within RESPONSE_SECONDS)."""
+    from paper_repro.sim.task import make_environment
+
+    env = make_environment(scenario.OPEN_WATER, SimConfig(dynamics=dynamics), seed=0)
+    env.task.start_pose = np.array([*scenario.OPEN_WATER.start_position, np.deg2rad(ROLL_START_DEG), 0.0, 0.0])
+    env.reset()
+    dt = env.control_timestep()
+    rolls = []
+    for _ in range(int(round(RESPONSE_SECONDS / dt))):
+        env.step(np.zeros(4))
+        rolls.append(abs(np.rad2deg(geometry.mat_to_euler(env.task.auv.rotation(env.physics))[0])))
+    above = np.nonzero(np.array(rolls) >= ROLL_SETTLED_DEG)[0]
+    if above.size and above[-1] == len(rolls) - 1:
+        return None
+    return float((above[-1] + 1) * dt) if above.size else 0.0
+
+
+def ll_evidence(dynamics: str) -> dict[str, Any] | None:
+    """The shipped LL policy of a preset on the 20-goal test and the three tracking commands (None if
+    no policy is shipped for it)."""
+    from paper_repro.agents.low_level import evaluation, tracking
+    from paper_repro.control import learned
+    from paper_repro.experiments.table_ll import first_perfect_step
+
+    if not learned.shipped_checkpoint_exists(dynamics):
+        return None
+    folder = learned.shipped_checkpoint_dir(dynamics)
+    controller = learned.load_controller(dynamics=dynamics)
+    cfg = LowLevelTrainConfig().for_dynamics(dynamics)
+    goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
+    summary = evaluation.summarize(evaluation.evaluate(
+        controller.act, goals, env_config=cfg.env, success_distance_m=cfg.success_distance_m,
+        success_yaw_deg=cfg.success_yaw_deg))
+    progress = folder / "progress.csv"
+    rows = results.ll_progress(progress) if progress.exists() else []
+    first = first_perfect_step(rows, cfg.eval_episodes)
+    wall = next((r["wall_clock_s"] for r in rows if r["env_steps"] == first), None)
+    commands = {}
+    for name in ("learned", "pd"):
+        env = tracking.make_env(controller if name == "learned" else "pd", dynamics=dynamics)
+        try:
+            commands[name] = {c.name: tracking.run_command(env, c) for c in tracking.COMMANDS[:3]}
+        finally:
+            env.close()
+    for runs in commands.values():
+        for run in runs.values():
+            run.pop("poses", None)
+    return {"checkpoint": paths.portable(folder), "protocol": summary, "first_perfect_step": first,
+            "first_perfect_wall_clock_s": wall, "tracking": commands}
+
+
+def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS) -> dict[str, Any]:
+    """Everything the table shows, per preset."""
+    out = {}
+    for dynamics in presets:
+        out[dynamics] = {
+            "response": {axis: step_response(dynamics, axis) for axis in AXES},
+            "roll_settling_s": roll_settling_time(dynamics),
+            "ll": ll_evidence(dynamics),
+        }
+    return {"default": SimConfig().dynamics, "presets": out}
+
+
+def rows(records: dict[str, Any]) -> list[list[Any]]:
+    """One row per quantity, one column per preset."""
+    presets = list(records["presets"])
+    body: list[list[Any]] = []
+
+    def add(label: str, value) -> None:
+        body.append([label, *[value(records["presets"][p]) for p in presets]])
+
+    for axis, (_, unit) in AXES.items():
+        add(f"terminal {axis} speed ({unit})", lambda r, a=axis: r["response"][a]["terminal"])
+        add(f"{axis} rise time 10-90 % (s)", lambda r, a=axis: r["response"][a]["rise_time_s"])
+    add(f"roll {ROLL_START_DEG:g} deg settles under {ROLL_SETTLED_DEG:g} deg (s)",
+        lambda r: r["roll_settling_s"] if r["roll_settling_s"] is not None else f"> {RESPONSE_SECONDS:g}")
+
+    def ll(key):
+        return lambda r: key(r["ll"]) if r["ll"] else "no LL shipped"
+
+    add("LL 20-goal test from rest (reached)", ll(lambda e: f"{e['protocol']['successes']}/{e['protocol']['episodes']}"))
+    add("LL env steps to first 20/20", ll(lambda e: e["first_perfect_step"] if e["first_perfect_step"] else "not reached"))
+    for command in ("forward 1.9", "forward 1.0", "oblique 1.9, 0.8"):
+        add(f"'{command}' re-issued: max abs yaw (deg), learned / PD",
+            ll(lambda e, c=command: f"{e['tracking']['learned'][c]['max_abs_yaw_deg']:.1f} / "
+                                    f"{e['tracking']['pd'][c]['max_abs_yaw_deg']:.1f}"))
+        add(f"'{command}': progress (m), learned / PD",
+            ll(lambda e, c=command: f"{e['tracking']['learned'][c]['progress_m']:.2f} / "
+                                    f"{e['tracking']['pd'][c]['progress_m']:.2f}"))
+        add(f"'{command}': lateral drift (m), learned / PD",
+            ll(lambda e, c=command: f"{e['tracking']['learned'][c]['max_cross_track_m']:.2f} / "
+                                    f"{e['tracking']['pd'][c]['max_cross_track_m']:.2f}"))
+    return body
+
+
+def write(records: dict[str, Any]) -> dict[str, Any]:
+    presets = list(records["presets"])
+    header = ["quantity", *[f"{p}{' (default)' if p == records['default'] else ''}" for p in presets]]
+    notes = [f"Open loop: a full command on one axis from rest for {RESPONSE_SECONDS:g} s in open water (yaw: yaw rate).",
+             "LL rows: the shipped policy of each preset; tracking commands re-issued every 0.5 s for 8 s through "
+             "paper_repro/HighLevel-v0 (agents/low_level/tracking.py), PD on the same vehicle."]
+    written = tables.write_table(STEM, header, rows(records), caption="The two vehicle presets", notes=notes)
+    return {"tables": written, "results": results.write(RESULTS_NAME, records, indent=1)}
+
+
+def run() -> dict[str, Any]:
+    """Measure both presets and write the table."""
+    records = measure()
+    written = write(records)
+    for path in [*written["tables"].values(), written["results"]]:
+        print(f"  wrote {path}")
+    return records
