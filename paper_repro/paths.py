@@ -113,6 +113,11 @@ def figures_dir() -> Path:
     return _ensure(output_root() / "figures")
 
 
+def shipped_figures_dir() -> Path:
+    """The committed paper-scale figures (``figures/`` of the source checkout), for reading."""
+    return _source_root() / "figures"
+
+
 def tables_dir() -> Path:
     """Tables sit beside the figures (``figures/table_*.md|csv|tex``)."""
     return figures_dir()

@@ -64,3 +64,9 @@ SENSOR_NOISE = (
     ("Sonar", "Range sigma (sigma_range)", "0.025 m"),
     ("Sonar", "Azimuth artifacts", "0"),
 )
+
+# The MDPs' sizes (paper, section "Markov Decision Process"): observation shapes.
+OBSERVATIONS = {"camera": (84, 84, 3), "sonar": (100, 100, 3), "HL state": (21,), "LL state": (39,)}
+
+# Demonstrations recorded before HL training ("we recorded 80 demonstrations").
+DEMONSTRATIONS = 80

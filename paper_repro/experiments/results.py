@@ -64,6 +64,17 @@ def read(name: str) -> Any | None:
     return check(name, read_json(path, fix=_fix(name)), path)
 
 
+def read_paper_scale(name: str) -> Any | None:
+    """Results file ``name`` as a paper-scale run wrote it (the root's ``data/``, then the shipped
+    one), validated; None when there is none. At smoke scale this skips ``build/smoke``, so
+    "ours" beside the paper's numbers is always the full protocol's."""
+    for base in (paths.root() / "data", paths.shipped_data_dir()):
+        path = base / "results" / name
+        if path.exists():
+            return check(name, read_json(path, fix=_fix(name)), path)
+    return None
+
+
 def write(name: str, value: Any, **dumps: Any) -> Path:
     """Validate ``value`` and write it as ``paths.results_dir()/name``, atomically."""
     path = paths.results_dir() / name
