@@ -112,3 +112,23 @@ def trajectories_image(episodes: Sequence[ds.Episode] | Sequence[Mapping[str, An
     canvas.draw_scale_bar(5.0)
     return canvas.image
 
+
+
+def expert_routes_image(goals: Mapping[str, Sequence[float]], config: Any = None) -> np.ndarray:
+    """The scripted expert's planned route from the start to each named goal [x, y, z], drawn on the
+    map with the footprints it plans around, so a reader can see where the demos will fly."""
+    from paper_repro.config import ExpertConfig
+
+    scenario = get_scenario("training")
+    expert = ScriptedExpert(scenario, config or ExpertConfig())
+    start = np.array([*scenario.start_position, 0.0, 0.0, scenario.start_yaw])
+    routes = {name: expert.reset(start, np.array([*goal[:3], 0.0, 0.0, 0.0])) for name, goal in goals.items()}
+    points = np.concatenate([route.points for route in routes.values()])
+    canvas = TopDown.around(scenario, points, margin=2.0, pixels_per_metre=32.0, include_unseen=False)
+    canvas.draw_grid(1.0).draw_scenario(scenario, inflate=MAP_INFLATION)
+    for i, (name, route) in enumerate(routes.items()):
+        canvas.draw_polyline(route.points, PALETTE[i % len(PALETTE)], 2)
+        canvas.draw_point(route.points[-1], PALETTE[i % len(PALETTE)], radius=5)
+    canvas.draw_title("expert routes: " + ", ".join(f"{name} {route.length:.1f} m" for name, route in routes.items()))
+    canvas.draw_legend([(name, PALETTE[i % len(PALETTE)]) for i, name in enumerate(routes)]).draw_scale_bar(5.0)
+    return canvas.image

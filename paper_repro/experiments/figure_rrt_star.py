@@ -116,3 +116,32 @@ def draw(records: Mapping[str, Any], tree: bool = True) -> np.ndarray:
 
 def save(records: Mapping[str, Any], path: str | Path) -> Path:
     return plots.save_png(draw(records), path)
+
+
+def inflation_image(goal: str, inflations: tuple[float, ...], config: RRTStarConfig = RRTStarConfig(),
+                    seed: int = 1) -> tuple[np.ndarray, dict[float, float]]:
+    """RRT* paths to one trajectory goal, one per obstacle inflation, over the map; and their lengths.
+
+    The paper inflates the obstacles by 1 m "to account for robot size and for safety"; this
+    shows what that margin costs in path length (the planner's seed is the same for each)."""
+    import dataclasses
+
+    from paper_repro.planning import rrt_star
+    from paper_repro.planning.map2d import ObstacleMap
+    from paper_repro.scenario import TRAJECTORY_GOALS
+
+    canvas = TopDown.around(TRAINING, margin=1.0, pixels_per_metre=22.0).draw_grid(1.0)
+    canvas.draw_scenario(TRAINING, inflate=0.0, goal_areas=False)
+    start, target = np.asarray(TRAINING.start_position), TRAJECTORY_GOALS[goal]
+    lengths = {}
+    for i, inflate in enumerate(inflations):
+        world = ObstacleMap.from_scenario(TRAINING, inflate=inflate)
+        for shape in world.shapes:
+            canvas.draw_shape(shape, plots.color(i), 1)
+        plan = rrt_star.plan(world, start, target, dataclasses.replace(config, inflate=inflate), seed=seed)
+        canvas.draw_polyline(plan.waypoints, plots.color(i), 2)
+        lengths[inflate] = plan.length
+    canvas.draw_point(target[:2], GOAL, radius=6)
+    canvas.draw_title(f"RRT* to {goal}: " + ", ".join(f"inflate {k:g} m -> {v:.2f} m" for k, v in lengths.items()))
+    canvas.draw_legend([(f"inflate {k:g} m", plots.color(i)) for i, k in enumerate(inflations)]).draw_scale_bar(5.0)
+    return canvas.image, lengths

@@ -3,10 +3,10 @@
 - ``figure_scenario``: the training scenario from above, start and goal areas (fog removed).
 - ``figure_auv_frame``: the vehicle's FLU frame with its 8 thrusters and the paper's numbering.
 - ``figure_camera_fog``: the forward camera at fog 0, 0.03 (training) and 0.1 (test), 2, 5 and 10 m
-  from the cone.
+  from the cone; ``camera_fog_image``: one row of densities from one pose (notebooks).
 - ``figure_sonar_noise``: one sonar frame without and with the paper's noise, HoloOcean's model (the
-  default) beside the kit's first one.
-- ``pd_manoeuvre``: a short PD-controlled manoeuvre, its trajectory and a plot of it.
+  default) beside the kit's first one; ``sonar_noise_image``: one row of noise presets (notebooks).
+- ``manoeuvre``: a short manoeuvre with a chosen LL controller, and ``manoeuvre_plot`` of it.
 """
 
 from __future__ import annotations
@@ -113,6 +113,12 @@ def pose_facing_cone(distance: float, height: float = 2.0) -> tuple[float, ...]:
     return (cone.position[0] - surface - distance, cone.position[1], height, 0.0, 0.0, 0.0)
 
 
+def camera_fog_image(densities=(0.03, 0.1), pose=(3.0, 0.0, 2.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+    """Camera views side by side from one pose, one per fog density, each captioned with its density."""
+    panels = [images.label(images.enlarge(images.rgb_to_bgr(camera_at_fog(d, pose))), f"fog {d}") for d in densities]
+    return images.tile(panels)
+
+
 def figure_camera_fog(path: Path | None = None, densities=(0.0, 0.03, 0.1), distances=(2.0, 5.0, 10.0)) -> Path:
     """The camera at each fog density (rows) and distance from the cone (columns)."""
     rows = []
@@ -130,13 +136,54 @@ def sonar_frames(noise: NoiseConfig, pose=(3.0, 0.0, 2.0, 0.0, 0.0, 0.0), seed: 
     return env.task.read_sonar(env.physics, env.random_state)
 
 
+def sonar_noise_image(presets=("none", "paper"), captions=None, sonar: SonarConfig = SonarConfig()) -> np.ndarray:
+    """Sonar fans side by side from one pose, one per noise preset (``config.NOISE_PRESETS`` names)."""
+    captions = captions or [f"FLS, noise preset '{name}'" for name in presets]
+    panels = [images.label(images.sonar_fan(sonar_frames(NoiseConfig.preset(name), sonar=sonar), sonar), caption)
+              for name, caption in zip(presets, captions)]
+    return images.tile(panels)
+
+
 def figure_sonar_noise(path: Path | None = None, models=SONAR_MODELS) -> Path:
     """The sonar fan without noise and with the paper's sonar noise, one row per sonar model."""
-    rows = []
-    for model in models:
-        config = SonarConfig.for_model(model)
-        clean = sonar_frames(NoiseConfig(), sonar=config)
-        noisy = sonar_frames(NoiseConfig.preset("paper"), sonar=config)
-        rows.append(images.tile([images.label(images.sonar_fan(clean, config), f"{model} model, no noise"),
-                                 images.label(images.sonar_fan(noisy, config), f"{model} model, the paper's noise")]))
+    rows = [sonar_noise_image(("none", "paper"), (f"{model} model, no noise", f"{model} model, the paper's noise"),
+                              SonarConfig.for_model(model)) for model in models]
     return images.save_png(images.stack(rows), path or paths.figures_dir() / "sonar_noise.png")
+
+
+def manoeuvre(goal=(2.0, 1.5, 0.5, 1.2), seconds: float = 8.0, controller: str = "pd") -> dict[str, np.ndarray]:
+    """Drive to a goal [x, y, z, yaw] (relative to the start) at 10 Hz with a controller
+    (``control.resolve_controller`` names: "pd", or "learned" for the shipped SAC+HER policy)."""
+    from paper_repro.control import resolve_controller
+    from paper_repro.envs.low_level import LowLevelEnv
+
+    env = LowLevelEnv()
+    obs, info = env.reset(seed=0, options={"goal": list(goal)})
+    controller = resolve_controller(controller)
+    poses, commands = [info["pose"]], []
+    for _ in range(int(seconds * 10)):
+        command = controller.act(obs)
+        obs, _, _, _, info = env.step(command)
+        poses.append(info["pose"])
+        commands.append(command)
+    env.close()
+    return {"time": np.arange(len(poses)) / 10.0, "pose": np.array(poses), "command": np.array(commands),
+            "goal": np.asarray(goal), "final_position_error": info["position_error"],
+            "final_yaw_error": info["yaw_error"]}
+
+
+def manoeuvre_plot(run: dict[str, np.ndarray], title: str = "manoeuvre") -> np.ndarray:
+    """x, y, z (relative to the start) and yaw of a :func:`manoeuvre` run against time, with
+    the goal's values as dashed lines, so overshoot and settling show at a glance."""
+    from paper_repro.report import plots
+
+    start = np.array([*scenario.OPEN_WATER.start_position, 0.0, 0.0, 0.0])
+    columns = (("x", 0), ("y", 1), ("z", 2), ("yaw", 5))
+    series = []
+    for i, (name, column) in enumerate(columns):
+        series.append(plots.Series(run["time"], run["pose"][:, column] - start[column], name, plots.color(i),
+                                   markers=False))
+        series.append(plots.Series(run["time"][[0, -1]], [run["goal"][min(i, 3)]] * 2, "", plots.color(i),
+                                   dashed=True, markers=False))
+    return plots.line_plot(series, title=f"{title}: pose against time (dashed: the goal)", xlabel="time (s)",
+                           ylabel="m from the start (yaw: rad)", size=(640, 320), legend="lower right")

@@ -75,7 +75,14 @@ def write_success_table(stem: str, records: Sequence[Any], paper: Mapping[str, M
 
 
 def trajectory_figure(records: Sequence[Any], areas: Sequence[str], title: str, path: Path) -> Path:
-    """Top-down paths (green: success, red: failure), goals as black dots, over the scenario."""
+    """Top-down paths (green: success, red: failure), goals as black dots, over the scenario; saved."""
+    from paper_repro.report.images import save_png
+
+    return save_png(trajectory_image(records, areas, title), path)
+
+
+def trajectory_image(records: Sequence[Any], areas: Sequence[str], title: str) -> np.ndarray:
+    """The picture of :func:`trajectory_figure` as a BGR array (notebooks show it inline)."""
     from paper_repro.report.topdown import TopDown
 
     chosen = [r if isinstance(r, Mapping) else r.as_dict() for r in records]
@@ -91,7 +98,7 @@ def trajectory_figure(records: Sequence[Any], areas: Sequence[str], title: str, 
     successes = sum(bool(r["success"]) for r in chosen)
     canvas.draw_title(f"{title}: {successes}/{len(chosen)} reached")
     canvas.draw_legend([("success", SUCCESS_BGR), ("failure", FAILURE_BGR), ("goal", GOAL_BGR)]).draw_scale_bar(5.0)
-    return canvas.save(path)
+    return canvas.image
 
 
 def evaluate_policy(episodes: int | None = None, seed: int = SEED, fog_density: float | None = None,
