@@ -56,7 +56,7 @@ reproduce: $(VENV_STAMP) ## Regenerate every table and figure built so far (the 
 reproduce-check: $(VENV_STAMP) ## Rerun the evaluations; every table cell vs the committed one (counts: 95 % interval, numbers: 1 %)
 	$(PY) -m paper_repro reproduce-check $(ARGS)
 
-notebooks: $(VENV_STAMP) ## Execute every notebook at the current scale into build/notebooks/
+notebooks: $(VENV_STAMP) ## Execute every notebook (paper scale by default) to HTML in build/notebooks/, check each page in headless Chromium (+ a screenshot), time them into notebooks/README.md
 	$(PY) -m paper_repro notebooks $(ARGS)
 
 train-ll: $(VENV_STAMP) ## Train the low-level SAC+HER policy and ship it (ARGS="--resume" continues)

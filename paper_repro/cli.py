@@ -109,10 +109,12 @@ COMMANDS: dict[str, Command] = {
     ),
     "notebooks": Command(
         "paper_repro.notebooks:execute_all",
-        "execute every notebook at the current scale into build/notebooks/ (+ HTML)",
+        "execute every notebook at the current scale into build/notebooks/ (+ HTML, timings, browser check)",
         (option("names", nargs="*", metavar="NOTEBOOK",
                 help="notebook file names or stems (default: all in notebooks/)"),
-         option("--timeout", type=positive_int, default=3600, help="seconds per cell (default 3600)")),
+         option("--timeout", type=positive_int, default=3600, help="seconds per cell (default 3600)"),
+         option("--no-browser-check", dest="browser_check", action="store_false",
+                help="skip opening the HTML pages in headless Chromium")),
     ),
     "strip-notebooks": Command(
         "paper_repro.notebooks:strip_all",

@@ -61,13 +61,17 @@ def results_markdown(folder: Path | None = None) -> str:
 def update(readme: Path | None = None, folder: Path | None = None) -> Path:
     """Replace the marked section of the README (appending the markers if they are missing)."""
     readme = Path(readme) if readme is not None else paths.readme_path()
-    block = f"{BEGIN}\n{results_markdown(folder)}{END}"  # every table checked before any write
-    text = readme.read_text() if readme.exists() else ""
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        tail = rest.split(END, 1)[1]
-        text = head + block + tail
+    return replace_marked(readme, BEGIN, END, results_markdown(folder))  # every table checked before any write
+
+
+def replace_marked(path: Path, begin: str, end: str, body: str) -> Path:
+    """Rewrite what lies between the ``begin`` and ``end`` marker lines of a text file with
+    ``body``, leaving the hand-written rest alone (markers appended when missing)."""
+    block = f"{begin}\n{body}{end}"
+    text = path.read_text() if path.exists() else ""
+    if begin in text and end in text:
+        head, rest = text.split(begin, 1)
+        text = head + block + rest.split(end, 1)[1]
     else:
         text = text.rstrip() + "\n\n" + block + "\n"
-    atomic.write_text(readme, text)
-    return readme
+    return atomic.write_text(path, text)
