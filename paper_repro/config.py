@@ -574,8 +574,9 @@ class LowLevelTrainConfig:
     ent_coef: str = "auto"  # SAC temperature: "auto" (learned) or "auto_<init>"
     target_entropy: float | str = 0.0  # the learned temperature's target: "auto" (SB3: -|A|) or a number
     # Actor-loss penalty on the deterministic action, lambda x mean(tanh(mu)^2), as OpenAI Baselines' HER
-    # (action_l2 = 1); 0 = plain SAC. agents/low_level/action_l2.py says why.
-    action_l2: float = 1.0
+    # (action_l2 = 1); 0 = plain SAC, the paper's. agents/low_level/action_l2.py says why; the pilot with 1
+    # (agents/low_level/train.py) showed no gain by 60k steps, so the shipped policy is plain SAC.
+    action_l2: float = 0.0
     eval_interval: int = 2_500  # env steps between evaluations
     eval_episodes: int = 20  # the paper's 20 test goals
     eval_seed: int = 20_260  # seed of the protocol's goals (fixed for every run)

@@ -52,7 +52,12 @@ unless noted; env steps at the first evaluation, every 2.5k, where all 20 protoc
     + subgoal-like, held/re-issued re-anchors, entropy -2   first 20/20 at 55k, yaw 102 deg (60k)
     + subgoal-like, held/re-issued re-anchors, entropy 0    first 20/20 at 50k, yaw 39 deg (130k)
     the same on the "holoocean" dynamics preset             no 20/20 by 62k, yaw 33 deg
+    the same, "holoocean", 150k steps (train-ll --dynamics holoocean; shipped as ll_sac_her_holoocean)
+                                                            first 20/20 at 100k, yaw 28 deg (122.5k)
+    the same on "fossen" + Baselines-HER action penalty 1 (action_l2.py)
+                                                            no 20/20 by 62.5k (stopped), yaw 205 deg
 
+  (the last two were run while the machine was shared three ways; steps, not minutes, compare.)
   ``target_entropy=0`` reached 20/20 fastest: where the critic is flat in an action (a far goal does
   not care how the heading goes on the way), the entropy term pulls that action's mean to 0. None
   held the heading within 5 deg: under the paper's sparse reward a far subgoal's value hardly depends
