@@ -1,0 +1,74 @@
+"""Parallel evaluation: the same records for 1 and 2 workers, spec order, clear errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import random
+import time
+
+import numpy as np
+import pytest
+
+from paper_repro.experiments import parallel
+
+
+@dataclasses.dataclass(frozen=True)
+class Spec:
+    name: str
+    seed: int
+    fail: str | None = None  # "raise" | "die"
+
+
+class Counter:
+    """A worker state that remembers how many episodes it ran (it must not leak into the results)."""
+
+    def __init__(self, offset: int):
+        self.offset, self.ran = offset, 0
+
+
+def draw(state: Counter, spec: Spec) -> dict:
+    """A toy episode: draws from the globally seeded generators, slower for early specs."""
+    state.ran += 1
+    if spec.fail == "raise":
+        raise ValueError(f"bad goal in {spec.name}")
+    if spec.fail == "die":
+        os._exit(3)
+    time.sleep(0.05 * (spec.seed % 3))
+    return {"name": spec.name, "value": float(np.random.random()) + random.random() + state.offset}
+
+
+SPECS = [Spec(f"episode {k}", 100 + k) for k in range(6)]
+
+
+def test_workers_give_the_serial_records_in_spec_order():
+    serial = parallel.run_episodes(draw, SPECS, Counter, (1,), workers=1, progress=False)
+    assert [r["name"] for r in serial] == [s.name for s in SPECS]
+    assert parallel.run_episodes(draw, SPECS, Counter, (1,), workers=2, progress=False) == serial
+    reversed_order = parallel.run_episodes(draw, SPECS[::-1], Counter, (1,), workers=1, progress=False)
+    assert reversed_order[::-1] == serial  # an episode depends on its seed, not on the episodes before it
+
+
+def test_an_episode_that_raises_is_named():
+    specs = [*SPECS[:2], Spec("the bad one", 7, fail="raise")]
+    for workers in (1, 2):
+        with pytest.raises(parallel.EpisodeError, match="episode the bad one failed") as error:
+            parallel.run_episodes(draw, specs, Counter, (0,), workers=workers, progress=False,
+                                  name=lambda s: s.name)
+        assert "bad goal in the bad one" in str(error.value)
+
+
+def test_a_worker_that_dies_names_its_episode():
+    specs = [Spec("the crash", 5, fail="die")]
+    with pytest.raises(parallel.EpisodeError, match="worker process died.*the crash"):
+        parallel.run_episodes(draw, specs + SPECS[:1], Counter, (0,), workers=2, progress=False,
+                              name=lambda s: s.name)
+
+
+def test_bad_worker_counts_and_seedless_specs_fail_before_any_work():
+    for bad in (0, -2, 1.5, True, "2"):
+        with pytest.raises(ValueError, match=f"workers = {bad!r}"):
+            parallel.check_workers(bad)
+    assert parallel.check_workers(None) == parallel.default_workers() >= 1
+    with pytest.raises(ValueError, match="no integer 'seed'"):
+        parallel.run_episodes(draw, [{"name": "x"}], Counter, (0,), progress=False)
