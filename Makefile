@@ -6,7 +6,7 @@
 #
 # To add a target, add one rule (the `## text` is what `make help` shows):
 #   table-ll: $(VENV_STAMP) ## Table: low-level policy on 20 random goals
-#   	$(PY) -m paper_repro table-ll $(ARGS)
+#   	$(PY) -m paper_repro table-ll $(W) $(ARGS)
 # and add its name to .PHONY.
 
 .DEFAULT_GOAL := help
@@ -23,6 +23,10 @@ VENV_STAMP := $(VENV)/.installed
 TORCH_INDEX ?=
 # Extra arguments for a kit command, e.g. `make bench ARGS=render-84x84`.
 ARGS ?=
+# Worker processes for the evaluations' episodes, e.g. `make reproduce WORKERS=1` (serial);
+# unset: one per core. Records are the same for any number.
+WORKERS ?=
+W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
 .PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents table-vehicles figures readme train-all reproduce-from-scratch lock clean distclean
@@ -51,10 +55,10 @@ test: $(VENV_STAMP) ## Unit tests and every notebook, at smoke scale
 	$(SMOKE) $(PY) -m pytest tests notebooks --nbval-lax --nbval-current-env $(ARGS)
 
 reproduce: $(VENV_STAMP) ## Regenerate every table and figure built so far (the main job)
-	$(PY) -m paper_repro reproduce $(ARGS)
+	$(PY) -m paper_repro reproduce $(W) $(ARGS)
 
 reproduce-check: $(VENV_STAMP) ## Rerun the evaluations; every table cell vs the committed one (counts: 95 % interval, numbers: 1 %)
-	$(PY) -m paper_repro reproduce-check $(ARGS)
+	$(PY) -m paper_repro reproduce-check $(W) $(ARGS)
 
 notebooks: $(VENV_STAMP) ## Execute every notebook at the current scale into build/notebooks/
 	$(PY) -m paper_repro notebooks $(ARGS)
@@ -63,10 +67,10 @@ train-ll: $(VENV_STAMP) ## Train the low-level SAC+HER policy and ship it (ARGS=
 	$(PY) -m paper_repro train-ll $(ARGS)
 
 table-ll: $(VENV_STAMP) ## Table: the shipped low-level policy on 20 random goals (paper: 20/20)
-	$(PY) -m paper_repro table-ll $(ARGS)
+	$(PY) -m paper_repro table-ll $(W) $(ARGS)
 
 table-trajectory: $(VENV_STAMP) ## Table: trajectory lengths, RRT* + PD and PF + PD vs ours (ARGS=--record: .rrd)
-	$(PY) -m paper_repro table-trajectory $(ARGS)
+	$(PY) -m paper_repro table-trajectory $(W) $(ARGS)
 
 bench: $(VENV_STAMP) ## Print benchmark figures (also build/benchmarks.json)
 	$(PY) -m paper_repro bench $(ARGS)
@@ -81,7 +85,7 @@ teleop-screenshot: $(VENV_STAMP) ## Screenshot of the served demo tool in headle
 	$(PY) -m paper_repro teleop-screenshot $(ARGS)
 
 expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on the training goal areas
-	$(PY) -m paper_repro expert-success $(ARGS)
+	$(PY) -m paper_repro expert-success $(W) $(ARGS)
 
 pretrain-encoder: $(VENV_STAMP) ## Pretrain the HL camera/sonar ResNet-10 trunks on simulator imagery (~20 min)
 	$(PY) -m paper_repro pretrain-encoder $(ARGS)
@@ -93,13 +97,13 @@ ship-hl: $(VENV_STAMP) ## Ship a train-hl run's best policy to data/checkpoints/
 	$(PY) -m paper_repro ship-hl $(ARGS)
 
 table-tests: $(VENV_STAMP) ## Table: HL success rates, seen and unseen goal areas (paper beside ours)
-	$(PY) -m paper_repro table-tests $(ARGS)
+	$(PY) -m paper_repro table-tests $(W) $(ARGS)
 
 table-noise: $(VENV_STAMP) ## Tables: the paper's sensor-noise preset and HL success rates under it
-	$(PY) -m paper_repro table-noise $(ARGS)
+	$(PY) -m paper_repro table-noise $(W) $(ARGS)
 
 table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all sensors but the sonar
-	$(PY) -m paper_repro table-fog $(ARGS)
+	$(PY) -m paper_repro table-fog $(W) $(ARGS)
 
 table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)
 	$(PY) -m paper_repro table-currents $(ARGS)
@@ -122,7 +126,7 @@ train-all: $(VENV_STAMP) ## Retrain everything: LL, demos, encoder, HL (hours on
 	$(PY) -m paper_repro train-hl --fresh
 
 reproduce-from-scratch: train-all ## train-all, then make reproduce
-	$(PY) -m paper_repro reproduce
+	$(PY) -m paper_repro reproduce $(W)
 
 info: $(VENV_STAMP) ## Print versions, the scale, MUJOCO_GL and output paths
 	$(PY) -m paper_repro info $(ARGS)

@@ -80,6 +80,13 @@ def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]
     return flags, kwargs
 
 
+def workers_option() -> tuple[tuple[str, ...], dict[str, Any]]:
+    """``--workers N``: processes an evaluation runs its episodes in (records do not depend on N)."""
+    return option("--workers", type=positive_int, default=None, metavar="N",
+                  help="worker processes for the episodes (default: one per core; 1: serial, in this process); "
+                       "the records are the same for any N")
+
+
 @dataclass(frozen=True)
 class Command:
     """A kit command: which function runs it, one line of help, and its options."""
@@ -123,7 +130,7 @@ COMMANDS: dict[str, Command] = {
     "reproduce": Command(
         "paper_repro.experiments.reproduce:main",
         "regenerate every table and figure that is built so far, in order",
-        (option("steps", nargs="*", metavar="STEP", help="steps to run (default: all)"),),
+        (option("steps", nargs="*", metavar="STEP", help="steps to run (default: all)"), workers_option()),
     ),
     "train-ll": Command(
         "paper_repro.agents.low_level.train:cli",
@@ -170,7 +177,8 @@ COMMANDS: dict[str, Command] = {
         "paper_repro.experiments.table_trajectory:run",
         "trajectory lengths: RRT* + PD waypoint follower and PF + PD vs ours, paper beside ours",
         (option("--record", action="store_true",
-                help="also save a rerun recording of one RRT* execution per goal (build/recordings/)"),),
+                help="also save a rerun recording of one RRT* execution per goal (build/recordings/)"),
+         workers_option()),
     ),
     "pretrain-encoder": Command(
         "paper_repro.agents.high_level.pretrain:main",
@@ -197,14 +205,16 @@ COMMANDS: dict[str, Command] = {
     "table-tests": Command(
         "paper_repro.experiments.table_tests:run",
         "HL success rates to seen and unseen goal areas, paper beside ours, + trajectory figures",
-        (option("--record", action="store_true", help="rerun recordings of the first episode per area"),),
+        (option("--record", action="store_true", help="rerun recordings of the first episode per area"),
+         workers_option()),
     ),
     "expert-success": Command(
         "paper_repro.experiments.demos:expert_success",
         "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",
         (option("--episodes", type=positive_int, default=None, help="episodes per goal area (default 30, smoke 2)"),
          option("--controller", choices=LL_CONTROLLERS, default=None,
-                help="LL controller (default: the learned one when shipped)")),
+                help="LL controller (default: the learned one when shipped)"),
+         workers_option()),
     ),
 }
 
@@ -215,7 +225,8 @@ def all_commands() -> dict[str, Command]:
 
     commands = dict(COMMANDS)
     for step in reproduce.STEPS:
-        commands.setdefault(step.name, Command(step.target, step.help, issue=step.issue))
+        options = (workers_option(),) if step.parallel else ()
+        commands.setdefault(step.name, Command(step.target, step.help, options, issue=step.issue))
     return commands
 
 

@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 
+from paper_repro import cli
 from paper_repro.experiments import parallel
 
 
@@ -65,6 +66,17 @@ def test_a_worker_that_dies_names_its_episode():
                               name=lambda s: s.name)
 
 
+def broken_setup(offset: int) -> Counter:
+    raise OSError("no env today")
+
+
+def test_a_setup_that_fails_is_reported_with_the_episode():
+    with pytest.raises(parallel.EpisodeError, match="episode episode [01] failed") as error:
+        parallel.run_episodes(draw, SPECS[:2], broken_setup, (0,), workers=2, progress=False, name=lambda s: s.name)
+    assert "broken_setup failed" in str(error.value) and "no env today" in str(error.value)
+    assert parallel.run_episodes(draw, SPECS[:2], Counter, (0,), workers=2, progress=False)  # the pool still works
+
+
 def test_bad_worker_counts_and_seedless_specs_fail_before_any_work():
     for bad in (0, -2, 1.5, True, "2"):
         with pytest.raises(ValueError, match=f"workers = {bad!r}"):
@@ -72,3 +84,45 @@ def test_bad_worker_counts_and_seedless_specs_fail_before_any_work():
     assert parallel.check_workers(None) == parallel.default_workers() >= 1
     with pytest.raises(ValueError, match="no integer 'seed'"):
         parallel.run_episodes(draw, [{"name": "x"}], Counter, (0,), progress=False)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "two"])
+def test_the_cli_refuses_a_bad_workers_value_by_name(value, capsys):
+    with pytest.raises(SystemExit) as stop:
+        cli.main(["table-tests", "--workers", value])
+    assert stop.value.code == 2
+    assert f"'{value}'" in capsys.readouterr().err
+
+
+def test_every_evaluation_command_takes_workers():
+    commands = cli.all_commands()
+    for name in ("table-tests", "table-noise", "table-fog", "table-trajectory", "table-ll", "expert-success",
+                 "reproduce"):
+        flags = [flag for flags, _ in commands[name].options for flag in flags]
+        assert "--workers" in flags, name
+
+
+# ---------------------------------------------------------------- the kit's evaluations, smoke scale
+
+
+def _same(serial, parallel_records):
+    as_dicts = [r.as_dict() if hasattr(r, "as_dict") else r for r in serial]
+    assert as_dicts == [r.as_dict() if hasattr(r, "as_dict") else r for r in parallel_records]  # every field
+
+
+def test_hl_evaluation_records_are_the_same_with_1_and_2_workers():
+    from paper_repro.experiments import table_tests
+
+    episodes = {"near_cube": 2, "behind_cone": 1}
+    serial = table_tests.evaluate_episodes(episodes, noise="paper", workers=1)
+    _same(serial, table_tests.evaluate_episodes(episodes, noise="paper", workers=2))
+    assert [(r.goal_area, r.index, r.seed) for r in serial] == [("near_cube", 0, 70_000), ("near_cube", 1, 70_001),
+                                                                ("behind_cone", 0, 71_000)]
+
+
+def test_ll_evaluation_and_tracking_records_are_the_same_with_1_and_2_workers():
+    from paper_repro.experiments import table_ll, table_ll_tracking
+
+    _same(table_ll.evaluate_checkpoint(workers=1), table_ll.evaluate_checkpoint(workers=2))
+    serial = table_ll_tracking.measure(controllers=("pd",), workers=1)
+    assert serial == table_ll_tracking.measure(controllers=("pd",), workers=2)

@@ -166,7 +166,7 @@ def test_table_tests_caption_says_what_ran(root, monkeypatch):
 def test_reproduce_reports_a_corrupt_input_as_one_line(monkeypatch):
     from paper_repro.experiments import reproduce
 
-    def corrupt(step):
+    def corrupt(step, workers=None):
         raise DataError("data/results/table_tests.json: not valid JSON; regenerate it")
 
     monkeypatch.setattr(reproduce, "run_step", corrupt)

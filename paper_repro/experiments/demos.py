@@ -18,6 +18,7 @@ paper-scale dataset or results.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -25,11 +26,12 @@ import numpy as np
 
 from paper_repro import config as config_lib
 from paper_repro import paths
-from paper_repro.config import DemoConfig, ExpertEvalConfig
+from paper_repro.config import DemoConfig, ExpertEvalConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import figures, recorder
 from paper_repro.demos.expert import ScriptedExpert
-from paper_repro.experiments import results
+from paper_repro.experiments import parallel, results
+from paper_repro.scenario import get_scenario
 
 TABLE_STEM = "table_expert_success"
 PATHS_STEM = "table_expert_paths"
@@ -97,28 +99,56 @@ def paths_from(out: str | None):
     return Path(out) if out else ds.default_demo_path()
 
 
-def evaluate_expert(config: ExpertEvalConfig | None = None, progress: bool = True) -> dict[str, Any]:
-    """Fly the expert to ``episodes_per_area`` goals in each area; per-episode records and per-area counts."""
-    from tqdm import tqdm
+@dataclasses.dataclass(frozen=True)
+class ExpertEpisode:
+    """One expert episode: the goal area, the episode's number there, its goal and its reset seed."""
+
+    goal_area: str
+    episode: int
+    goal: tuple[float, ...]
+    seed: int
+
+
+class ExpertWorker:
+    """One worker's HL env in the evaluation's conditions and the scripted expert (built once, reused)."""
+
+    def __init__(self, config: ExpertEvalConfig):
+        self.env = recorder.make_env(config.controller, config.fog_density, config.noise)
+        self.expert = ScriptedExpert(self.env.scenario, config.expert)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def expert_episode(worker: ExpertWorker, spec: ExpertEpisode) -> dict[str, Any]:
+    _, outcome = recorder.run_episode(worker.env, worker.expert, np.asarray(spec.goal), spec.seed, record=False)
+    return {"goal_area": spec.goal_area, "episode": spec.episode, "goal": list(spec.goal), "env_seed": spec.seed,
+            **outcome}
+
+
+def evaluate_expert(config: ExpertEvalConfig | None = None, progress: bool = True,
+                    workers: int | None = 1) -> dict[str, Any]:
+    """Fly the expert to ``episodes_per_area`` goals in each area (``workers`` processes); per-episode
+    records and per-area counts. Episode ``i`` of area ``a`` draws its goal and reset seed from
+    ``SeedSequence([seed, a, i])``."""
+    from paper_repro import control
 
     config = config or ExpertEvalConfig.for_scale()
-    env = recorder.make_env(config.controller, config.fog_density, config.noise)
-    controller = recorder.controller_name(env.controller)
-    expert = ScriptedExpert(env.scenario, config.expert)
-    records = []
+    workers = parallel.check_workers(workers)
+    controller_object = control.resolve_controller(config.controller)
+    controller = recorder.controller_name(controller_object)
+    scenario = get_scenario(HighLevelEnvConfig().scenario)  # the env recorder.make_env builds
+    specs = []
+    for a, name in enumerate(config.goal_areas):
+        area = scenario.goal_area(name)
+        for i in range(config.episodes_per_area):
+            rng = np.random.default_rng(np.random.SeedSequence([config.seed, a, i]))
+            goal, env_seed = area.sample(rng), int(rng.integers(0, 2**31 - 1))
+            specs.append(ExpertEpisode(name, i, tuple(float(v) for v in goal), env_seed))
     started = time.perf_counter()
-    total = config.episodes_per_area * len(config.goal_areas)
-    with tqdm(total=total, desc="expert success", unit="episode", disable=not progress) as bar:
-        for a, name in enumerate(config.goal_areas):
-            area = env.scenario.goal_area(name)
-            for i in range(config.episodes_per_area):
-                rng = np.random.default_rng(np.random.SeedSequence([config.seed, a, i]))
-                goal, env_seed = area.sample(rng), int(rng.integers(0, 2**31 - 1))
-                _, outcome = recorder.run_episode(env, expert, goal, env_seed, record=False)
-                records.append({"goal_area": name, "episode": i, "goal": goal.tolist(), "env_seed": env_seed,
-                                **outcome})
-                bar.update(1)
-    env.close()
+    records = parallel.run_episodes(expert_episode, specs, ExpertWorker, (config,), workers=workers,
+                                    desc="expert success", progress=progress,
+                                    name=lambda s: f"{s.goal_area} #{s.episode} (seed {s.seed})")
     per_area = {}
     for name in config.goal_areas:
         rows = [r for r in records if r["goal_area"] == name]
@@ -132,13 +162,15 @@ def evaluate_expert(config: ExpertEvalConfig | None = None, progress: bool = Tru
         }
     successes = sum(v["successes"] for v in per_area.values())
     return {"config": config_lib.describe(config), "ll_controller": controller,
-            "ll_controller_details": recorder.controller_details(env.controller),
+            "ll_controller_details": recorder.controller_details(controller_object),
             "successes": successes, "episodes": len(records), "success_rate": successes / max(len(records), 1),
             "per_area": per_area, "seconds": time.perf_counter() - started, "records": records}
 
 
-def expert_success(episodes: int | None = None, controller: str | None = None) -> dict[str, Any]:
-    """``expert-success`` command: measure, then write the table and the JSON records."""
+def expert_success(episodes: int | None = None, controller: str | None = None,
+                   workers: int | None = None) -> dict[str, Any]:
+    """``expert-success`` command: measure (``workers`` processes, default one per core), then write the
+    table and the JSON records."""
     from paper_repro.report import tables
 
     overrides: dict[str, Any] = {}
@@ -146,7 +178,7 @@ def expert_success(episodes: int | None = None, controller: str | None = None) -
         overrides["episodes_per_area"] = episodes
     if controller is not None:
         overrides["controller"] = controller
-    result = evaluate_expert(ExpertEvalConfig.for_scale(**overrides))
+    result = evaluate_expert(ExpertEvalConfig.for_scale(**overrides), workers=workers)
     header = ["Goal area", "Successes", "Success rate", "Collisions", "Time limits", "Mean HL steps",
               "Mean path length (m)"]
     rows = [[name, f"{v['successes']}/{v['episodes']}", v["successes"] / v["episodes"], v["collisions"],
@@ -166,7 +198,7 @@ def expert_success(episodes: int | None = None, controller: str | None = None) -
     print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
           f"the {result['ll_controller']} LL controller; " + ", ".join(
               f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))
-    lengths = expert_paths(ExpertEvalConfig.for_scale(**overrides))
+    lengths = expert_paths(ExpertEvalConfig.for_scale(**overrides), workers=workers)
     over = {k: g["mean_over_shortest"] for k, g in lengths["goals"].items()}
     print("expert-success: path lengths over the shortest at the expert's clearance: " + ", ".join(
         f"{k} " + ("not reached" if v is None else f"{100 * v:+.1f} %") for k, v in over.items()))
@@ -175,20 +207,26 @@ def expert_success(episodes: int | None = None, controller: str | None = None) -
     return result
 
 
-def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PATH_RUNS) -> dict[str, Any]:
+def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PATH_RUNS,
+                 workers: int | None = 1) -> dict[str, Any]:
     """The expert flown to each trajectory goal (like the learned rows of the trajectory table)
-    against the shortest path from the start at the expert's clearance."""
+    against the shortest path from the start at the expert's clearance; run ``e`` to goal ``k``
+    is seeded ``EXPERT_PATH_SEED + 100 k + e``."""
     from paper_repro.demos.route import ShortestPlanner
-    from paper_repro.experiments.learned_trajectories import learned_runs
+    from paper_repro.experiments import learned_trajectories
     from paper_repro.planning.map2d import polyline_length
     from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
     config = config or ExpertEvalConfig.for_scale()
     shortest = ShortestPlanner(TRAINING, clearance=config.expert.clearance)
+    specs = [learned_trajectories.LearnedRun(name, tuple(goal), EXPERT_PATH_SEED + 100 * k + e, e)
+             for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items()) for e in range(n_runs)]
+    flown = parallel.run_episodes(learned_trajectories.learned_episode, specs, learned_trajectories.LearnedWorker,
+                                  (config.controller, config.expert), workers=workers, desc="expert paths",
+                                  name=lambda s: f"{s.goal} #{s.execution} (seed {s.seed})")
     goals = {}
-    for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items()):
-        runs = learned_runs(name, goal, n_runs, EXPERT_PATH_SEED + 100 * k, policy=ScriptedExpert(TRAINING, config.expert),
-                            controller=config.controller)
+    for name, goal in TRAJECTORY_GOALS.items():
+        runs = [run for spec, run in zip(specs, flown) if spec.goal == name]
         reference = shortest.plan(TRAINING.start_position[:2], goal[:2]).length
         lengths = [polyline_length(r["positions"][:, :2]) for r in runs if r["success"]]
         kept = [float(np.min(TRAINING.clearance(r["positions"][:, :2]))) for r in runs if r["success"]]

@@ -40,46 +40,86 @@ def final_leg_action(observation: dict) -> np.ndarray:
     return np.array([*np.clip(goal, -1.9, 1.9), 0.0], np.float32)
 
 
-def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: int, policy: Any = None,
-                 controller: Any = "default") -> list[dict]:
-    """``n_runs`` runs of the HL + LL policy to an exact goal; records for ``table_trajectory``."""
-    from paper_repro.agents.high_level import policy as policy_lib
+def make_env(controller: Any = "default"):
+    """The HL env these runs use: the follower's goal tolerance as success radius, room for the far goal."""
     from paper_repro.envs.high_level import HighLevelEnv
 
-    policy = policy or policy_lib.load_policy()
-    follower = FollowerConfig()
-    config = dataclasses.replace(HighLevelEnvConfig(), success_radius=follower.goal_tolerance,
+    config = dataclasses.replace(HighLevelEnvConfig(), success_radius=FollowerConfig().goal_tolerance,
                                  max_episode_steps=MAX_HL_STEPS)
-    env = HighLevelEnv(config, controller=controller)
-    runs = []
+    return HighLevelEnv(config, controller=controller)
+
+
+def learned_run(env, policy: Any, goal_xyz: Sequence[float], run_seed: int, execution: int) -> dict:
+    """One run from the seeded start offset to the exact goal; a function of ``run_seed`` alone."""
+    follower = FollowerConfig()
+    rng = np.random.default_rng(run_seed)
+    start = np.array([*TRAINING.start_position, TRAINING.start_yaw], dtype=np.float64)
+    start[:2] += rng.normal(0.0, follower.start_position_sigma, 2)
+    start[3] += rng.normal(0.0, follower.start_yaw_sigma)
+    obs, info = env.reset(seed=run_seed, options={"goal": list(goal_xyz), "start_pose": start.tolist()})
+    if hasattr(policy, "reset"):
+        policy.reset(info["pose"], info["goal"])
+    positions, yaws = [np.asarray(info["pose"][:3])], [float(info["pose"][5])]
+    reached_hl_radius, hl_steps, terminated, truncated = False, 0, False, False
+    while not (terminated or truncated):
+        if info["distance"] < HL_SUCCESS_RADIUS:
+            reached_hl_radius = True
+        action = final_leg_action(obs) if reached_hl_radius else policy.act(obs, info)
+        hl_steps += 0 if reached_hl_radius else 1
+        obs, _, terminated, truncated, info = env.step(action)
+        positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
+        yaws.extend(float(p[5]) for p in info["ll_poses"])
+    return {
+        "positions": np.array(positions), "yaws": np.round(yaws, 3).tolist(),
+        "success": bool(info["is_success"]),
+        "collided": bool(info["collision"]), "collision_with": info["collision_with"],
+        "reason": "success" if info["is_success"] else "collision" if info["collision"] else "time_limit",
+        "seed": int(run_seed), "execution": execution, "path_index": 0, "policy_hl_steps": hl_steps,
+        "reached_hl_radius": reached_hl_radius,
+    }
+
+
+def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: int, policy: Any = None,
+                 controller: Any = "default") -> list[dict]:
+    """``n_runs`` runs of the HL + LL policy to an exact goal (run ``e`` seeded ``seed + e``); records
+    for ``table_trajectory``, serially (``table_trajectory.measure`` runs them in workers)."""
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    policy = policy or policy_lib.load_policy()
+    env = make_env(controller)
     try:
-        for execution in range(n_runs):
-            run_seed = int(seed) + execution
-            rng = np.random.default_rng(run_seed)
-            start = np.array([*TRAINING.start_position, TRAINING.start_yaw], dtype=np.float64)
-            start[:2] += rng.normal(0.0, follower.start_position_sigma, 2)
-            start[3] += rng.normal(0.0, follower.start_yaw_sigma)
-            obs, info = env.reset(seed=run_seed, options={"goal": list(goal_xyz), "start_pose": start.tolist()})
-            if hasattr(policy, "reset"):
-                policy.reset(info["pose"], info["goal"])
-            positions, yaws = [np.asarray(info["pose"][:3])], [float(info["pose"][5])]
-            reached_hl_radius, hl_steps, terminated, truncated = False, 0, False, False
-            while not (terminated or truncated):
-                if info["distance"] < HL_SUCCESS_RADIUS:
-                    reached_hl_radius = True
-                action = final_leg_action(obs) if reached_hl_radius else policy.act(obs, info)
-                hl_steps += 0 if reached_hl_radius else 1
-                obs, _, terminated, truncated, info = env.step(action)
-                positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
-                yaws.extend(float(p[5]) for p in info["ll_poses"])
-            runs.append({
-                "positions": np.array(positions), "yaws": np.round(yaws, 3).tolist(),
-                "success": bool(info["is_success"]),
-                "collided": bool(info["collision"]), "collision_with": info["collision_with"],
-                "reason": "success" if info["is_success"] else "collision" if info["collision"] else "time_limit",
-                "seed": run_seed, "execution": execution, "path_index": 0, "policy_hl_steps": hl_steps,
-                "reached_hl_radius": reached_hl_radius,
-            })
+        return [learned_run(env, policy, goal_xyz, int(seed) + e, e) for e in range(n_runs)]
     finally:
         env.close()
-    return runs
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnedRun:
+    """One run to an exact goal, for a worker: which goal, the run's seed and number."""
+
+    goal: str
+    goal_xyz: tuple[float, float, float]
+    seed: int
+    execution: int
+
+
+class LearnedWorker:
+    """One worker's env and policy: the shipped HL policy, or the scripted expert (``expert``: its config)."""
+
+    def __init__(self, controller: Any = "default", expert: Any = None):
+        if expert is not None:
+            from paper_repro.demos.expert import ScriptedExpert
+
+            self.policy = ScriptedExpert(TRAINING, expert)
+        else:
+            from paper_repro.agents.high_level import policy as policy_lib
+
+            self.policy = policy_lib.load_policy()
+        self.env = make_env(controller)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def learned_episode(worker: LearnedWorker, spec: LearnedRun) -> dict:
+    return learned_run(worker.env, worker.policy, spec.goal_xyz, spec.seed, spec.execution)

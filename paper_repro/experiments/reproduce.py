@@ -27,19 +27,20 @@ class Step:
     target: str  # "package.module:function", called with no arguments
     issue: int  # the issue that builds it
     help: str
+    parallel: bool = False  # runs episodes: takes ``workers`` (and its command ``--workers``)
 
 
 STEPS: tuple[Step, ...] = (
     Step("table-ll", "paper_repro.experiments.table_ll:run", 4,
-         "low-level SAC+HER on 20 random goals, 20 cm / 11 deg (paper: 20/20)"),
+         "low-level SAC+HER on 20 random goals, 20 cm / 11 deg (paper: 20/20)", parallel=True),
     Step("table-trajectory", "paper_repro.experiments.table_trajectory:run", 5,
-         "trajectory lengths: RRT* + PD waypoint follower vs ours"),
+         "trajectory lengths: RRT* + PD waypoint follower vs ours", parallel=True),
     Step("table-tests", "paper_repro.experiments.table_tests:run", 7,
-         "high-level success rates to seen and unseen goal areas"),
+         "high-level success rates to seen and unseen goal areas", parallel=True),
     Step("table-noise", "paper_repro.experiments.table_noise:run", 8,
-         "high-level success rates with sensor noise"),
+         "high-level success rates with sensor noise", parallel=True),
     Step("table-fog", "paper_repro.experiments.table_fog:run", 8,
-         "high-level success rates in fog 0.1 (trained at 0.03)"),
+         "high-level success rates in fog 0.1 (trained at 0.03)", parallel=True),
     Step("table-currents", "paper_repro.experiments.table_currents:run", 14,
          "high-level success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)"),
     Step("table-vehicles", "paper_repro.experiments.table_vehicles:run", 14,
@@ -56,16 +57,18 @@ def is_built(step: Step) -> bool:
     return cli.module_exists(step.target.partition(":")[0])
 
 
-def run_step(step: Step) -> None:
-    """Import the step's module and call its function (raises whatever it raises)."""
+def run_step(step: Step, workers: int | None = None) -> None:
+    """Import the step's module and call its function (raises whatever it raises); a step that
+    runs episodes gets ``workers`` (None: one per core)."""
     module_name, _, function_name = step.target.partition(":")
-    getattr(importlib.import_module(module_name), function_name)()
+    function = getattr(importlib.import_module(module_name), function_name)
+    function(workers=workers) if step.parallel else function()
 
 
-def _attempt(step: Step) -> str | None:
+def _attempt(step: Step, workers: int | None = None) -> str | None:
     """Run one step; None when it succeeded, else the traceback (a failure never stops the rest)."""
     try:
-        run_step(step)
+        run_step(step, workers)
     except (ConfigError, DataError) as error:  # the kit's own errors: one line, as the CLI prints them
         return f"error: {error}"
     except SystemExit as error:
@@ -76,8 +79,9 @@ def _attempt(step: Step) -> str | None:
     return None
 
 
-def main(steps: Sequence[str] | None = None) -> None:
-    """Run the chosen steps (default: all) in order; exit non-zero if a built step failed."""
+def main(steps: Sequence[str] | None = None, workers: int | None = None) -> None:
+    """Run the chosen steps (default: all) in order, each evaluation's episodes in ``workers``
+    processes (default: one per core); exit non-zero if a built step failed."""
     from tqdm import tqdm
 
     known = {step.name: step for step in STEPS}
@@ -94,7 +98,7 @@ def main(steps: Sequence[str] | None = None) -> None:
                 progress.write(f"not built yet: {step.name} (issue {step.issue})")
                 missing.append(step.name)
                 continue
-            error = _attempt(step)
+            error = _attempt(step, workers)
             if error:
                 progress.write(f"failed: {step.name}\n{error}")
                 failed.append(step.name)

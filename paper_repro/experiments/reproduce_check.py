@@ -122,8 +122,9 @@ def verdict_markdown(cells: Sequence[Cell]) -> str:
                               caption="reproduce-check: every cell of the committed tables against a rerun")
 
 
-def main(steps: Sequence[str] | None = None) -> list[Cell]:
-    """Rerun the table steps (default: all) into build/reproduce-check and judge every cell."""
+def main(steps: Sequence[str] | None = None, workers: int | None = None) -> list[Cell]:
+    """Rerun the table steps (default: all; episodes in ``workers`` processes, default one per core)
+    into build/reproduce-check and judge every cell."""
     from paper_repro.experiments import reproduce
 
     unknown = [s for s in steps or () if s not in TABLE_STEPS]
@@ -134,7 +135,7 @@ def main(steps: Sequence[str] | None = None) -> list[Cell]:
     with scratch_root(paths.build_dir() / "reproduce-check") as folder:
         for step in chosen:
             print(f"reproduce-check: rerunning {step.name}")
-            reproduce.run_step(step)
+            reproduce.run_step(step, workers)
         rerun = paths.figures_dir()
     cells = []
     for table in sorted(rerun.glob("*.csv")):

@@ -16,13 +16,12 @@ per-episode records in ``data/results/`` and a top-down figure of the seen-goal 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from paper_repro import paths
 from paper_repro.config import NoiseConfig, by_scale
-from paper_repro.experiments import paper_numbers, results, table_tests
+from paper_repro.experiments import paper_numbers, parallel, results, table_tests
 from paper_repro.report import tables
 
 # Per-area episode counts of the paper's fog table (22 where it reports x/22).
@@ -47,37 +46,17 @@ def write_noise_configuration() -> dict[str, Path]:
                               noise_configuration_rows(), caption="AUV sensor noise parameters", notes=notes)
 
 
-def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str, policy: Any = None,
-              record: bool = False, current: tuple[float, float, float] | None = None) -> list[Any]:
+def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str,
+                       record: bool = False, current: tuple[float, float, float] | None = None,
+                       workers: int | None = 1) -> list[Any]:
     """Episodes of the shipped HL policy per area (counts may differ per area) in one condition
-    (fog, noise preset, and a water current in m/s, world frame, if given).
+    (fog, noise preset, and a water current in m/s, world frame, if given), in ``workers`` processes.
 
     Area number ``k`` of ``table_tests``' seen + unseen list uses the seeds ``table_tests``
     uses for it, so every condition meets the same goals.
     """
-    import dataclasses
-
-    from paper_repro.agents.high_level import evaluate, policy as policy_lib
-    from paper_repro.config import HighLevelEnvConfig
-
-    env_config = HighLevelEnvConfig()
-    if current is not None:
-        env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, current=tuple(current)))
-
-    policy = policy or policy_lib.load_policy()
-    order = table_tests.SEEN + table_tests.UNSEEN
-    records: list[Any] = []
-    for area in episodes:
-        index = order.index(area)
-        recorder = None
-        if record:
-            from paper_repro.agents.high_level.train import _Recorder
-
-            recorder = lambda a, i: _Recorder(f"{name}_{a}", table_tests.TRAINING) if i == 0 else None  # noqa: E731
-        # evaluate() seeds area number a with seed + 1000 a; give each area its table_tests seed.
-        records += evaluate.evaluate(policy, [area], episodes[area], table_tests.SEED + 1000 * index,
-                                     fog_density=fog_density, noise=noise, record=recorder, env_config=env_config)
-    return records
+    return table_tests.evaluate_episodes(episodes, fog_density, noise, table_tests.SEED, name if record else None,
+                                         workers, current)
 
 
 def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, conditions: dict,
@@ -92,12 +71,14 @@ def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, cond
     return {"records": written_results, "table": written, "figure": picture, "counts": table_tests.counts(records)}
 
 
-def run_noise(record: bool = False) -> dict[str, Any]:
-    """``table-noise``: the configuration table and the success table under the paper's noise."""
+def run_noise(record: bool = False, workers: int | None = None) -> dict[str, Any]:
+    """``table-noise``: the configuration table and the success table under the paper's noise
+    (``workers`` processes, default one per core)."""
+    parallel.check_workers(workers)
     configuration = write_noise_configuration()
     n = by_scale(smoke=1, paper=20)
     areas = table_tests.SEEN + table_tests.UNSEEN
-    records = evaluate_condition({a: n for a in areas}, None, "paper", "table_tests_noise", record=record)
+    records = evaluate_condition({a: n for a in areas}, None, "paper", "table_tests_noise", record, workers)
     out = _write("table_tests_noise", records, paper_numbers.TESTS_NOISE,
                  "HL success rates with the paper's sensor noise (paper vs ours)",
                  {"fog_density": 0.03, "noise": "paper", "episodes_per_area": n},
@@ -107,10 +88,11 @@ def run_noise(record: bool = False) -> dict[str, Any]:
     return out
 
 
-def run_fog(record: bool = False) -> dict[str, Any]:
-    """``table-fog``: fog 0.1 with noise on every sensor but the sonar."""
+def run_fog(record: bool = False, workers: int | None = None) -> dict[str, Any]:
+    """``table-fog``: fog 0.1 with noise on every sensor but the sonar (``workers``: as table-noise)."""
+    parallel.check_workers(workers)
     episodes = {a: by_scale(smoke=1, paper=n) for a, n in FOG_EPISODES.items()}
-    records = evaluate_condition(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record=record)
+    records = evaluate_condition(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record, workers)
     out = _write("table_tests_fog", records, paper_numbers.TESTS_FOG,
                  "HL success rates with fog 0.1 and sensor noise except the sonar's (paper vs ours)",
                  {"fog_density": 0.1, "noise": "paper_no_sonar", "episodes_per_area": episodes},

@@ -26,7 +26,7 @@ from paper_repro import paths
 from paper_repro.agents.low_level import evaluation
 from paper_repro.config import LowLevelTrainConfig
 from paper_repro.control import learned
-from paper_repro.experiments import results
+from paper_repro.experiments import parallel, results
 from paper_repro.report import plots, tables
 from paper_repro.validate import read_json
 
@@ -39,13 +39,47 @@ def protocol() -> LowLevelTrainConfig:
     return LowLevelTrainConfig()
 
 
-def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True) -> list[evaluation.EpisodeRecord]:
-    """Run the 20-goal protocol with a checkpoint (default: the shipped one)."""
-    controller = learned.load_controller(path)
+@dataclasses.dataclass(frozen=True)
+class LLEpisode:
+    """One protocol goal: its index, the goal [x, y, z, yaw] relative to the start, the reset seed."""
+
+    goal_index: int
+    goal: tuple[float, float, float, float]
+    seed: int
+
+
+class LLWorker:
+    """One worker's LL controller (a checkpoint) and LL env from rest (built once, reused)."""
+
+    def __init__(self, path: str | None, keep_path: bool):
+        from paper_repro.envs.low_level import LowLevelEnv
+
+        self.controller = learned.load_controller(path)
+        self.cfg = protocol()
+        self.keep_path = keep_path
+        self.env = LowLevelEnv(self.cfg.env.from_rest())
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def ll_episode(worker: LLWorker, spec: LLEpisode) -> evaluation.EpisodeRecord:
+    """One protocol episode, reset with its own seed (as ``evaluation.evaluate`` runs it)."""
+    cfg = worker.cfg
+    return evaluation.run_episode(worker.env, worker.controller.act, np.asarray(spec.goal), spec.goal_index,
+                                  cfg.success_distance_m, cfg.success_yaw_deg, worker.keep_path, spec.seed)
+
+
+def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True,
+                        workers: int | None = 1) -> list[evaluation.EpisodeRecord]:
+    """Run the 20-goal protocol with a checkpoint (default: the shipped one) in ``workers`` processes;
+    goal ``i`` resets with seed ``i``, as ``evaluation.evaluate(seed=0)`` does."""
     cfg = protocol()
+    learned.load_controller(path)  # a missing or corrupt checkpoint fails here, before any worker starts
     goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
-    return evaluation.evaluate(controller.act, goals, env_config=cfg.env, success_distance_m=cfg.success_distance_m,
-                               success_yaw_deg=cfg.success_yaw_deg, keep_path=keep_path)
+    specs = [LLEpisode(i, tuple(float(v) for v in goal), i) for i, goal in enumerate(goals)]
+    return parallel.run_episodes(ll_episode, specs, LLWorker, (None if path is None else str(path), keep_path),
+                                 workers=workers, desc="LL evaluation", name=lambda s: f"goal {s.goal_index}")
 
 
 def first_perfect_step(rows: list[dict[str, float]], episodes: int = 20) -> int | None:
@@ -125,8 +159,10 @@ def reached_poses(records: list[evaluation.EpisodeRecord], half_extent: float = 
     return plots.titled(plots.stack([figure, legend]), f"Low-level policy: {k}/{n} goals held at the end of 10 s")
 
 
-def run() -> dict[str, Any]:
-    """Evaluate the shipped checkpoint; write the table, the per-goal records and both figures."""
+def run(workers: int | None = None) -> dict[str, Any]:
+    """Evaluate the shipped checkpoint (``workers`` processes, default one per core); write the table,
+    the per-goal records and both figures; then the tracking table."""
+    parallel.check_workers(workers)
     folder = learned.shipped_checkpoint_dir()
     if not learned.shipped_checkpoint_exists():
         raise SystemExit(f"table-ll: no shipped low-level policy in {folder}; {learned.HOW_TO_GET_ONE}")
@@ -136,7 +172,7 @@ def run() -> dict[str, Any]:
     shipped = read_json(summary_file, fix=learned.HOW_TO_GET_ONE) if summary_file.exists() else {}
     # Paths at mm precision, as stored in ll_eval.json: `make figures` redraws the same picture from it.
     records = [dataclasses.replace(r, path=tuple(tuple(round(v, 3) for v in pose) for pose in r.path))
-               for r in evaluate_checkpoint(keep_path=True)]
+               for r in evaluate_checkpoint(keep_path=True, workers=workers)]
     summary = evaluation.summarize(records)
     trained = shipped.get("best", {}).get("env_steps")
     first = first_perfect_step(rows, summary["episodes"])
@@ -178,5 +214,5 @@ def run() -> dict[str, Any]:
         print(f"  wrote {path}")
     from paper_repro.experiments import table_ll_tracking
 
-    result["tracking"] = table_ll_tracking.run()  # the second table: the LL under the HL's use
+    result["tracking"] = table_ll_tracking.run(workers=workers)  # the second table: the LL under the HL's use
     return result

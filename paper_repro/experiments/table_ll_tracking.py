@@ -13,13 +13,14 @@ shipped learned LL and the PD controller on the same commands:
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
 from paper_repro import paths
 from paper_repro.agents.low_level import tracking
-from paper_repro.experiments import results
+from paper_repro.experiments import parallel, results
 from paper_repro.report import plots, tables
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
@@ -43,20 +44,53 @@ def rrt_star_paths() -> dict[str, np.ndarray]:
             for k, name in enumerate(config.goals)}
 
 
-def measure(controllers: tuple[str, ...] = tuple(CONTROLLERS)) -> dict[str, Any]:
-    """Every command and every RRT* path with each controller; records without the poses' full precision."""
-    waypoints = rrt_star_paths()
-    commands, path_runs = [], []
-    for name in controllers:
-        env = tracking.make_env(name)
-        try:
-            for cmd in tracking.COMMANDS:
-                commands.append({"controller": name, **_rounded(tracking.run_command(env, cmd))})
-            for goal, points in waypoints.items():
-                path_runs.append({"controller": name, "goal": goal, **_rounded(tracking.track_path(env, points))})
-        finally:
+@dataclasses.dataclass(frozen=True)
+class TrackingRun:
+    """One tracking run: a controller on a command (by name) or along an RRT* path (to a goal)."""
+
+    controller: str
+    command: str | None = None
+    goal: str | None = None
+    waypoints: tuple[tuple[float, ...], ...] = ()
+    seed: int = 0  # every run resets with seed 0, as before: the runs differ by their commands
+
+
+class TrackingWorker:
+    """One worker's HL env per controller, each built on first use and reused."""
+
+    def __init__(self):
+        self.envs: dict[str, Any] = {}
+
+    def env(self, controller: str):
+        if controller not in self.envs:
+            self.envs[controller] = tracking.make_env(controller)
+        return self.envs[controller]
+
+    def close(self) -> None:
+        for env in self.envs.values():
             env.close()
-    return {"start": list(tracking.TRACKING_START), "commands": commands, "paths": path_runs,
+
+
+def tracking_run(worker: TrackingWorker, spec: TrackingRun) -> dict[str, Any]:
+    env = worker.env(spec.controller)
+    if spec.command is not None:
+        return {"controller": spec.controller, **_rounded(tracking.run_command(env, tracking.command(spec.command),
+                                                                               seed=spec.seed))}
+    return {"controller": spec.controller, "goal": spec.goal,
+            **_rounded(tracking.track_path(env, np.asarray(spec.waypoints), seed=spec.seed))}
+
+
+def measure(controllers: tuple[str, ...] = tuple(CONTROLLERS), workers: int | None = 1) -> dict[str, Any]:
+    """Every command and every RRT* path with each controller (``workers`` processes); records
+    without the poses' full precision."""
+    waypoints = rrt_star_paths()
+    specs = [TrackingRun(name, command=cmd.name) for name in controllers for cmd in tracking.COMMANDS]
+    specs += [TrackingRun(name, goal=goal, waypoints=tuple(map(tuple, np.asarray(points).tolist())))
+              for name in controllers for goal, points in waypoints.items()]
+    runs = parallel.run_episodes(tracking_run, specs, TrackingWorker, workers=workers, desc="LL tracking",
+                                 name=lambda s: f"{s.controller} on {s.command or 'the RRT* path to ' + s.goal}")
+    return {"start": list(tracking.TRACKING_START), "commands": [r for r in runs if "command" in r],
+            "paths": [r for r in runs if "goal" in r],
             "rrt_star_waypoints": {k: np.round(v, 3).tolist() for k, v in waypoints.items()}}
 
 
@@ -155,9 +189,10 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
             "figure": png}
 
 
-def run() -> dict[str, Any]:
-    """Measure with the shipped LL policy and PD, write everything, print the headline."""
-    records = measure()
+def run(workers: int | None = None) -> dict[str, Any]:
+    """Measure with the shipped LL policy and PD (``workers`` processes, default one per core),
+    write everything, print the headline."""
+    records = measure(workers=workers)
     written = write(records)
     runs = _by(records["commands"], "command")
     for cmd in tracking.COMMANDS[:3]:

@@ -16,7 +16,7 @@ conditions, for the noise and fog tables.
 
 from __future__ import annotations
 
-import json
+import dataclasses
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from paper_repro import paths
 from paper_repro.config import by_scale
-from paper_repro.experiments import paper_numbers, results
+from paper_repro.experiments import paper_numbers, parallel, results
 from paper_repro.report import tables
 from paper_repro.report.stats import wilson_interval
 from paper_repro.scenario import TRAINING
@@ -94,33 +94,95 @@ def trajectory_figure(records: Sequence[Any], areas: Sequence[str], title: str, 
     return canvas.save(path)
 
 
+@dataclasses.dataclass(frozen=True)
+class HLEpisode:
+    """One HL evaluation episode: the goal area, its index there, its reset seed, and the name of
+    its rerun recording (None: not recorded)."""
+
+    goal_area: str
+    index: int
+    seed: int
+    recording: str | None = None
+
+
+def hl_episodes(episodes: Mapping[str, int], seed: int = SEED, record: str | None = None) -> list[HLEpisode]:
+    """Episode ``i`` of area number ``a`` (in SEEN + UNSEEN order) resets with ``seed + 1000 a + i``,
+    as ``evaluate.evaluate`` seeds it: every condition meets the same goals. ``record``: a name
+    prefix; the first episode of each area is then recorded."""
+    order = SEEN + UNSEEN
+    for area in episodes:
+        TRAINING.goal_area(area)  # clear error for unknown names
+    return [HLEpisode(area, i, seed + 1000 * order.index(area) + i, f"{record}_{area}" if record and i == 0 else None)
+            for area, n in episodes.items() for i in range(n)]
+
+
+class HLWorker:
+    """One worker's shipped HL policy and HL env in the given conditions (built once, reused):
+    fog, a noise preset and a water current (m/s, world frame; None: still water)."""
+
+    def __init__(self, fog_density: float | None, noise: str | None,
+                 current: tuple[float, float, float] | None = None):
+        from paper_repro.agents.high_level import evaluate, policy as policy_lib
+        from paper_repro.config import HighLevelEnvConfig
+
+        env_config = HighLevelEnvConfig()
+        if current is not None:
+            env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, current=tuple(current)))
+        self.policy = policy_lib.load_policy()
+        self.env = evaluate.make_env(fog_density, noise, env_config=env_config)
+        self.noise = evaluate._noise_name(noise)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def hl_episode(worker: HLWorker, spec: HLEpisode) -> Any:
+    """One episode from a seeded reset: the same record ``evaluate.evaluate`` makes."""
+    from paper_repro.agents.high_level import evaluate
+    from paper_repro.agents.high_level.train import _Recorder
+
+    recorder = _Recorder(spec.recording, TRAINING) if spec.recording else None
+    outcome = evaluate.run_episode(worker.env, worker.policy, spec.goal_area, spec.seed,
+                                   on_step=recorder.log_step if recorder is not None else None)
+    if recorder is not None:
+        recorder.close()
+    return evaluate.EpisodeRecord(goal_area=spec.goal_area, seen=TRAINING.goal_area(spec.goal_area).seen,
+                                  index=spec.index, seed=spec.seed, noise=worker.noise,
+                                  fog_density=float(worker.env.config.sim.camera.fog_density), **outcome)
+
+
+def evaluate_episodes(episodes: Mapping[str, int], fog_density: float | None = None, noise: str | None = None,
+                      seed: int = SEED, record: str | None = None, workers: int | None = 1,
+                      current: tuple[float, float, float] | None = None) -> list[Any]:
+    """The shipped HL policy's episodes per area (counts may differ per area) in one condition, in
+    ``workers`` processes; the records are those of a serial run whatever ``workers`` is."""
+    specs = hl_episodes(episodes, seed, record)
+    current = None if current is None else tuple(float(v) for v in current)
+    return parallel.run_episodes(hl_episode, specs, HLWorker, (fog_density, noise, current), workers=workers,
+                                 desc="HL evaluation", name=lambda s: f"{s.goal_area} #{s.index} (seed {s.seed})")
+
+
 def evaluate_policy(episodes: int | None = None, seed: int = SEED, fog_density: float | None = None,
-                    noise: str | None = None, policy: Any = None, record: bool = False,
-                    name: str = STEM) -> list[Any]:
+                    noise: str | None = None, record: bool = False, name: str = STEM,
+                    workers: int | None = 1) -> list[Any]:
     """Episodes of the shipped HL policy to every seen and unseen area under the given conditions."""
-    from paper_repro.agents.high_level import evaluate, policy as policy_lib
-
-    policy = policy or policy_lib.load_policy()
     episodes = episodes or by_scale(smoke=1, paper=20)
-    recorder = None
-    if record:
-        from paper_repro.agents.high_level.train import _Recorder
-
-        recorder = lambda area, i: _Recorder(f"{name}_{area}", TRAINING) if i == 0 else None  # noqa: E731
-    return evaluate.evaluate(policy, SEEN + UNSEEN, episodes, seed, fog_density=fog_density, noise=noise,
-                             record=recorder)
+    return evaluate_episodes({area: episodes for area in SEEN + UNSEEN}, fog_density, noise, seed,
+                             name if record else None, workers)
 
 
-def run(record: bool = False) -> dict[str, Any]:
-    """Evaluate, then write the table, the raw records and both trajectory figures."""
+def run(record: bool = False, workers: int | None = None) -> dict[str, Any]:
+    """Evaluate (``workers`` processes, default one per core), then write the table, the raw
+    records and both trajectory figures."""
     from paper_repro.agents.high_level import policy as policy_lib
 
+    parallel.check_workers(workers)
     try:
         policy = policy_lib.load_policy()
     except FileNotFoundError as error:
         raise SystemExit(f"table-tests: {error}") from None
     episodes = by_scale(smoke=1, paper=20)
-    records = evaluate_policy(policy=policy, episodes=episodes, record=record)
+    records = evaluate_policy(episodes=episodes, record=record, workers=workers)
     meta = {k: policy.metadata.get(k) for k in ("env_steps", "eval_success_rate", "trunk", "demos")}
     raw = {"protocol": {"seed": SEED, "episodes_per_area": episodes, "fog_density": 0.03,
                         "noise": "none", "seen": SEEN, "unseen": UNSEEN},

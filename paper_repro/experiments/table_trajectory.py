@@ -145,19 +145,93 @@ class _Checkpoint:
         self.path.unlink(missing_ok=True)
 
 
+@dataclasses.dataclass(frozen=True)
+class Unit:
+    """One unit of the protocol for a worker: a plan, a follower run of a plan, or a learned run."""
+
+    key: str  # "method/goal/path/execution" (a plan: "method/goal/path")
+    kind: str  # "plan" | "follow" | "learned"
+    method: str
+    goal: str
+    goal_index: int
+    path_index: int
+    seed: int
+    execution: int = 0
+    waypoints: tuple[tuple[float, ...], ...] = ()
+    recording: str | None = None  # a rerun recording's name (follower runs)
+
+
+class TrajectoryWorker:
+    """One worker's maps, waypoint follower and learned-policy env, each built on first use and reused."""
+
+    def __init__(self, config: TrajectoryTableConfig):
+        self.config = config
+        self._built: dict[str, Any] = {}
+
+    def get(self, name: str) -> Any:
+        if name not in self._built:
+            from paper_repro.experiments import learned_trajectories
+            from paper_repro.planning.follower import WaypointFollower
+            from paper_repro.planning.map2d import ObstacleMap
+
+            cfg = self.config
+            self._built[name] = {
+                "rrt_map": lambda: ObstacleMap.from_scenario(TRAINING, cfg.rrt.inflate, cfg.rrt.bounds_margin),
+                "pf_map": lambda: ObstacleMap.from_scenario(TRAINING, cfg.potential_field.inflate,
+                                                            cfg.potential_field.bounds_margin),
+                "follower": lambda: WaypointFollower(TRAINING, cfg.follower),
+                "learned": lambda: learned_trajectories.LearnedWorker(),
+            }[name]()
+        return self._built[name]
+
+    def close(self) -> None:
+        for name in ("follower", "learned"):
+            if name in self._built:
+                self._built[name].close()
+
+
+def trajectory_unit(worker: TrajectoryWorker, unit: Unit) -> dict:
+    """Plan or run one unit; its record (a function of the unit alone)."""
+    from paper_repro.planning import potential_field, rrt_star
+
+    config, start, goal = worker.config, np.asarray(TRAINING.start_position, dtype=np.float64), goal_point(unit.goal)
+    if unit.kind == "plan" and unit.method == "rrt_star":
+        result = rrt_star.plan(worker.get("rrt_map"), start, goal, config.rrt, unit.seed)
+        return {**result.as_record(), "success": True, "reason": "exact solution", "method": unit.method,
+                "goal": unit.goal, "path_index": unit.path_index}
+    if unit.kind == "plan":
+        result = potential_field.plan(worker.get("pf_map"), start, goal, config.potential_field, seed=unit.seed)
+        return {**result.as_record(), "iterations": result.steps, "method": unit.method, "goal": unit.goal,
+                "path_index": unit.path_index}
+    if unit.kind == "learned":
+        from paper_repro.experiments import learned_trajectories
+
+        learned = worker.get("learned")
+        item = learned_trajectories.learned_run(learned.env, learned.policy, goal.tolist(), unit.seed, unit.execution)
+    else:
+        recorder = _RunRecorder(unit.recording, TRAINING) if unit.recording else None
+        item = worker.get("follower").run(np.asarray(unit.waypoints), unit.seed,
+                                          on_step=recorder.on_step if recorder else None)
+        if recorder:
+            recorder.close()
+    return {**_run_record(item), "method": unit.method, "goal": unit.goal, "path_index": unit.path_index,
+            "execution": unit.execution}
+
+
 def measure(config: TrajectoryTableConfig | None = None, learned: LearnedSource | None = None,
-            record: bool = False, checkpoint: bool = True, progress: bool = True) -> dict[str, Any]:
+            record: bool = False, checkpoint: bool = True, progress: bool = True,
+            workers: int | None = 1) -> dict[str, Any]:
     """Plan and execute the whole protocol; return the records (nothing is written but the checkpoint).
 
-    ``learned``: the learned-policy source (else ``LEARNED_SOURCE``, else pending rows).
+    ``learned``: the learned-policy source (else ``LEARNED_SOURCE``, else pending rows); the
+    kit's own source runs in the workers, one run per unit; another is called here, per goal.
     ``record``: also save a rerun recording of the first RRT* execution of each goal.
+    ``workers``: processes for the plans and runs (1: serial, here); every unit has its own seed.
     """
-    from tqdm import tqdm
-
-    from paper_repro.planning import potential_field, rrt_star
-    from paper_repro.planning.follower import WaypointFollower
+    from paper_repro.experiments import learned_trajectories, parallel
     from paper_repro.planning.map2d import ObstacleMap
 
+    workers = parallel.check_workers(workers)
     config = config or default_config()
     for name in config.goals:
         goal_point(name)  # clear error for unknown goals
@@ -170,72 +244,60 @@ def measure(config: TrajectoryTableConfig | None = None, learned: LearnedSource 
 
     scene = TRAINING
     rrt_map = ObstacleMap.from_scenario(scene, config.rrt.inflate, config.rrt.bounds_margin)
-    pf_map = ObstacleMap.from_scenario(scene, config.potential_field.inflate, config.potential_field.bounds_margin)
     start = np.asarray(scene.start_position, dtype=np.float64)
-    runs_per_goal = config.paths_per_goal * config.executions_per_path
-    total = len(config.goals) * (2 * config.paths_per_goal + 2 * runs_per_goal
-                                 + (config.learned_runs_per_goal if learned else 0))
     optimum = {name: rrt_map.shortest_path(start, goal_point(name))[1] for name in config.goals}
+    methods = [(m, p) for m in ("rrt_star", "potential_field") for p in range(config.paths_per_goal)]
 
     def save():
         if store:
             store.plans, store.runs = plans, runs
             store.save()
 
-    with WaypointFollower(scene, config.follower) as follower, \
-            tqdm(total=total, desc="table-trajectory", unit="unit", disable=not progress) as bar:
-        bar.update(len(plans) + len(runs))
+    def work(units: list[Unit], into: dict[str, dict], desc: str) -> None:
+        def keep(index: int, result: dict) -> None:
+            into[units[index].key] = result
+            save()
+
+        parallel.run_episodes(trajectory_unit, units, TrajectoryWorker, (config,), workers=workers, desc=desc,
+                              name=lambda u: f"{u.kind} {u.key} (seed {u.seed})", progress=progress, on_result=keep)
+
+    work([Unit(f"{m}/{name}/{p}", "plan", m, name, g, p, plan_seed(config, g, p))
+          for g, name in enumerate(config.goals) for m, p in methods if f"{m}/{name}/{p}" not in plans],
+         plans, "table-trajectory plans")
+
+    units = []
+    for g, name in enumerate(config.goals):
+        for method, p in methods:
+            plan = plans[f"{method}/{name}/{p}"]
+            for e in range(config.executions_per_path):
+                key, seed = f"{method}/{name}/{p}/{e}", run_seed(config, method, g, p, e)
+                if key in runs:
+                    continue
+                if not plan["success"]:
+                    runs[key] = _no_path_run(method, name, p, e, seed, plan["reason"])
+                    continue
+                recording = f"trajectory_{method}_{name}" if record and method == "rrt_star" and p == e == 0 else None
+                units.append(Unit(key, "follow", method, name, g, p, seed, e,
+                                  tuple(map(tuple, np.asarray(plan["waypoints"]).tolist())), recording))
+        if learned is learned_trajectories.learned_runs:  # run e of goal g: seed run_seed(g, 0, 0) + e, as before
+            units += [Unit(f"learned/{name}/0/{e}", "learned", "learned", name, g, 0,
+                           run_seed(config, "learned", g, 0, 0) + e, e)
+                      for e in range(config.learned_runs_per_goal) if f"learned/{name}/0/{e}" not in runs]
+    save()
+    work(units, runs, "table-trajectory runs")
+
+    if learned is not None and learned is not learned_trajectories.learned_runs:
         for g, name in enumerate(config.goals):
-            goal = goal_point(name)
-            work = [(m, p) for m in ("rrt_star", "potential_field") for p in range(config.paths_per_goal)]
-            for method, p in work:
-                key = f"{method}/{name}/{p}"
-                if key not in plans:
-                    bar.set_postfix_str(f"plan {key}")
-                    if method == "rrt_star":
-                        result = rrt_star.plan(rrt_map, start, goal, config.rrt, plan_seed(config, g, p))
-                        plans[key] = {**result.as_record(), "success": True, "reason": "exact solution"}
-                    else:
-                        result = potential_field.plan(pf_map, start, goal, config.potential_field,
-                                                      seed=plan_seed(config, g, p))
-                        plans[key] = {**result.as_record(), "iterations": result.steps}
-                    plans[key].update(method=method, goal=name, path_index=p)
-                    save()
-                    bar.update(1)
-                for e in range(config.executions_per_path):
-                    run_key = f"{key}/{e}"
-                    if run_key in runs:
-                        continue
-                    bar.set_postfix_str(f"run {run_key}")
-                    plan = plans[key]
-                    seed = run_seed(config, method, g, p, e)
-                    if not plan["success"]:
-                        runs[run_key] = _no_path_run(method, name, p, e, seed, plan["reason"])
-                    else:
-                        recorder = _RunRecorder(f"trajectory_{method}_{name}", scene) if (
-                            record and method == "rrt_star" and p == 0 and e == 0) else None
-                        execution = follower.run(np.asarray(plan["waypoints"]), seed,
-                                                 on_step=recorder.on_step if recorder else None)
-                        if recorder:
-                            recorder.close()
-                        runs[run_key] = {**_run_record(execution), "method": method, "goal": name,
-                                         "path_index": p, "execution": e}
-                    save()
-                    bar.update(1)
-            if learned is not None:
-                pending = [e for e in range(config.learned_runs_per_goal) if f"learned/{name}/0/{e}" not in runs]
-                if pending:
-                    bar.set_postfix_str(f"learned {name}")
-                    produced = list(learned(name, goal, config.learned_runs_per_goal,
-                                            run_seed(config, "learned", g, 0, 0)))
-                    if len(produced) != config.learned_runs_per_goal:
-                        raise ValueError(f"the learned source returned {len(produced)} runs for {name!r}; "
-                                         f"expected learned_runs_per_goal = {config.learned_runs_per_goal}")
-                    for e, item in enumerate(produced):
-                        runs[f"learned/{name}/0/{e}"] = {**_run_record(item), "method": "learned", "goal": name,
-                                                          "path_index": 0, "execution": e}
-                    save()
-                    bar.update(len(pending))
+            if any(f"learned/{name}/0/{e}" not in runs for e in range(config.learned_runs_per_goal)):
+                produced = list(learned(name, goal_point(name), config.learned_runs_per_goal,
+                                        run_seed(config, "learned", g, 0, 0)))
+                if len(produced) != config.learned_runs_per_goal:
+                    raise ValueError(f"the learned source returned {len(produced)} runs for {name!r}; "
+                                     f"expected learned_runs_per_goal = {config.learned_runs_per_goal}")
+                for e, item in enumerate(produced):
+                    runs[f"learned/{name}/0/{e}"] = {**_run_record(item), "method": "learned", "goal": name,
+                                                      "path_index": 0, "execution": e}
+                save()
 
     records = {
         "scale": config_lib.scale(),
@@ -439,9 +501,10 @@ def read_records(path: Path | None = None) -> dict[str, Any] | None:
     return results.check(RESULTS_NAME, read_json(path, fix="rerun make table-trajectory"), path)
 
 
-def run(learned: LearnedSource | None = None, record: bool = False) -> dict[str, Any]:
-    """``table-trajectory``: measure the protocol at the current scale and write every output."""
-    records = measure(default_config(), learned=learned, record=record)
+def run(learned: LearnedSource | None = None, record: bool = False, workers: int | None = None) -> dict[str, Any]:
+    """``table-trajectory``: measure the protocol at the current scale (``workers`` processes, default
+    one per core) and write every output."""
+    records = measure(default_config(), learned=learned, record=record, workers=workers)
     written = write(records)
     stats = summarize(records)
     print(f"table-trajectory ({records['scale']} scale):")
