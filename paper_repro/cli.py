@@ -132,6 +132,12 @@ COMMANDS: dict[str, Command] = {
         "regenerate every table and figure that is built so far, in order",
         (option("steps", nargs="*", metavar="STEP", help="steps to run (default: all)"), workers_option()),
     ),
+    "reproduce-check": Command(
+        "paper_repro.experiments.reproduce_check:main",
+        "rerun the evaluations into build/reproduce-check and judge every cell against the committed tables",
+        (option("steps", nargs="*", metavar="STEP", help="table steps to rerun (default: all of them)"),
+         workers_option()),
+    ),
     "train-ll": Command(
         "paper_repro.agents.low_level.train:cli",
         "train the low-level SAC+HER policy from scratch (or --resume) and ship it to data/checkpoints/ll_sac_her",
