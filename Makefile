@@ -106,10 +106,10 @@ table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all
 	$(PY) -m paper_repro table-fog $(W) $(ARGS)
 
 table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)
-	$(PY) -m paper_repro table-currents $(ARGS)
+	$(PY) -m paper_repro table-currents $(W) $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
-	$(PY) -m paper_repro table-vehicles $(ARGS)
+	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)
 
 figures: $(VENV_STAMP) ## Redraw every figure from the simulator and data/results (no re-evaluation)
 	$(PY) -m paper_repro figures $(ARGS)

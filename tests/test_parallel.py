@@ -97,7 +97,7 @@ def test_the_cli_refuses_a_bad_workers_value_by_name(value, capsys):
 def test_every_evaluation_command_takes_workers():
     commands = cli.all_commands()
     for name in ("table-tests", "table-noise", "table-fog", "table-trajectory", "table-ll", "expert-success",
-                 "reproduce", "reproduce-check"):
+                 "table-currents", "table-vehicles", "reproduce", "reproduce-check"):
         flags = [flag for flags, _ in commands[name].options for flag in flags]
         assert "--workers" in flags, name
 
@@ -114,8 +114,8 @@ def test_hl_evaluation_records_are_the_same_with_1_and_2_workers():
     from paper_repro.experiments import table_tests
 
     episodes = {"near_cube": 2, "behind_cone": 1}
-    serial = table_tests.evaluate_episodes(episodes, noise="paper", workers=1)
-    _same(serial, table_tests.evaluate_episodes(episodes, noise="paper", workers=2))
+    serial = table_tests.evaluate_episodes(episodes, noise="paper", workers=1, current=(0.0, 0.2, 0.0))
+    _same(serial, table_tests.evaluate_episodes(episodes, noise="paper", workers=2, current=(0.0, 0.2, 0.0)))
     assert [(r.goal_area, r.index, r.seed) for r in serial] == [("near_cube", 0, 70_000), ("near_cube", 1, 70_001),
                                                                 ("behind_cone", 0, 71_000)]
 

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 from paper_repro import paths
 from paper_repro.config import by_scale
-from paper_repro.experiments import results, robustness, table_tests
+from paper_repro.experiments import parallel, results, robustness, table_tests
 from paper_repro.report import tables
 
 STEM = "table_currents"
@@ -29,14 +29,15 @@ def current_vector(speed: float) -> tuple[float, float, float]:
     return (0.0, float(speed), 0.0)
 
 
-def evaluate(speeds: Sequence[float] = CROSS_CURRENTS, episodes: int | None = None) -> list[dict[str, Any]]:
-    """Episodes per area and current; each record carries its current."""
+def evaluate(speeds: Sequence[float] = CROSS_CURRENTS, episodes: int | None = None,
+             workers: int | None = 1) -> list[dict[str, Any]]:
+    """Episodes per area and current (``workers`` processes); each record carries its current."""
     n = episodes or by_scale(smoke=1, paper=20)
     areas = table_tests.SEEN + table_tests.UNSEEN
     out = []
     for speed in speeds:
         records = robustness.evaluate_condition({a: n for a in areas}, None, "none", STEM,
-                                                current=current_vector(speed))
+                                                current=current_vector(speed), workers=workers)
         out += [{**r.as_dict(), "current_m_s": list(current_vector(speed))} for r in records]
     return out
 
@@ -56,10 +57,12 @@ def rows(records: Sequence[dict[str, Any]], still: Sequence[dict[str, Any]] | No
     return body
 
 
-def run() -> dict[str, Any]:
-    """Evaluate in both currents, write the table, the records and the figure."""
+def run(workers: int | None = None) -> dict[str, Any]:
+    """Evaluate in both currents (``workers`` processes, default one per core), write the table, the
+    records and the figure."""
+    parallel.check_workers(workers)
     n = by_scale(smoke=1, paper=20)
-    records = evaluate(episodes=n)
+    records = evaluate(episodes=n, workers=workers)
     raw = {"protocol": {"seed": table_tests.SEED, "fog_density": 0.03, "noise": "none", "episodes_per_area": n,
                         "currents_m_s": [list(current_vector(s)) for s in CROSS_CURRENTS]},
            "ll_controller": table_tests.ll_controller_name(), "records": records}

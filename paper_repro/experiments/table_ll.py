@@ -34,9 +34,10 @@ PAPER = {"successes": 20, "episodes": 20, "env_steps": 150_000}  # the paper's L
 STEM = "table_ll"
 
 
-def protocol() -> LowLevelTrainConfig:
-    """The evaluation settings (goal seed, count, thresholds): the training config's defaults."""
-    return LowLevelTrainConfig()
+def protocol(dynamics: str | None = None) -> LowLevelTrainConfig:
+    """The evaluation settings (goal seed, count, thresholds): the training config's defaults, on the
+    given vehicle preset (None: the default vehicle)."""
+    return LowLevelTrainConfig() if dynamics is None else LowLevelTrainConfig().for_dynamics(dynamics)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,13 +50,14 @@ class LLEpisode:
 
 
 class LLWorker:
-    """One worker's LL controller (a checkpoint) and LL env from rest (built once, reused)."""
+    """One worker's LL controller (a checkpoint; None: the one shipped for the vehicle preset) and
+    LL env from rest (built once, reused)."""
 
-    def __init__(self, path: str | None, keep_path: bool):
+    def __init__(self, path: str | None, keep_path: bool, dynamics: str | None = None):
         from paper_repro.envs.low_level import LowLevelEnv
 
-        self.controller = learned.load_controller(path)
-        self.cfg = protocol()
+        self.controller = learned.load_controller(path, dynamics=dynamics)
+        self.cfg = protocol(dynamics)
         self.keep_path = keep_path
         self.env = LowLevelEnv(self.cfg.env.from_rest())
 
@@ -70,15 +72,15 @@ def ll_episode(worker: LLWorker, spec: LLEpisode) -> evaluation.EpisodeRecord:
                                   cfg.success_distance_m, cfg.success_yaw_deg, worker.keep_path, spec.seed)
 
 
-def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True,
-                        workers: int | None = 1) -> list[evaluation.EpisodeRecord]:
-    """Run the 20-goal protocol with a checkpoint (default: the shipped one) in ``workers`` processes;
-    goal ``i`` resets with seed ``i``, as ``evaluation.evaluate(seed=0)`` does."""
-    cfg = protocol()
-    learned.load_controller(path)  # a missing or corrupt checkpoint fails here, before any worker starts
+def evaluate_checkpoint(path: str | Path | None = None, keep_path: bool = True, workers: int | None = 1,
+                        dynamics: str | None = None) -> list[evaluation.EpisodeRecord]:
+    """Run the 20-goal protocol with a checkpoint (default: the one shipped for ``dynamics``) in
+    ``workers`` processes; goal ``i`` resets with seed ``i``, as ``evaluation.evaluate(seed=0)`` does."""
+    cfg = protocol(dynamics)
+    learned.load_controller(path, dynamics=dynamics)  # missing or corrupt: fails here, before any worker starts
     goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
     specs = [LLEpisode(i, tuple(float(v) for v in goal), i) for i, goal in enumerate(goals)]
-    return parallel.run_episodes(ll_episode, specs, LLWorker, (None if path is None else str(path), keep_path),
+    return parallel.run_episodes(ll_episode, specs, LLWorker, (None if path is None else str(path), keep_path, dynamics),
                                  workers=workers, desc="LL evaluation", name=lambda s: f"goal {s.goal_index}")
 
 

@@ -53,18 +53,26 @@ class TrackingRun:
     goal: str | None = None
     waypoints: tuple[tuple[float, ...], ...] = ()
     seed: int = 0  # every run resets with seed 0, as before: the runs differ by their commands
+    dynamics: str | None = None  # the vehicle preset (None: the default one)
+    rounded: bool = True  # poses and metrics rounded for the shipped records; False: metrics as measured, no poses
 
 
 class TrackingWorker:
-    """One worker's HL env per controller, each built on first use and reused."""
+    """One worker's HL env per controller and vehicle preset, each built on first use and reused."""
 
     def __init__(self):
-        self.envs: dict[str, Any] = {}
+        self.envs: dict[tuple[str, str | None], Any] = {}
 
-    def env(self, controller: str):
-        if controller not in self.envs:
-            self.envs[controller] = tracking.make_env(controller)
-        return self.envs[controller]
+    def env(self, controller: str, dynamics: str | None = None):
+        if (controller, dynamics) not in self.envs:
+            if dynamics is None:
+                self.envs[controller, dynamics] = tracking.make_env(controller)
+            else:  # that preset's shipped LL policy
+                from paper_repro.control import learned
+
+                chosen = learned.load_controller(dynamics=dynamics) if controller == "learned" else controller
+                self.envs[controller, dynamics] = tracking.make_env(chosen, dynamics=dynamics)
+        return self.envs[controller, dynamics]
 
     def close(self) -> None:
         for env in self.envs.values():
@@ -72,12 +80,17 @@ class TrackingWorker:
 
 
 def tracking_run(worker: TrackingWorker, spec: TrackingRun) -> dict[str, Any]:
-    env = worker.env(spec.controller)
+    """One command or path run from its seeded reset."""
+    env = worker.env(spec.controller, spec.dynamics)
     if spec.command is not None:
-        return {"controller": spec.controller, **_rounded(tracking.run_command(env, tracking.command(spec.command),
-                                                                               seed=spec.seed))}
-    return {"controller": spec.controller, "goal": spec.goal,
-            **_rounded(tracking.track_path(env, np.asarray(spec.waypoints), seed=spec.seed))}
+        result = tracking.run_command(env, tracking.command(spec.command), seed=spec.seed)
+        out = {"controller": spec.controller}
+    else:
+        result = tracking.track_path(env, np.asarray(spec.waypoints), seed=spec.seed)
+        out = {"controller": spec.controller, "goal": spec.goal}
+    if spec.rounded:
+        return {**out, **_rounded(result)}
+    return {**out, **{k: v for k, v in result.items() if k != "poses"}}
 
 
 def measure(controllers: tuple[str, ...] = tuple(CONTROLLERS), workers: int | None = 1) -> dict[str, Any]:

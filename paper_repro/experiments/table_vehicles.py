@@ -71,48 +71,42 @@ def roll_settling_time(dynamics: str) -> float | None:
     return float((above[-1] + 1) * dt) if above.size else 0.0
 
 
-def ll_evidence(dynamics: str) -> dict[str, Any] | None:
+def ll_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None:
     """The shipped LL policy of a preset on the 20-goal test and the three tracking commands (None if
-    no policy is shipped for it)."""
+    no policy is shipped for it), their episodes in ``workers`` processes."""
     from paper_repro.agents.low_level import evaluation, tracking
     from paper_repro.control import learned
-    from paper_repro.experiments.table_ll import first_perfect_step
+    from paper_repro.experiments import parallel, table_ll, table_ll_tracking
 
     if not learned.shipped_checkpoint_exists(dynamics):
         return None
     folder = learned.shipped_checkpoint_dir(dynamics)
-    controller = learned.load_controller(dynamics=dynamics)
     cfg = LowLevelTrainConfig().for_dynamics(dynamics)
-    goals = evaluation.protocol_goals(cfg.eval_episodes, cfg.eval_seed, cfg.env.goal_half_extent)
-    summary = evaluation.summarize(evaluation.evaluate(
-        controller.act, goals, env_config=cfg.env, success_distance_m=cfg.success_distance_m,
-        success_yaw_deg=cfg.success_yaw_deg))
+    summary = evaluation.summarize(table_ll.evaluate_checkpoint(keep_path=False, workers=workers, dynamics=dynamics))
     progress = folder / "progress.csv"
     rows = results.ll_progress(progress) if progress.exists() else []
-    first = first_perfect_step(rows, cfg.eval_episodes)
+    first = table_ll.first_perfect_step(rows, cfg.eval_episodes)
     wall = next((r["wall_clock_s"] for r in rows if r["env_steps"] == first), None)
-    commands = {}
-    for name in ("learned", "pd"):
-        env = tracking.make_env(controller if name == "learned" else "pd", dynamics=dynamics)
-        try:
-            commands[name] = {c.name: tracking.run_command(env, c) for c in tracking.COMMANDS[:3]}
-        finally:
-            env.close()
-    for runs in commands.values():
-        for run in runs.values():
-            run.pop("poses", None)
+    specs = [table_ll_tracking.TrackingRun(name, command=c.name, dynamics=dynamics, rounded=False)
+             for name in ("learned", "pd") for c in tracking.COMMANDS[:3]]
+    runs = parallel.run_episodes(table_ll_tracking.tracking_run, specs, table_ll_tracking.TrackingWorker,
+                                 workers=workers, desc=f"tracking ({dynamics})",
+                                 name=lambda s: f"{s.controller} on {s.command}")
+    commands: dict[str, dict[str, Any]] = {"learned": {}, "pd": {}}
+    for spec, run in zip(specs, runs):
+        commands[spec.controller][spec.command] = {k: v for k, v in run.items() if k != "controller"}
     return {"checkpoint": paths.portable(folder), "protocol": summary, "first_perfect_step": first,
             "first_perfect_wall_clock_s": wall, "tracking": commands}
 
 
-def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS) -> dict[str, Any]:
-    """Everything the table shows, per preset."""
+def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS, workers: int | None = 1) -> dict[str, Any]:
+    """Everything the table shows, per preset (the LL episodes in ``workers`` processes)."""
     out = {}
     for dynamics in presets:
         out[dynamics] = {
             "response": {axis: step_response(dynamics, axis) for axis in AXES},
             "roll_settling_s": roll_settling_time(dynamics),
-            "ll": ll_evidence(dynamics),
+            "ll": ll_evidence(dynamics, workers),
         }
     return {"default": SimConfig().dynamics, "presets": out}
 
@@ -159,9 +153,12 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
     return {"tables": written, "results": results.write(RESULTS_NAME, records, indent=1)}
 
 
-def run() -> dict[str, Any]:
-    """Measure both presets and write the table."""
-    records = measure()
+def run(workers: int | None = None) -> dict[str, Any]:
+    """Measure both presets (``workers`` processes, default one per core) and write the table."""
+    from paper_repro.experiments import parallel
+
+    parallel.check_workers(workers)
+    records = measure(workers=workers)
     written = write(records)
     for path in [*written["tables"].values(), written["results"]]:
         print(f"  wrote {path}")
