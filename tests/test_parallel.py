@@ -126,3 +126,27 @@ def test_ll_evaluation_and_tracking_records_are_the_same_with_1_and_2_workers():
     _same(table_ll.evaluate_checkpoint(workers=1), table_ll.evaluate_checkpoint(workers=2))
     serial = table_ll_tracking.measure(controllers=("pd",), workers=1)
     assert serial == table_ll_tracking.measure(controllers=("pd",), workers=2)
+
+
+class _Asked(Exception):
+    """Raised by the stand-in for run_episodes: carries the workers an evaluation asked for."""
+
+
+@pytest.mark.parametrize("step", ["table-ll", "table-trajectory", "table-tests", "table-noise", "table-fog",
+                                  "table-currents", "table-vehicles"])
+def test_every_parallel_step_hands_its_workers_to_the_pool(step, tmp_path, monkeypatch):
+    from paper_repro import paths
+    from paper_repro.experiments import reproduce, table_vehicles
+
+    def asked(*args, workers=1, **kwargs):
+        raise _Asked(workers)
+
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    monkeypatch.setattr(parallel, "run_episodes", asked)
+    monkeypatch.setattr(table_vehicles, "step_response", lambda *args: {"terminal": 1.0, "rise_time_s": 1.0})
+    monkeypatch.setattr(table_vehicles, "roll_settling_time", lambda *args: 1.0)
+    (chosen,) = [s for s in reproduce.STEPS if s.name == step]
+    assert chosen.parallel
+    with pytest.raises(_Asked) as error:
+        reproduce.run_step(chosen, workers=3)
+    assert error.value.args == (3,)

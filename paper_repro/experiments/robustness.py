@@ -47,7 +47,7 @@ def write_noise_configuration() -> dict[str, Path]:
 
 
 def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str,
-                       record: bool = False, current: tuple[float, float, float] | None = None,
+                       record: bool = False, *, current: tuple[float, float, float] | None = None,
                        workers: int | None = 1) -> list[Any]:
     """Episodes of the shipped HL policy per area (counts may differ per area) in one condition
     (fog, noise preset, and a water current in m/s, world frame, if given), in ``workers`` processes.
@@ -56,7 +56,7 @@ def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, n
     uses for it, so every condition meets the same goals.
     """
     return table_tests.evaluate_episodes(episodes, fog_density, noise, table_tests.SEED, name if record else None,
-                                         workers, current)
+                                         workers=workers, current=current)
 
 
 def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, conditions: dict,
@@ -78,7 +78,7 @@ def run_noise(record: bool = False, workers: int | None = None) -> dict[str, Any
     configuration = write_noise_configuration()
     n = by_scale(smoke=1, paper=20)
     areas = table_tests.SEEN + table_tests.UNSEEN
-    records = evaluate_condition({a: n for a in areas}, None, "paper", "table_tests_noise", record, workers)
+    records = evaluate_condition({a: n for a in areas}, None, "paper", "table_tests_noise", record, workers=workers)
     out = _write("table_tests_noise", records, paper_numbers.TESTS_NOISE,
                  "HL success rates with the paper's sensor noise (paper vs ours)",
                  {"fog_density": 0.03, "noise": "paper", "episodes_per_area": n},
@@ -92,7 +92,7 @@ def run_fog(record: bool = False, workers: int | None = None) -> dict[str, Any]:
     """``table-fog``: fog 0.1 with noise on every sensor but the sonar (``workers``: as table-noise)."""
     parallel.check_workers(workers)
     episodes = {a: by_scale(smoke=1, paper=n) for a, n in FOG_EPISODES.items()}
-    records = evaluate_condition(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record, workers)
+    records = evaluate_condition(episodes, 0.1, "paper_no_sonar", "table_tests_fog", record, workers=workers)
     out = _write("table_tests_fog", records, paper_numbers.TESTS_FOG,
                  "HL success rates with fog 0.1 and sensor noise except the sonar's (paper vs ours)",
                  {"fog_density": 0.1, "noise": "paper_no_sonar", "episodes_per_area": episodes},

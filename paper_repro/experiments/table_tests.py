@@ -152,7 +152,7 @@ def hl_episode(worker: HLWorker, spec: HLEpisode) -> Any:
 
 
 def evaluate_episodes(episodes: Mapping[str, int], fog_density: float | None = None, noise: str | None = None,
-                      seed: int = SEED, record: str | None = None, workers: int | None = 1,
+                      seed: int = SEED, record: str | None = None, *, workers: int | None = 1,
                       current: tuple[float, float, float] | None = None) -> list[Any]:
     """The shipped HL policy's episodes per area (counts may differ per area) in one condition, in
     ``workers`` processes; the records are those of a serial run whatever ``workers`` is."""
@@ -168,7 +168,7 @@ def evaluate_policy(episodes: int | None = None, seed: int = SEED, fog_density: 
     """Episodes of the shipped HL policy to every seen and unseen area under the given conditions."""
     episodes = episodes or by_scale(smoke=1, paper=20)
     return evaluate_episodes({area: episodes for area in SEEN + UNSEEN}, fog_density, noise, seed,
-                             name if record else None, workers)
+                             name if record else None, workers=workers)
 
 
 def run(record: bool = False, workers: int | None = None) -> dict[str, Any]:
