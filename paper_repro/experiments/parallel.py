@@ -175,12 +175,12 @@ def run_episodes(episode: Callable[[Any, Any], Any], specs: Sequence[Any], setup
     from tqdm import tqdm
 
     specs = list(specs)
-    workers = min(check_workers(workers), max(len(specs), 1))
+    workers = check_workers(workers)  # the pool's size; fewer specs than workers leave the rest idle
     for spec in specs:
         spec_seed(spec)  # every spec checked before any work
     results: list[Any] = [None] * len(specs)
     with tqdm(total=len(specs), desc=desc, unit="episode", disable=not progress, leave=False) as bar:
-        if workers == 1:
+        if workers == 1 or not specs:
             _serial(episode, specs, setup, setup_args, name, results, bar, on_result)
         else:
             _parallel(episode, specs, setup, setup_args, workers, desc, name, results, bar, on_result)
@@ -216,7 +216,7 @@ def _parallel(episode, specs, setup, setup_args, workers, desc, name, results, b
             return
 
     try:
-        for _ in range(workers):
+        for _ in range(workers):  # at most one episode in flight per worker
             submit_next()
         while in_flight:
             done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
