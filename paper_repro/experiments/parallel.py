@@ -5,7 +5,7 @@ for spec in specs]``, in spec order, where ``state = setup(*setup_args)`` is bui
 worker (the env, the policy) and reused for every episode that worker runs. ``workers=1`` runs
 in this process, through the same two functions, so a serial run and a parallel one compute the
 same thing. A tqdm bar counts the episodes as they finish. The worker processes are kept for the
-next evaluation of the same process (``make reproduce`` runs seven), so the imports are paid once.
+next evaluation of the same process (``make reproduce`` runs a dozen), so the imports are paid once.
 
 Same records for any number of workers: an episode must be a function of its spec alone. Every
 evaluation in the kit resets its env with the spec's seed (gymnasium's ``np_random``, composer's
@@ -137,7 +137,7 @@ _POOL_KEY: Any = None
 
 def _pool(workers: int) -> ProcessPoolExecutor:
     """The worker processes, started once and kept for the next evaluation (``make reproduce`` runs
-    seven: the kit's imports, seconds per worker, are paid once). A new pool is started when the
+    a dozen: the kit's imports, seconds per worker, are paid once). A new pool is started when the
     number of workers or this process's environment (``PAPER_REPRO_*``, ``MUJOCO_GL``: what a
     worker reads at start) has changed since."""
     global _POOL, _POOL_KEY
