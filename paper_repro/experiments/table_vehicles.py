@@ -32,8 +32,15 @@ RESPONSE_SECONDS = 20.0
 ROLL_START_DEG, ROLL_SETTLED_DEG = 20.0, 0.5
 
 
-def step_response(dynamics: str, axis: str) -> dict[str, float]:
-    """Full command on one axis from rest in open water: terminal speed and 10-90 % rise time."""
+def step_response(dynamics: str, axis: str) -> dict[str, float | None]:
+    """Full command on one axis from rest in open water: terminal speed and 10-90 % rise time.
+
+    A run whose physics blows up (HoloOcean's yaw: its angular damping alone lets a full yaw command
+    spin the vehicle faster than the 50 Hz physics integrates) reports ``unstable_after_s`` and the
+    last speed it had instead of a terminal speed.
+    """
+    from dm_control.rl.control import PhysicsError
+
     from paper_repro.sim.task import make_environment
 
     index, _ = AXES[axis]
@@ -44,7 +51,11 @@ def step_response(dynamics: str, axis: str) -> dict[str, float]:
     dt = env.control_timestep()
     speeds = []
     for _ in range(int(round(RESPONSE_SECONDS / dt))):
-        env.step(command)
+        try:
+            env.step(command)
+        except PhysicsError:
+            return {"terminal": None, "rise_time_s": None, "unstable_after_s": len(speeds) * dt,
+                    "last_speed": float(abs(speeds[-1])) if speeds else 0.0}
         nu = env.task.auv.body_velocity(env.physics)
         speeds.append(nu[5] if axis == "yaw" else nu[index])
     speeds = np.abs(np.array(speeds))
@@ -119,9 +130,17 @@ def rows(records: dict[str, Any]) -> list[list[Any]]:
     def add(label: str, value) -> None:
         body.append([label, *[value(records["presets"][p]) for p in presets]])
 
+    def response(axis: str, key: str, unit: str):
+        def cell(r):
+            value = r["response"][axis]
+            if value["terminal"] is None:
+                return f"unstable after {value['unstable_after_s']:.1f} s ({value['last_speed']:.0f} {unit})"
+            return value[key]
+        return cell
+
     for axis, (_, unit) in AXES.items():
-        add(f"terminal {axis} speed ({unit})", lambda r, a=axis: r["response"][a]["terminal"])
-        add(f"{axis} rise time 10-90 % (s)", lambda r, a=axis: r["response"][a]["rise_time_s"])
+        add(f"terminal {axis} speed ({unit})", response(axis, "terminal", unit))
+        add(f"{axis} rise time 10-90 % (s)", response(axis, "rise_time_s", unit))
     add(f"roll {ROLL_START_DEG:g} deg settles under {ROLL_SETTLED_DEG:g} deg (s)",
         lambda r: r["roll_settling_s"] if r["roll_settling_s"] is not None else f"> {RESPONSE_SECONDS:g}")
 
