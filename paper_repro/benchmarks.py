@@ -5,7 +5,7 @@ imported only when it runs. Benchmarks report figures; tests never assert times.
 
 To add one, add one line to ``BENCHMARKS`` (name -> "module:function"), for example::
 
-    "sim-step": "paper_repro.sim.benchmarks:physics_step_rate",
+    "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
 """
 
 from __future__ import annotations
@@ -31,6 +31,16 @@ class Row(NamedTuple):
     target: float | None = None
 
 
+def rate(function, count: int, warmup: int = 3) -> float:
+    """Calls per second of ``function()`` over ``count`` calls, after ``warmup`` calls not timed."""
+    for _ in range(warmup):
+        function()
+    start = time.perf_counter()
+    for _ in range(count):
+        function()
+    return count / (time.perf_counter() - start)
+
+
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
     "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
@@ -39,8 +49,8 @@ BENCHMARKS: dict[str, str] = {
     "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",
     "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",
     "ll-controller": "paper_repro.agents.low_level.benchmarks:controller_rate",
-    "sim-ll-env": "paper_repro.sim.benchmarks:low_level_env_rate",
-    "sim-hl-env": "paper_repro.sim.benchmarks:high_level_env_rate",
+    "sim-ll-env": "paper_repro.envs.benchmarks:low_level_env_rate",
+    "sim-hl-env": "paper_repro.envs.benchmarks:high_level_env_rate",
     "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
     "rrt-star-5000": "paper_repro.planning.benchmarks:rrt_star_plan_time",
     "waypoint-follower": "paper_repro.planning.benchmarks:follower_rate",

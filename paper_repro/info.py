@@ -11,7 +11,8 @@ import os
 import platform
 from pathlib import Path
 
-from paper_repro import __version__, config, paths
+from paper_repro import config, paths
+from paper_repro.version import __version__
 
 # The distributions the kit is built on, in the order the data flows through them.
 DISTRIBUTIONS = (

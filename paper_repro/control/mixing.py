@@ -1,37 +1,10 @@
-"""The paper's 4-DOF thruster mixing: [Tx, Ty, Tz, Tpsi] -> 8 normalised thruster commands.
+"""The paper's thruster mixing, seen from the controllers: defined with the vehicle in ``sim.mixing``.
 
-    T1..T4 = Tz
-    T5 = Tx - Tpsi + Ty      T6 = Tx - Tpsi - Ty
-    T7 = Tx + Tpsi - Ty      T8 = Tx + Tpsi + Ty
-
-each clipped to [-1, 1]. Signs: +Tx forward, +Ty left, +Tz up, +Tpsi counter-clockwise
-(seen from above). Which physical thruster each T_i drives is the vehicle's business
-(``paper_repro.sim.auv``), where the mapping that makes this equation produce pure surge,
-sway and yaw is documented.
+A controller's 4-DOF command [Tx, Ty, Tz, Tpsi] goes through this mixing to the 8 thrusters;
+the mixing itself is vehicle physics, so ``paper_repro.sim.mixing`` holds it (``sim`` never
+imports ``control``) and this module keeps the name controllers and notebooks use.
 """
 
-from __future__ import annotations
+from paper_repro.sim.mixing import MIXING_MATRIX, mix
 
-import numpy as np
-
-# Rows: T1..T8; columns: Tx, Ty, Tz, Tpsi.
-MIXING_MATRIX = np.array(
-    [
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0, -1.0],
-        [1.0, -1.0, 0.0, -1.0],
-        [1.0, -1.0, 0.0, 1.0],
-        [1.0, 1.0, 0.0, 1.0],
-    ]
-)
-
-
-def mix(command: np.ndarray) -> np.ndarray:
-    """Map a 4-DOF command (or a batch, shape (..., 4)) to 8 clipped thruster commands."""
-    command = np.asarray(command, dtype=np.float64)
-    if command.shape[-1] != 4:
-        raise ValueError(f"thrust command must have 4 entries [Tx, Ty, Tz, Tpsi], got shape {command.shape}")
-    return np.clip(command @ MIXING_MATRIX.T, -1.0, 1.0)
+__all__ = ["MIXING_MATRIX", "mix"]

@@ -194,7 +194,7 @@ def make_metadata(*, scenario: str, goal_area: str | None, goal: Sequence[float]
                   fog_density: float, noise: str, success: bool, ll_controller: str,
                   **extra: Any) -> dict[str, Any]:
     """The per-episode metadata every recorder writes (extra keys are kept)."""
-    from paper_repro import __version__
+    from paper_repro.version import __version__
 
     if source not in SOURCES:
         raise DatasetError(f"source {source!r} is not allowed; allowed: {', '.join(SOURCES)}")

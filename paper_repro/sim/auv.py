@@ -17,8 +17,8 @@ from dm_control.composer.observation import observable
 
 from paper_repro import geometry
 from paper_repro.config import CameraConfig, SonarConfig
-from paper_repro.control.mixing import mix
 from paper_repro.sim import hydrodynamics, vehicle
+from paper_repro.sim.mixing import mix
 from paper_repro.sim.sonar import ImagingSonar
 
 CAMERA_NAME = "front_camera"

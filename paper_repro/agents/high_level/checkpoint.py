@@ -26,7 +26,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from paper_repro import atomic, config as config_lib
+from paper_repro import atomic, manifest
+from paper_repro import config as config_lib
 from paper_repro.agents.high_level.encoder import config_hash, flatten, unflatten
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import RLPDConfig
@@ -40,6 +41,19 @@ class CheckpointError(DataError):
     """A checkpoint that is unreadable or does not belong to the configuration it is loaded into."""
 
 FIX = "retrain with `make train-hl` (--fresh for a new run) or restore the shipped policy with git checkout"
+CHECKPOINT_DIR = "checkpoint"  # a training run's last checkpoint folder, inside the run folder
+RESUME_FIX = "pass --fresh to start the run over (or use another run name)"
+
+
+def load_checkpoint(run: Path) -> dict[str, Any] | None:
+    """A training run's last checkpoint, verified against its manifest (None before the first one).
+
+    Here rather than in ``train`` so that ``ship`` reads a run without importing the trainer,
+    which imports ``ship`` once a run has finished."""
+    if (run / AGENT_FILE).exists() and not (run / CHECKPOINT_DIR).exists():
+        raise CheckpointError(f"{run} is a run of an older kit layout (agent.npz beside config.json, "
+                              f"no {CHECKPOINT_DIR}/ folder); {RESUME_FIX}")
+    return manifest.load_verified(run / CHECKPOINT_DIR, RESUME_FIX)
 
 
 def _header(config: RLPDConfig, feature_shapes: Mapping[str, tuple[int, ...]], **extra: Any) -> dict:

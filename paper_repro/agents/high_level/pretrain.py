@@ -52,10 +52,11 @@ class PretextRenderer:
     def __init__(self, scenario_name: str, sim: SimConfig = SimConfig()):
         import mujoco
 
-        import paper_repro  # noqa: F401 - headless GL before MuJoCo renders
+        from paper_repro import rendering
         from paper_repro.scenario import get_scenario
         from paper_repro.sim.task import CAMERA_NAME_IN_MODEL, make_environment
 
+        rendering.configure_headless_gl()  # before MuJoCo renders (a no-op when the package already did)
         self.scenario = get_scenario(scenario_name)
         self.sim = sim
         self.env = make_environment(self.scenario, sim, seed=0)

@@ -19,7 +19,7 @@ import numpy as np
 from paper_repro import manifest, paths, runlock
 from paper_repro.agents.high_level import checkpoint, encoder
 from paper_repro.agents.high_level import policy as policy_lib
-from paper_repro.agents.high_level.train import CHECKPOINT_DIR, load_checkpoint
+from paper_repro.agents.high_level.checkpoint import CHECKPOINT_DIR, load_checkpoint
 from paper_repro.config import HLTrainConfig
 from paper_repro.validate import read_npz
 

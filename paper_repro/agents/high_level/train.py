@@ -43,6 +43,7 @@ from paper_repro import config as config_lib
 from paper_repro.agents.high_level import buffers, checkpoint, encoder
 from paper_repro.agents.high_level import evaluate as evaluation
 from paper_repro.agents.high_level import policy as policy_lib
+from paper_repro.agents.high_level.checkpoint import CHECKPOINT_DIR, RESUME_FIX, load_checkpoint
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import ConfigError, HLTrainConfig
 from paper_repro.validate import read_json
@@ -51,9 +52,7 @@ PROGRESS_FIELDS = ("env_steps", "wall_clock_s", "updates", "episodes", "eval_suc
                    "eval_episodes", "eval_return_mean", "eval_collisions", "train_return_mean",
                    "train_success_rate", "critic_loss", "q", "actor_loss", "entropy", "temperature")
 STATE_FILE = "state.json"
-CHECKPOINT_DIR = "checkpoint"
 PROGRESS_FILE = "progress.csv"
-RESUME_FIX = "pass --fresh to start the run over (or use another run name)"
 
 
 class DemoError(ValueError):
@@ -142,14 +141,6 @@ def _write_progress(path: Path, rows: list[dict]) -> None:
         writer = csv.DictWriter(handle, fieldnames=PROGRESS_FIELDS)
         writer.writeheader()
         writer.writerows(rows)
-
-
-def load_checkpoint(run: Path) -> dict[str, Any] | None:
-    """The run's last checkpoint, verified against its manifest (None before the first one)."""
-    if (run / checkpoint.AGENT_FILE).exists() and not (run / CHECKPOINT_DIR).exists():
-        raise checkpoint.CheckpointError(f"{run} is a run of an older kit layout (agent.npz beside config.json, "
-                                         f"no {CHECKPOINT_DIR}/ folder); {RESUME_FIX}")
-    return manifest.load_verified(run / CHECKPOINT_DIR, RESUME_FIX)
 
 
 def read_progress(path: str | Path) -> list[dict[str, float]]:
