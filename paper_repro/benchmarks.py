@@ -10,7 +10,6 @@ To add one, add one line to ``BENCHMARKS`` (name -> "module:function"), for exam
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import platform
@@ -19,7 +18,7 @@ import traceback
 from datetime import datetime, timezone
 from typing import NamedTuple, Sequence
 
-from paper_repro import atomic, config, paths
+from paper_repro import atomic, config, paths, targets
 
 
 class Row(NamedTuple):
@@ -99,9 +98,8 @@ def run(names: Sequence[str] | None = None) -> tuple[list[Row], dict[str, str]]:
     rows: list[Row] = []
     failures: dict[str, str] = {}
     for name in names or list(BENCHMARKS):
-        module_name, _, function_name = BENCHMARKS[name].partition(":")
         try:
-            function = getattr(importlib.import_module(module_name), function_name)
+            function = targets.resolve(BENCHMARKS[name])
             rows.extend(Row(*row) for row in function())
         except Exception:  # noqa: BLE001 - one broken benchmark must not hide the others
             failures[name] = traceback.format_exc()

@@ -32,13 +32,11 @@ without a line here.
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import sys
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
-from paper_repro import __version__, paths
+from paper_repro import __version__, targets
 from paper_repro import config
 from paper_repro.config import LL_CONTROLLERS, NOISE_PRESETS, ConfigError
 from paper_repro.validate import DataError
@@ -238,23 +236,8 @@ def all_commands() -> dict[str, Command]:
     return commands
 
 
-def module_exists(module: str) -> bool:
-    """Whether a module can be found, without importing it (kit modules: by their file)."""
-    package, _, rest = module.partition(".")
-    if package == "paper_repro" and rest:
-        base = paths.PACKAGE_DIR.joinpath(*rest.split("."))
-        return base.with_suffix(".py").is_file() or (base / "__init__.py").is_file()
-    return importlib.util.find_spec(module) is not None
-
-
 def is_built(command: Command) -> bool:
-    return command.issue is None or module_exists(command.target.partition(":")[0])
-
-
-def resolve(target: str) -> Callable[..., Any]:
-    """Import ``"module:function"`` and return the function."""
-    module_name, _, function_name = target.partition(":")
-    return getattr(importlib.import_module(module_name), function_name)
+    return command.issue is None or targets.exists(command.target)
 
 
 def build_parser(commands: dict[str, Command]) -> argparse.ArgumentParser:
@@ -287,7 +270,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     try:
         config.scale()  # a bad PAPER_REPRO_SCALE stops here, before any work or write
-        resolve(command.target)(**arguments)
+        targets.resolve(command.target)(**arguments)
     except (ConfigError, DataError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

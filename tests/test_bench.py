@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 
-from paper_repro import benchmarks, cli, paths
+from paper_repro import benchmarks, paths, targets
 
 
 def test_every_registered_benchmark_resolves():
     for name, target in benchmarks.BENCHMARKS.items():
-        assert callable(cli.resolve(target)), name
+        assert callable(targets.resolve(target)), name
 
 
 def test_render_benchmark_returns_a_positive_rate():

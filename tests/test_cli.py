@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from paper_repro import cli
+from paper_repro import cli, targets
 
 
 def kit(*args: str, **env: str) -> subprocess.CompletedProcess:
@@ -35,7 +35,7 @@ def test_help_imports_neither_torch_nor_jax():
 def test_every_built_command_resolves_to_a_function():
     for name, command in cli.all_commands().items():
         if cli.is_built(command):
-            assert callable(cli.resolve(command.target)), name
+            assert callable(targets.resolve(command.target)), name
 
 
 def test_info_prints_versions_scale_and_paths():
@@ -68,20 +68,12 @@ def test_a_command_not_built_yet_says_so(monkeypatch, capsys):
 
 def test_options_reach_the_function_as_keywords(monkeypatch):
     received = {}
-    monkeypatch.setattr(cli, "resolve", lambda target: lambda **kwargs: received.update(kwargs))
+    monkeypatch.setattr(targets, "resolve", lambda target: lambda **kwargs: received.update(kwargs))
     monkeypatch.setitem(cli.COMMANDS, "echo", cli.Command(
         "paper_repro.config:scale", "records its arguments",
         (cli.option("--count", type=int, default=1), cli.option("names", nargs="*"))))
     assert cli.main(["echo", "--count", "3", "a", "b"]) == 0
     assert received == {"count": 3, "names": ["a", "b"]}
-
-
-def test_module_exists_finds_files_without_importing():
-    assert cli.module_exists("paper_repro.cli")
-    assert cli.module_exists("paper_repro.experiments")
-    assert not cli.module_exists("paper_repro.experiments.not_written_yet")
-    with pytest.raises(AttributeError):
-        cli.resolve("paper_repro.config:no_such_function")
 
 
 @pytest.mark.parametrize("command", ["table-ll", "figures", "reproduce", "table-tests"])
@@ -110,7 +102,7 @@ def test_a_corrupt_input_file_is_one_line_without_traceback(monkeypatch, capsys)
     def corrupt(**_):
         raise DataError("data/results/x.json: not valid JSON; regenerate it")
 
-    monkeypatch.setattr(cli, "resolve", lambda target: corrupt)
+    monkeypatch.setattr(targets, "resolve", lambda target: corrupt)
     monkeypatch.setitem(cli.COMMANDS, "broken", cli.Command("paper_repro.config:scale", "raises a DataError"))
     assert cli.main(["broken"]) == 2
     assert capsys.readouterr().err == "error: data/results/x.json: not valid JSON; regenerate it\n"

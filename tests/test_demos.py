@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import paper_repro  # noqa: F401 - sets MUJOCO_GL before anything renders
-from paper_repro import cli
+from paper_repro import cli, targets
 from paper_repro.config import DemoConfig, ExpertEvalConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import figures, recorder, views
@@ -411,7 +411,7 @@ def test_figures_are_written(tmp_path, env):
 def test_demo_commands_are_registered():
     commands = cli.all_commands()
     for name in ("demos", "expert-success"):
-        assert name in commands and callable(cli.resolve(commands[name].target))
+        assert name in commands and callable(targets.resolve(commands[name].target))
 
 
 def test_demos_command_records_figures_and_summary(tmp_path):

@@ -19,11 +19,8 @@ PACKAGE_DIR = Path(layers.__file__).parent
 KNOWN_UPWARD = {
     # `import paper_repro` to register the envs, which importing any submodule already does.
     ("paper_repro.experiments.paper_vs_ours", "paper_repro"),
-    # `cli.module_exists` to tell built steps from missing ones.
-    ("paper_repro.experiments.reproduce", "paper_repro.cli"),
 }
 KNOWN_CYCLES = {
-    frozenset({"paper_repro.cli", "paper_repro.experiments.reproduce"}),
     # the RRT* figure and the learned-paths figure reuse the trajectory table's runs, and the table
     # draws both figures.
     frozenset({"paper_repro.experiments.figure_learned_paths", "paper_repro.experiments.figure_rrt_star",

@@ -13,7 +13,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from paper_repro import notebooks, paths
+from paper_repro import notebooks, paths, targets
 from paper_repro.experiments import PAPER_ITEMS, paper_item, paper_vs_ours
 
 NOTEBOOKS = notebooks.notebook_paths()
@@ -102,8 +102,7 @@ def test_notebook_has_a_try_it_cell_and_closes_with_its_own_claims(path):
 def test_every_notebook_has_closing_claims_and_the_paper_index_points_at_real_code():
     assert set(paper_vs_ours.CLAIMS) == {path.stem for path in NOTEBOOKS}
     for item in PAPER_ITEMS:
-        module, _, function = item.function.partition(":")
-        assert callable(getattr(importlib.import_module(module), function)), item.function
+        assert callable(targets.resolve(item.function)), item.function
         assert (paths.notebooks_dir() / f"{item.notebook}.ipynb").exists(), item.notebook
         assert paper_item(item.label) is item
     with pytest.raises(KeyError, match="known:"):

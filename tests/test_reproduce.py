@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from paper_repro import cli
+from paper_repro import cli, targets
 from paper_repro.experiments import reproduce
 from paper_repro.experiments.reproduce import Step
 
@@ -13,8 +13,8 @@ def test_every_step_names_a_kit_function_and_its_issue():
     names = [step.name for step in reproduce.STEPS]
     assert len(names) == len(set(names))
     for step in reproduce.STEPS:
-        module, _, function = step.target.partition(":")
-        assert module.startswith("paper_repro.experiments.") and function, step
+        module, _ = targets.split(step.target)
+        assert module.startswith("paper_repro.experiments."), step
         assert step.issue > 2
 
 

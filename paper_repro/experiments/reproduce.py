@@ -11,12 +11,11 @@ command too: ``python -m paper_repro <name>``.
 
 from __future__ import annotations
 
-import importlib
 import traceback
 from dataclasses import dataclass
 from typing import Sequence
 
-from paper_repro import cli
+from paper_repro import targets
 from paper_repro.config import ConfigError
 from paper_repro.validate import DataError
 
@@ -55,14 +54,13 @@ STEPS: tuple[Step, ...] = (
 
 def is_built(step: Step) -> bool:
     """Whether the step's module exists (found by file; nothing is imported)."""
-    return cli.module_exists(step.target.partition(":")[0])
+    return targets.exists(step.target)
 
 
 def run_step(step: Step, workers: int | None = None) -> None:
     """Import the step's module and call its function (raises whatever it raises); a step that
     runs episodes gets ``workers`` (None: one per core)."""
-    module_name, _, function_name = step.target.partition(":")
-    function = getattr(importlib.import_module(module_name), function_name)
+    function = targets.resolve(step.target)
     function(workers=workers) if step.parallel else function()
 
 

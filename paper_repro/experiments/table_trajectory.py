@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import json
 import platform
 from datetime import datetime, timezone
@@ -37,7 +36,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from paper_repro import atomic, config as config_lib, paths
+from paper_repro import atomic, config as config_lib, paths, targets
 from paper_repro.config import TrajectoryTableConfig
 from paper_repro.experiments import paper_numbers, results
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
@@ -353,11 +352,10 @@ def _no_path_run(method: str, goal: str, path_index: int, execution: int, seed: 
 def _resolve_learned_source() -> LearnedSource | None:
     if not LEARNED_SOURCE:
         return None
-    module_name, _, function = LEARNED_SOURCE.partition(":")
-    module = importlib.import_module(module_name)
+    module = targets.module_of(LEARNED_SOURCE)
     if hasattr(module, "available") and not module.available():
         return None
-    return getattr(module, function)
+    return targets.resolve(LEARNED_SOURCE)
 
 
 def _source_name(source: LearnedSource | None) -> str | None:
