@@ -13,7 +13,7 @@ import pytest
 from paper_repro import cli, paths
 from paper_repro.agents.low_level import evaluation
 from paper_repro.agents.low_level import train as ll_train
-from paper_repro.config import ConfigError, LowLevelTrainConfig
+from paper_repro.config import ConfigError, LowLevelTrainConfig, from_dict
 from paper_repro.control import learned, resolve_controller
 
 TINY = dict(total_steps=400, eval_interval=200, checkpoint_interval=200, learning_starts=150)
@@ -39,7 +39,7 @@ def test_tiny_training_run_writes_config_progress_checkpoints(tiny_run, root):
     assert run == paths.runs_dir() / "tiny" and str(run).startswith(str(root))
     config = json.loads((run / "config.json").read_text())
     assert config["total_steps"] == 400 and config["seed"] == 1
-    assert ll_train.config_from_dict(config) == ll_train.default_config(**TINY)
+    assert from_dict(LowLevelTrainConfig, config) == ll_train.default_config(**TINY)
     rows = ll_train.read_progress(run / "progress.csv")
     assert [row["env_steps"] for row in rows] == [200, 400]
     for column in ("wall_clock_s", "success_rate", "mean_final_position_error_m", "mean_final_yaw_error_deg",

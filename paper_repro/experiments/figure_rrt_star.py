@@ -18,7 +18,7 @@ from typing import Any, Mapping
 import cv2
 import numpy as np
 
-from paper_repro.config import RRTStarConfig
+from paper_repro.config import RRTStarConfig, from_dict
 from paper_repro.report import plots
 from paper_repro.report.topdown import TopDown
 from paper_repro.scenario import TRAINING
@@ -43,7 +43,7 @@ def search_tree(records: Mapping[str, Any], goal: str, path_index: int = 0) -> n
     if not chosen:
         return None
     recorded = chosen[0]
-    config = RRTStarConfig(**records["config"]["rrt"])
+    config = from_dict(RRTStarConfig, records["config"]["rrt"])
     obstacle_map = ObstacleMap.from_scenario(TRAINING, config.inflate, config.bounds_margin)
     again = rrt_star.plan(obstacle_map, records["start"], records["goals"][goal], config, recorded["seed"])
     stored = np.asarray(recorded["waypoints"])

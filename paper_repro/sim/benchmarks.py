@@ -5,8 +5,6 @@ The envs' step rates are in ``paper_repro.envs.benchmarks``: the simulator does 
 
 from __future__ import annotations
 
-import numpy as np
-
 from paper_repro import config, scenario
 from paper_repro.benchmarks import Row, rate
 

@@ -21,7 +21,7 @@ from paper_repro.agents.high_level import checkpoint, encoder
 from paper_repro.agents.high_level.encoder import SHIPPED_DIR, FeatureExtractor
 from paper_repro.agents.high_level.networks import tanh_gaussian_sample
 from paper_repro.agents.high_level.rlpd import build_modules
-from paper_repro.config import ConfigError, RLPDConfig, RLPD_PRESETS, TrunkConfig
+from paper_repro.config import ConfigError, RLPDConfig, from_dict
 
 STATE_SIZE = 21
 ACTION_LOW = np.array([-1.9, -1.9, -1.9, -np.pi], np.float32)
@@ -128,9 +128,4 @@ def load_policy(folder: str | Path | None = None, stochastic: bool = False, seed
 
 def rlpd_config_from(header: Mapping[str, Any]) -> RLPDConfig:
     """Rebuild the RLPDConfig a checkpoint header describes (tuples restored from JSON lists)."""
-    saved = dict(header["rlpd"])
-    trunk = saved.pop("trunk")
-    trunk = TrunkConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in trunk.items()})
-    fields = {k: tuple(v) if isinstance(v, list) else v for k, v in saved.items()}
-    base = RLPD_PRESETS["serl"]
-    return type(base)(**fields, trunk=trunk)
+    return from_dict(RLPDConfig, header["rlpd"])

@@ -89,7 +89,7 @@ import numpy as np
 from paper_repro import manifest, paths, runlock
 from paper_repro.agents.low_level import evaluation
 from paper_repro.agents.low_level.export import export_policy, ship
-from paper_repro.config import LowLevelEnvConfig, LowLevelTrainConfig, by_scale, describe
+from paper_repro.config import LowLevelTrainConfig, by_scale, describe, from_dict
 from paper_repro.control import learned
 
 ENV_ID = "paper_repro/LowLevel-v0"
@@ -126,23 +126,6 @@ def run_name_for(config: LowLevelTrainConfig) -> str:
     dynamics = config.env.sim.dynamics
     suffix = "" if dynamics == "fossen" else f"__{dynamics}"
     return f"{ENV_ID.split('/')[-1]}__{ALGO}__seed{config.seed}{suffix}"
-
-
-def config_from_dict(data: dict[str, Any]) -> LowLevelTrainConfig:
-    """Rebuild a LowLevelTrainConfig from ``config.json`` (nested env and sim configs included)."""
-    from paper_repro.config import CameraConfig, NoiseConfig, SimConfig, SonarConfig
-
-    env = dict(data["env"])
-    sim = dict(env.pop("sim"))
-    camera = dict(sim.pop("camera"))
-    camera["fog_rgb"] = tuple(camera["fog_rgb"])
-    sim = SimConfig(camera=CameraConfig(**camera), sonar=SonarConfig(**sim.pop("sonar")),
-                    noise=NoiseConfig(**sim.pop("noise")), **sim)
-    fields = {k: v for k, v in data.items() if k != "env"}
-    fields["net_arch"] = tuple(fields["net_arch"])
-    if "start_velocity_limits" in env:
-        env["start_velocity_limits"] = tuple(env["start_velocity_limits"])
-    return LowLevelTrainConfig(**fields, env=LowLevelEnvConfig(sim=sim, **env))
 
 
 @dataclasses.dataclass
@@ -398,7 +381,7 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
         shutil.rmtree(run / "best", ignore_errors=True)
         resume = False
     if resume:
-        saved = config_from_dict(json.loads((run / "config.json").read_text()))
+        saved = from_dict(LowLevelTrainConfig, json.loads((run / "config.json").read_text()))
         if saved.seed != config.seed:
             raise SystemExit(f"train-ll: run {run_name} was trained with seed {saved.seed}, not {config.seed}")
         config = dataclasses.replace(saved, total_steps=config.total_steps)  # only the budget may change
