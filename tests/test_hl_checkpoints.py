@@ -4,6 +4,8 @@ checkpoints are verified folders; nothing is shipped while training; bad weights
 from __future__ import annotations
 
 import csv
+import dataclasses
+import json
 import os
 import signal
 import subprocess
@@ -196,3 +198,17 @@ def test_ship_keeps_the_pretraining_report_when_only_the_trunk_metadata_differs(
     np.savez(tmp_path / "c.npz", __metadata__=np.array('{"path": "/one/place"}'), conv=np.ones(6, np.float32))
     assert _weights_sha(tmp_path / "a.npz") == _weights_sha(tmp_path / "b.npz")
     assert _weights_sha(tmp_path / "a.npz") != _weights_sha(tmp_path / "c.npz")
+
+
+def test_checkpoint_counters_round_trip_and_a_foreign_state_file_is_refused(tmp_path):
+    from paper_repro.config import HLTrainConfig
+
+    counters = train_lib.Counters.start(HLTrainConfig())
+    counters.env_steps, counters.recent_returns, counters.first_target = 7, [1.5], {"env_steps": 7}
+    rngs = {"rng": {"state": 1}, "extractor_rng": {"state": 2}}
+    path = tmp_path / train_lib.STATE_FILE
+    path.write_text(json.dumps({**dataclasses.asdict(counters), **rngs}))
+    assert train_lib._read_state(path) == (counters, rngs)
+    path.write_text(json.dumps({**dataclasses.asdict(counters), "surprise": 1, **rngs}))
+    with pytest.raises(checkpoint.CheckpointError, match=f"{path}.*surprise.*--fresh"):
+        train_lib._read_state(path)

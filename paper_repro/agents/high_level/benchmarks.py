@@ -97,15 +97,15 @@ def env_step_rate() -> list[Row]:
     rates = {}
     for with_updates in (False, True):
         obs, _ = env.reset(seed=0)
-        features = train._features_of(extractor, obs)
+        features = train.features_of(extractor, obs)
         count, start = 0, None
         while count < steps + 3:
             if count == 3:  # the first steps compile
                 start = time.perf_counter()
             key = jax.random.PRNGKey(count)
-            action = np.asarray(agent.sample_actions(train._acting_batch(features), key))[0]
+            action = np.asarray(agent.sample_actions(train.acting_batch(features), key))[0]
             obs, reward, terminated, truncated, _ = env.step(policy_lib.to_env_action(action))
-            next_features = train._features_of(extractor, obs)
+            next_features = train.features_of(extractor, obs)
             for buffer in (demos, online):  # stand-ins: only the sampling cost matters here
                 buffer.add(features, action, reward, terminated, next_features)
             features = next_features
@@ -114,7 +114,7 @@ def env_step_rate() -> list[Row]:
             count += 1
             if terminated or truncated:
                 obs, _ = env.reset(seed=count)
-                features = train._features_of(extractor, obs)
+                features = train.features_of(extractor, obs)
         jax.block_until_ready(agent.critic.params)
         rates[with_updates] = steps / (time.perf_counter() - start)
     controller = type(env.controller).__name__

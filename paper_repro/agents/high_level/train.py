@@ -29,6 +29,7 @@ so a resumed run starts a fresh episode and loses nothing it saved.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import shutil
 import time
@@ -102,12 +103,14 @@ def load_demos(demo_path: str | Path | None) -> tuple[list, dict]:
         raise DemoError(str(error)) from None
 
 
-def _features_of(extractor: encoder.FeatureExtractor, obs: dict) -> dict:
+def features_of(extractor: encoder.FeatureExtractor, obs: dict) -> dict:
+    """One observation's trunk features (camera, sonar) beside its state vector, as the buffers store them."""
     feats = extractor({"camera": obs["camera"][None], "sonar": obs["sonar"][None]})
     return {"camera": feats["camera"][0], "sonar": feats["sonar"][0], "state": np.asarray(obs["state"], np.float32)}
 
 
-def _acting_batch(features: dict) -> dict:
+def acting_batch(features: dict) -> dict:
+    """A batch of one for the agent to act on: the first augmentation view of each image feature."""
     return {"camera": features["camera"][None, 0], "sonar": features["sonar"][None, 0], "state": features["state"][None]}
 
 
@@ -175,6 +178,83 @@ def _check_run(run: Path, config: HLTrainConfig) -> None:
                           "resume with the same settings, pass --fresh to start over, or use another run name")
 
 
+# ---------------------------------------------------------------------- the run's state
+
+
+@dataclasses.dataclass
+class Counters:
+    """What a checkpoint's ``state.json`` holds besides the two rng states (field order: the file's)."""
+
+    env_steps: int
+    updates: int
+    episodes: int
+    wall_clock_s: float  # of all sessions of the run, up to the checkpoint
+    next_eval: int  # env steps at which the next episode end evaluates
+    next_checkpoint: int
+    best_success: float  # the best evaluation's success rate (-1 before the first)
+    best_env_steps: int | None
+    target_streak: int  # consecutive evaluations at the success target
+    first_target: dict[str, Any] | None  # when the target was first reached
+    recent_returns: list[float]  # of the last 20 training episodes
+    recent_successes: list[bool]
+    evaluations: int
+    done: bool
+    stop_reason: str | None
+
+    @classmethod
+    def start(cls, config: HLTrainConfig) -> "Counters":
+        """The counters of a run that has not taken a step."""
+        return cls(env_steps=0, updates=0, episodes=0, wall_clock_s=0.0, next_eval=config.eval_every,
+                   next_checkpoint=config.checkpoint_every, best_success=-1.0, best_env_steps=None, target_streak=0,
+                   first_target=None, recent_returns=[], recent_successes=[], evaluations=0, done=False,
+                   stop_reason=None)
+
+
+RNG_KEYS = ("rng", "extractor_rng")  # state.json's keys beside the counters: the batch and augmentation rngs
+
+
+@dataclasses.dataclass(frozen=True)
+class Trunk:
+    """The frozen image trunk a run uses: weights, where they came from, their digest, the run's copy."""
+
+    params: Any
+    info: dict[str, Any]
+    digest: str
+    path: Path
+
+
+@dataclasses.dataclass
+class Run:
+    """One training run in memory: what it learns from, the learner, its counters and progress rows."""
+
+    config: HLTrainConfig
+    folder: Path
+    trunk: Trunk
+    extractor: encoder.FeatureExtractor
+    demos: buffers.FeatureBuffer
+    demo_info: dict[str, Any]
+    env: Any
+    agent: RLPDAgent
+    online: buffers.FeatureBuffer
+    rng: np.random.Generator  # draws the training batches
+    act_key: Any  # the acting key, folded with the env step
+    counters: Counters
+    rows: list[dict]  # progress.csv so far
+    wall_before: float  # wall clock of the run's earlier sessions
+    started: float  # time.perf_counter() when this session started
+    bar: Any  # the tqdm progress bar
+    best_agent: RLPDAgent | None = None  # the best evaluated agent since the last checkpoint (immutable)
+    last_info: dict[str, float] = dataclasses.field(default_factory=dict)  # the latest update's losses
+
+    @property
+    def saved(self) -> Path:
+        return self.folder / CHECKPOINT_DIR
+
+    def wall(self) -> float:
+        """Wall-clock seconds of the whole run so far, earlier sessions included."""
+        return self.wall_before + time.perf_counter() - self.started
+
+
 # ---------------------------------------------------------------------- the loop
 
 
@@ -199,211 +279,262 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
     while it trains. ``allow_random_trunk`` lets tests run without a
     pretrained trunk. ``env`` replaces the training env (tests).
     """
-    from tqdm import tqdm
-
     ship = (not config_lib.is_smoke()) if ship is None else ship
-    agent_cfg = config.agent
-    if agent_cfg.end_to_end:
+    if config.agent.end_to_end:
         raise ConfigError("HLTrainConfig.agent.end_to_end=True is the GPU path (images in every update); the "
                           "training loop here caches trunk features: use end_to_end=False")
-    run = paths.run_dir(config.run_name)
+    folder = paths.run_dir(config.run_name)
     if fresh:
-        shutil.rmtree(run)
-        run = paths.run_dir(config.run_name)
-    _check_run(run, config)
+        shutil.rmtree(folder)
+        folder = paths.run_dir(config.run_name)
+    _check_run(folder, config)
     started = time.perf_counter()
-
-    # The frozen trunk: the run's own copy once it exists, so a resume uses the same weights.
-    run_encoder = run / encoder.ENCODER_FILE
-    started_run = (run / "config.json").exists()  # written once trunk and demos are in place
-    if started_run and run_encoder.exists():
-        trunk_params, trunk_meta = encoder.load_trunk(run_encoder, agent_cfg.trunk)
-        trunk_info = trunk_meta.get("trunk_source", {})
-        if encoder_weights and trunk_info.get("path") != str(encoder_weights):
-            raise ConfigError(f"run {run} was started with the trunk {trunk_info}; --encoder-weights {encoder_weights} "
-                              "would change it: pass --fresh to start over with it")
-    else:
-        trunk_params, trunk_info = encoder.resolve_trunk(agent_cfg.trunk, encoder_weights, allow_random_trunk,
-                                                         seed=config.seed)
-        encoder.save_trunk(run_encoder, trunk_params, agent_cfg.trunk, trunk_source=trunk_info,
-                           source=trunk_info.get("source"))
-        trunk_params, _ = encoder.load_trunk(run_encoder, agent_cfg.trunk)  # float16 round trip, as shipped
-    trunk_digest = encoder.weights_digest(trunk_params)
-    extractor = encoder.FeatureExtractor(agent_cfg.trunk, trunk_params, views=agent_cfg.augment_views,
-                                         pad=agent_cfg.drq_pad, seed=config.seed)
-    shapes = extractor.shapes
-
-    # Demonstrations, through the trunk once.
-    demo_dir = run / "demo_buffer"
-    if started_run and (demo_dir / "buffer.json").exists():
-        demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
-        demo_info = read_json(run / "config.json", fix=RESUME_FIX).get("demos", {})
-        from paper_repro.demos import selection
-
-        selection.check_same(demo_info, demo_path, run)
-    else:
-        episodes, demo_info = load_demos(demo_path)
-        demos = demo_buffer(episodes, extractor, agent_cfg.augment_views, config.demo_batch, progress)
-        demos.save(demo_dir)
-        del episodes
-    if demos.feature_shapes != shapes or demos.views != agent_cfg.augment_views:
-        raise buffers.BufferError(f"{demo_dir} holds features {demos.feature_shapes} x {demos.views} views; this "
-                                  f"trunk makes {shapes} x {agent_cfg.augment_views}: start over with --fresh")
-    if not (run / "config.json").exists():
-        _write_json(run / "config.json", {"config": _json(config_lib.describe(config)),
-                                          "config_hash": run_hash(config), "trunk": trunk_info,
-                                          "demos": demo_info})
-
+    started_run = (folder / "config.json").exists()  # written once trunk and demos are in place
+    trunk = _trunk(folder, config, encoder_weights, allow_random_trunk, started_run)
+    extractor = encoder.FeatureExtractor(config.agent.trunk, trunk.params, views=config.agent.augment_views,
+                                         pad=config.agent.drq_pad, seed=config.seed)
+    demos, demo_info = _demos(folder, config, extractor, demo_path, started_run, progress)
+    if not (folder / "config.json").exists():
+        _write_json(folder / "config.json", {"config": _json(config_lib.describe(config)),
+                                             "config_hash": run_hash(config), "trunk": trunk.info,
+                                             "demos": demo_info})
     own_env = env is None
     env = env or evaluation.make_env(controller=config.controller, env_config=config.env)
-    low, high = env.action_space.low, env.action_space.high
-    example = {"camera": np.zeros(shapes["camera"], np.float16), "sonar": np.zeros(shapes["sonar"], np.float16),
-               "state": np.zeros(21, np.float32)}
-    agent = RLPDAgent.create(agent_cfg, example, action_dim=4, seed=config.seed)
-    rng = np.random.default_rng(config.seed)
-    saved = run / CHECKPOINT_DIR
-    best = {"agent": None}  # the best evaluated agent since the last checkpoint (immutable: a reference)
-    if load_checkpoint(run) is not None:
-        state = json.loads((saved / STATE_FILE).read_text())
-        agent = checkpoint.load_agent(saved / checkpoint.AGENT_FILE, agent, shapes)
-        online = buffers.FeatureBuffer.load(saved / "online_buffer", "online buffer", config.buffer_capacity)
-        rng.bit_generator.state = state["rng"]
-        extractor.rng.bit_generator.state = state["extractor_rng"]
-    else:
-        state = {"env_steps": 0, "updates": 0, "episodes": 0, "wall_clock_s": 0.0, "next_eval": config.eval_every,
-                 "next_checkpoint": config.checkpoint_every, "best_success": -1.0, "best_env_steps": None,
-                 "target_streak": 0, "first_target": None, "recent_returns": [], "recent_successes": [],
-                 "evaluations": 0, "done": False, "stop_reason": None}
-        online = buffers.FeatureBuffer(config.buffer_capacity, shapes, agent_cfg.augment_views, name="online buffer")
-    rows = _read_progress(saved / PROGRESS_FILE, state["env_steps"])  # rows after the checkpoint come again
-    _write_progress(run / PROGRESS_FILE, rows)
-    wall_before = float(state["wall_clock_s"])
-    act_key = jax.random.PRNGKey(config.seed + 7)
-    batch_rows = agent_cfg.utd * agent_cfg.batch_size
-    last_info: dict[str, float] = {}
-    bar = tqdm(total=config.total_env_steps, initial=min(state["env_steps"], config.total_env_steps),
-               desc="train HL (RLPD)", unit="step", disable=not progress, mininterval=5.0)
-
-    def wall() -> float:
-        return wall_before + time.perf_counter() - started
-
-    def stop_reason() -> str | None:
-        if state["env_steps"] >= config.total_env_steps:
-            return "total_env_steps"
-        if wall() >= config.max_wall_clock_s:
-            return "max_wall_clock_s"
-        if config.stop_after_target_evals and state["target_streak"] >= config.stop_after_target_evals:
-            return "target_reached"
-        return None
-
-    def run_evaluation() -> None:
-        pol = policy_lib.HLPolicy(agent_cfg, extractor, checkpoint.policy_arrays(agent))
-        record = None
-        if config.record_eval:
-            index = state["evaluations"]
-            record = lambda area, i: _Recorder(f"hl_train_eval{index:03d}_{area}", env.scenario) if i == 0 else None  # noqa: E731
-        records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
-                                      env=env, env_config=config.env, record=record, progress=False)
-        state["evaluations"] += 1
-        rate = evaluation.success_rate(records)
-        row = {"env_steps": state["env_steps"], "wall_clock_s": round(wall(), 2), "updates": state["updates"],
-               "episodes": state["episodes"], "eval_success_rate": rate,
-               "eval_successes": sum(r.success for r in records), "eval_episodes": len(records),
-               "eval_return_mean": float(np.mean([r.episode_return for r in records])),
-               "eval_collisions": sum(r.collision for r in records),
-               "train_return_mean": float(np.mean(state["recent_returns"])) if state["recent_returns"] else "",
-               "train_success_rate": float(np.mean(state["recent_successes"])) if state["recent_successes"] else "",
-               **{k: last_info.get(k, "") for k in ("critic_loss", "q", "actor_loss", "entropy", "temperature")}}
-        rows.append(row)
-        _write_progress(run / PROGRESS_FILE, rows)
-        if rate >= state["best_success"]:  # kept for the next checkpoint, never shipped from here
-            state["best_success"], state["best_env_steps"] = rate, state["env_steps"]
-            best["agent"] = agent
-        if rate >= config.success_target:
-            state["target_streak"] += 1
-            if state["first_target"] is None:
-                state["first_target"] = {"env_steps": state["env_steps"], "wall_clock_s": round(wall(), 1),
-                                         "updates": state["updates"], "success_rate": rate}
-        else:
-            state["target_streak"] = 0
-        bar.write(f"eval @ {state['env_steps']} steps, {wall() / 60:.1f} min: success {rate:.2f} "
-                  f"({row['eval_successes']}/{len(records)}), collisions {row['eval_collisions']}")
-
-    def save_checkpoint() -> None:
-        """Agent, buffer, best policy, progress and counters as one folder, swapped in by one rename."""
-        state["wall_clock_s"] = wall()
-        state["rng"] = rng.bit_generator.state
-        state["extractor_rng"] = extractor.rng.bit_generator.state
-        with manifest.staged(saved, state["env_steps"], best_success=state["best_success"]) as folder:
-            checkpoint.save_agent(folder / checkpoint.AGENT_FILE, agent, shapes, env_steps=state["env_steps"])
-            manifest.carry(saved, folder, "online_buffer")  # unchanged chunks: links, not copies
-            online.save(folder / "online_buffer")
-            if best["agent"] is not None:
-                checkpoint.save_policy(folder / checkpoint.POLICY_FILE, best["agent"], shapes,
-                                       env_steps=state["best_env_steps"], eval_success_rate=state["best_success"],
-                                       trunk=trunk_info, demos=demo_info, trunk_weights_sha=trunk_digest)
-            else:
-                manifest.carry(saved, folder, checkpoint.POLICY_FILE)
-            manifest.link_or_copy(run_encoder, folder / encoder.ENCODER_FILE)
-            _write_progress(folder / PROGRESS_FILE, rows)
-            _write_json(folder / STATE_FILE, state)
-        best["agent"] = None
-
-    reason = stop_reason()  # a finished run given a bigger budget continues
+    run = _start(config, folder, trunk, extractor, demos, demo_info, env, started, progress)
+    reason = _stop_reason(run)  # a finished run given a bigger budget continues
     try:
         while reason is None:
-            obs, info = env.reset(seed=int(config.seed * 1_000_003 + state["episodes"]))
-            features = _features_of(extractor, obs)
-            episode_return, done = 0.0, False
-            while not done:
-                act_key_step = jax.random.fold_in(act_key, state["env_steps"])
-                action = np.asarray(agent.sample_actions(_acting_batch(features), act_key_step))[0]
-                obs, reward, terminated, truncated, info = env.step(policy_lib.to_env_action(action, low, high))
-                next_features = _features_of(extractor, obs)
-                online.add(features, action, reward, terminated, next_features)
-                features = next_features
-                episode_return += reward
-                done = terminated or truncated
-                state["env_steps"] += 1
-                if len(online) >= config.learning_starts:
-                    agent, info_update = agent.update(buffers.symmetric_batch(demos, online, rng, batch_rows))
-                    state["updates"] += 1
-                    if state["updates"] % 50 == 1 or done:
-                        last_info = {k: float(v) for k, v in info_update.items()}
-                bar.update(1)
-            state["episodes"] += 1
-            state["recent_returns"] = (state["recent_returns"] + [episode_return])[-20:]
-            state["recent_successes"] = (state["recent_successes"] + [bool(info["is_success"])])[-20:]
-            bar.set_postfix(updates=state["updates"], ep_return=f"{episode_return:.1f}",
-                            best=f"{max(state['best_success'], 0):.2f}")
-            if state["env_steps"] >= state["next_eval"]:
-                state["next_eval"] = (state["env_steps"] // config.eval_every + 1) * config.eval_every
-                run_evaluation()
-            reason = stop_reason()
-            if reason is not None or state["env_steps"] >= state["next_checkpoint"]:
-                state["next_checkpoint"] = (state["env_steps"] // config.checkpoint_every + 1) * config.checkpoint_every
-                if reason is not None and state["evaluations"] == 0:
-                    run_evaluation()
-                state["done"], state["stop_reason"] = reason is not None, reason
-                save_checkpoint()
+            _episode(run)
+            reason = _evaluate_and_save(run)
     finally:
-        bar.close()
+        run.bar.close()
         if own_env:
             env.close()
     if ship:
         from paper_repro.agents.high_level import ship as ship_lib
 
-        ship_lib.ship(run)
+        ship_lib.ship(folder)
+    return _finish(run, reason, ship)
+
+
+# ---------------------------------------------------------------------- the steps of a run
+
+
+def _trunk(folder: Path, config: HLTrainConfig, encoder_weights: str | Path | None, allow_random_trunk: bool,
+           started_run: bool) -> Trunk:
+    """The frozen trunk: the run's own copy once it exists, so a resume uses the same weights."""
+    trunk_config, path = config.agent.trunk, folder / encoder.ENCODER_FILE
+    if started_run and path.exists():
+        params, meta = encoder.load_trunk(path, trunk_config)
+        info = meta.get("trunk_source", {})
+        if encoder_weights and info.get("path") != str(encoder_weights):
+            raise ConfigError(f"run {folder} was started with the trunk {info}; --encoder-weights {encoder_weights} "
+                              "would change it: pass --fresh to start over with it")
+    else:
+        params, info = encoder.resolve_trunk(trunk_config, encoder_weights, allow_random_trunk, seed=config.seed)
+        encoder.save_trunk(path, params, trunk_config, trunk_source=info, source=info.get("source"))
+        params, _ = encoder.load_trunk(path, trunk_config)  # float16 round trip, as shipped
+    return Trunk(params, info, encoder.weights_digest(params), path)
+
+
+def _demos(folder: Path, config: HLTrainConfig, extractor: encoder.FeatureExtractor,
+           demo_path: str | Path | None, started_run: bool, progress: bool) -> tuple[buffers.FeatureBuffer, dict]:
+    """The demonstrations through the trunk once: the run's cached features once they exist."""
+    demo_dir, views = folder / "demo_buffer", config.agent.augment_views
+    if started_run and (demo_dir / "buffer.json").exists():
+        demos = buffers.FeatureBuffer.load(demo_dir, "demo buffer")
+        demo_info = read_json(folder / "config.json", fix=RESUME_FIX).get("demos", {})
+        from paper_repro.demos import selection
+
+        selection.check_same(demo_info, demo_path, folder)
+    else:
+        episodes, demo_info = load_demos(demo_path)
+        demos = demo_buffer(episodes, extractor, views, config.demo_batch, progress)
+        demos.save(demo_dir)
+    if demos.feature_shapes != extractor.shapes or demos.views != views:
+        raise buffers.BufferError(f"{demo_dir} holds features {demos.feature_shapes} x {demos.views} views; this "
+                                  f"trunk makes {extractor.shapes} x {views}: start over with --fresh")
+    return demos, demo_info
+
+
+def _start(config: HLTrainConfig, folder: Path, trunk: Trunk, extractor: encoder.FeatureExtractor,
+           demos: buffers.FeatureBuffer, demo_info: dict, env, started: float, progress: bool) -> Run:
+    """A new agent, or the last checkpoint's agent, buffer, counters and rng states (verified)."""
+    from tqdm import tqdm
+
+    shapes = extractor.shapes
+    example = {"camera": np.zeros(shapes["camera"], np.float16), "sonar": np.zeros(shapes["sonar"], np.float16),
+               "state": np.zeros(21, np.float32)}
+    agent = RLPDAgent.create(config.agent, example, action_dim=4, seed=config.seed)
+    rng = np.random.default_rng(config.seed)
+    saved = folder / CHECKPOINT_DIR
+    if load_checkpoint(folder) is not None:
+        counters, rng_states = _read_state(saved / STATE_FILE)
+        agent = checkpoint.load_agent(saved / checkpoint.AGENT_FILE, agent, shapes)
+        online = buffers.FeatureBuffer.load(saved / "online_buffer", "online buffer", config.buffer_capacity)
+        rng.bit_generator.state = rng_states["rng"]
+        extractor.rng.bit_generator.state = rng_states["extractor_rng"]
+    else:
+        counters = Counters.start(config)
+        online = buffers.FeatureBuffer(config.buffer_capacity, shapes, config.agent.augment_views,
+                                       name="online buffer")
+    rows = _read_progress(saved / PROGRESS_FILE, counters.env_steps)  # rows after the checkpoint come again
+    _write_progress(folder / PROGRESS_FILE, rows)
+    bar = tqdm(total=config.total_env_steps, initial=min(counters.env_steps, config.total_env_steps),
+               desc="train HL (RLPD)", unit="step", disable=not progress, mininterval=5.0)
+    return Run(config, folder, trunk, extractor, demos, demo_info, env, agent, online, rng,
+               act_key=jax.random.PRNGKey(config.seed + 7), counters=counters, rows=rows,
+               wall_before=float(counters.wall_clock_s), started=started, bar=bar)
+
+
+def _read_state(path: Path) -> tuple[Counters, dict[str, Any]]:
+    """A checkpoint's counters and rng states (the manifest has verified the file)."""
+    saved = json.loads(path.read_text())
+    names = {field.name for field in dataclasses.fields(Counters)}
+    if set(saved) != names | set(RNG_KEYS):
+        raise checkpoint.CheckpointError(f"{path} holds the keys {sorted(saved)}, not a checkpoint's counters "
+                                         f"{sorted(names | set(RNG_KEYS))}; {RESUME_FIX}")
+    return Counters(**{k: v for k, v in saved.items() if k in names}), {k: saved[k] for k in RNG_KEYS}
+
+
+def _stop_reason(run: Run) -> str | None:
+    """Why the run stops now (a budget or the success target), or None to go on."""
+    config, counters = run.config, run.counters
+    if counters.env_steps >= config.total_env_steps:
+        return "total_env_steps"
+    if run.wall() >= config.max_wall_clock_s:
+        return "max_wall_clock_s"
+    if config.stop_after_target_evals and counters.target_streak >= config.stop_after_target_evals:
+        return "target_reached"
+    return None
+
+
+def _episode(run: Run) -> None:
+    """One training episode: act, store each transition, and update once enough online data exists."""
+    config, counters, env = run.config, run.counters, run.env
+    low, high = env.action_space.low, env.action_space.high
+    batch_rows = config.agent.utd * config.agent.batch_size
+    obs, info = env.reset(seed=int(config.seed * 1_000_003 + counters.episodes))
+    features = features_of(run.extractor, obs)
+    episode_return, done = 0.0, False
+    while not done:
+        key = jax.random.fold_in(run.act_key, counters.env_steps)
+        action = np.asarray(run.agent.sample_actions(acting_batch(features), key))[0]
+        obs, reward, terminated, truncated, info = env.step(policy_lib.to_env_action(action, low, high))
+        next_features = features_of(run.extractor, obs)
+        run.online.add(features, action, reward, terminated, next_features)
+        features = next_features
+        episode_return += reward
+        done = terminated or truncated
+        counters.env_steps += 1
+        if len(run.online) >= config.learning_starts:
+            run.agent, update_info = run.agent.update(buffers.symmetric_batch(run.demos, run.online, run.rng,
+                                                                               batch_rows))
+            counters.updates += 1
+            if counters.updates % 50 == 1 or done:
+                run.last_info = {k: float(v) for k, v in update_info.items()}
+        run.bar.update(1)
+    counters.episodes += 1
+    counters.recent_returns = (counters.recent_returns + [episode_return])[-20:]
+    counters.recent_successes = (counters.recent_successes + [bool(info["is_success"])])[-20:]
+    run.bar.set_postfix(updates=counters.updates, ep_return=f"{episode_return:.1f}",
+                        best=f"{max(counters.best_success, 0):.2f}")
+
+
+def _evaluate_and_save(run: Run) -> str | None:
+    """At an episode end: evaluate and checkpoint when due; returns why the run stops (None: go on)."""
+    config, counters = run.config, run.counters
+    if counters.env_steps >= counters.next_eval:
+        counters.next_eval = (counters.env_steps // config.eval_every + 1) * config.eval_every
+        _evaluate(run)
+    reason = _stop_reason(run)
+    if reason is not None or counters.env_steps >= counters.next_checkpoint:
+        counters.next_checkpoint = (counters.env_steps // config.checkpoint_every + 1) * config.checkpoint_every
+        if reason is not None and counters.evaluations == 0:
+            _evaluate(run)
+        counters.done, counters.stop_reason = reason is not None, reason
+        _save_checkpoint(run)
+    return reason
+
+
+def _evaluate(run: Run) -> None:
+    """Evaluate the deterministic policy on the seen areas; append a progress row; track the best."""
+    config, counters = run.config, run.counters
+    pol = policy_lib.HLPolicy(config.agent, run.extractor, checkpoint.policy_arrays(run.agent))
+    record = None
+    if config.record_eval:
+        index = counters.evaluations
+        record = lambda area, i: _Recorder(f"hl_train_eval{index:03d}_{area}", run.env.scenario) if i == 0 else None  # noqa: E731
+    records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
+                                  env=run.env, env_config=config.env, record=record, progress=False)
+    counters.evaluations += 1
+    rate = evaluation.success_rate(records)
+    row = _progress_row(run, records, rate)
+    run.rows.append(row)
+    _write_progress(run.folder / PROGRESS_FILE, run.rows)
+    if rate >= counters.best_success:  # kept for the next checkpoint, never shipped from here
+        counters.best_success, counters.best_env_steps = rate, counters.env_steps
+        run.best_agent = run.agent
+    if rate >= config.success_target:
+        counters.target_streak += 1
+        if counters.first_target is None:
+            counters.first_target = {"env_steps": counters.env_steps, "wall_clock_s": round(run.wall(), 1),
+                                     "updates": counters.updates, "success_rate": rate}
+    else:
+        counters.target_streak = 0
+    run.bar.write(f"eval @ {counters.env_steps} steps, {run.wall() / 60:.1f} min: success {rate:.2f} "
+                  f"({row['eval_successes']}/{len(records)}), collisions {row['eval_collisions']}")
+
+
+def _progress_row(run: Run, records: list, rate: float) -> dict[str, Any]:
+    """One progress.csv row: counters, the evaluation, recent training episodes and the latest losses."""
+    counters = run.counters
+    return {"env_steps": counters.env_steps, "wall_clock_s": round(run.wall(), 2), "updates": counters.updates,
+            "episodes": counters.episodes, "eval_success_rate": rate,
+            "eval_successes": sum(r.success for r in records), "eval_episodes": len(records),
+            "eval_return_mean": float(np.mean([r.episode_return for r in records])),
+            "eval_collisions": sum(r.collision for r in records),
+            "train_return_mean": float(np.mean(counters.recent_returns)) if counters.recent_returns else "",
+            "train_success_rate": float(np.mean(counters.recent_successes)) if counters.recent_successes else "",
+            **{k: run.last_info.get(k, "") for k in ("critic_loss", "q", "actor_loss", "entropy", "temperature")}}
+
+
+def _save_checkpoint(run: Run) -> None:
+    """Agent, buffer, best policy, progress and counters as one folder, swapped in by one rename."""
+    counters, saved = run.counters, run.saved
+    counters.wall_clock_s = run.wall()
+    state = {**dataclasses.asdict(counters), "rng": run.rng.bit_generator.state,
+             "extractor_rng": run.extractor.rng.bit_generator.state}
+    shapes = run.extractor.shapes
+    with manifest.staged(saved, counters.env_steps, best_success=counters.best_success) as folder:
+        checkpoint.save_agent(folder / checkpoint.AGENT_FILE, run.agent, shapes, env_steps=counters.env_steps)
+        manifest.carry(saved, folder, "online_buffer")  # unchanged chunks: links, not copies
+        run.online.save(folder / "online_buffer")
+        if run.best_agent is not None:
+            checkpoint.save_policy(folder / checkpoint.POLICY_FILE, run.best_agent, shapes,
+                                   env_steps=counters.best_env_steps, eval_success_rate=counters.best_success,
+                                   trunk=run.trunk.info, demos=run.demo_info, trunk_weights_sha=run.trunk.digest)
+        else:
+            manifest.carry(saved, folder, checkpoint.POLICY_FILE)
+        manifest.link_or_copy(run.trunk.path, folder / encoder.ENCODER_FILE)
+        _write_progress(folder / PROGRESS_FILE, run.rows)
+        _write_json(folder / STATE_FILE, state)
+    run.best_agent = None
+
+
+def _finish(run: Run, reason: str | None, shipped: bool) -> dict[str, Any]:
+    """The run's summary, also written to ``summary.json``."""
+    counters = run.counters
     summary = {
-        "run": str(run), "stop_reason": reason, "env_steps": state["env_steps"], "updates": state["updates"],
-        "episodes": state["episodes"], "wall_clock_s": round(float(state["wall_clock_s"]), 1),
-        "env_steps_per_s": state["env_steps"] / max(float(state["wall_clock_s"]), 1e-9),
-        "best_eval_success_rate": state["best_success"], "best_env_steps": state["best_env_steps"],
-        "first_target": state["first_target"], "success_target": config.success_target,
-        "evaluations": state["evaluations"], "trunk": trunk_info, "demos": demo_info,
-        "shipped": str(policy_lib.output_dir()) if ship else None,
+        "run": str(run.folder), "stop_reason": reason, "env_steps": counters.env_steps, "updates": counters.updates,
+        "episodes": counters.episodes, "wall_clock_s": round(float(counters.wall_clock_s), 1),
+        "env_steps_per_s": counters.env_steps / max(float(counters.wall_clock_s), 1e-9),
+        "best_eval_success_rate": counters.best_success, "best_env_steps": counters.best_env_steps,
+        "first_target": counters.first_target, "success_target": run.config.success_target,
+        "evaluations": counters.evaluations, "trunk": run.trunk.info, "demos": run.demo_info,
+        "shipped": str(policy_lib.output_dir()) if shipped else None,
     }
-    _write_json(run / "summary.json", summary)
+    _write_json(run.folder / "summary.json", summary)
     return summary
 
 
