@@ -5,12 +5,11 @@ imported only when it runs. Benchmarks report figures; tests never assert times.
 
 To add one, add one line to ``BENCHMARKS`` (name -> "module:function"), for example::
 
-    "sim-step": "paper_repro.sim.benchmarks:physics_step_rate",
+    "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import platform
@@ -19,7 +18,7 @@ import traceback
 from datetime import datetime, timezone
 from typing import NamedTuple, Sequence
 
-from paper_repro import atomic, config, paths
+from paper_repro import atomic, config, paths, targets
 
 
 class Row(NamedTuple):
@@ -31,6 +30,16 @@ class Row(NamedTuple):
     target: float | None = None
 
 
+def rate(function, count: int, warmup: int = 3) -> float:
+    """Calls per second of ``function()`` over ``count`` calls, after ``warmup`` calls not timed."""
+    for _ in range(warmup):
+        function()
+    start = time.perf_counter()
+    for _ in range(count):
+        function()
+    return count / (time.perf_counter() - start)
+
+
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
     "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
@@ -39,8 +48,8 @@ BENCHMARKS: dict[str, str] = {
     "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",
     "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",
     "ll-controller": "paper_repro.agents.low_level.benchmarks:controller_rate",
-    "sim-ll-env": "paper_repro.sim.benchmarks:low_level_env_rate",
-    "sim-hl-env": "paper_repro.sim.benchmarks:high_level_env_rate",
+    "sim-ll-env": "paper_repro.envs.benchmarks:low_level_env_rate",
+    "sim-hl-env": "paper_repro.envs.benchmarks:high_level_env_rate",
     "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
     "rrt-star-5000": "paper_repro.planning.benchmarks:rrt_star_plan_time",
     "waypoint-follower": "paper_repro.planning.benchmarks:follower_rate",
@@ -89,9 +98,8 @@ def run(names: Sequence[str] | None = None) -> tuple[list[Row], dict[str, str]]:
     rows: list[Row] = []
     failures: dict[str, str] = {}
     for name in names or list(BENCHMARKS):
-        module_name, _, function_name = BENCHMARKS[name].partition(":")
         try:
-            function = getattr(importlib.import_module(module_name), function_name)
+            function = targets.resolve(BENCHMARKS[name])
             rows.extend(Row(*row) for row in function())
         except Exception:  # noqa: BLE001 - one broken benchmark must not hide the others
             failures[name] = traceback.format_exc()
