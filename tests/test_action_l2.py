@@ -29,15 +29,32 @@ def test_without_the_penalty_it_is_stable_baselines3s_sac_update():
     assert ours.log_ent_coef.item() == pytest.approx(theirs.log_ent_coef.item(), abs=1e-6)
 
 
-def test_the_penalty_shrinks_the_deterministic_action():
-    th.set_num_threads(1)
-    observations = th.as_tensor(np.random.default_rng(0).uniform(-1, 1, (256, 3)), dtype=th.float32)
-    plain = _trained(ActionL2SAC, steps=300, action_l2=0.0)
-    penalised = _trained(ActionL2SAC, steps=300, action_l2=50.0)
+def _actor_after_flat_critic_steps(action_l2: float, steps: int = 40):
+    """The deterministic action after actor steps against a critic that prefers nothing (q = 0) and
+    no entropy bonus, from an actor biased to thrust (mean head bias 1): only the penalty acts."""
+    from types import SimpleNamespace
+
+    th.manual_seed(0)
+    model = ActionL2SAC("MlpPolicy", "Pendulum-v1", action_l2=action_l2, seed=0, device="cpu",
+                        learning_rate=1e-2, policy_kwargs=dict(net_arch=[16, 16]))  # Adam: ~lr per step
     with th.no_grad():
-        size = {name: m.actor(observations, deterministic=True).abs().mean().item()
-                for name, m in (("plain", plain), ("penalised", penalised))}
-    assert size["penalised"] < 0.5 * size["plain"]
+        model.actor.mu.bias.fill_(1.0)
+    model.critic = lambda obs, action: (0.0 * action.sum(dim=1, keepdim=True),)  # flat: q = 0 everywhere
+    observations = th.as_tensor(np.random.default_rng(0).uniform(-1, 1, (64, 3)), dtype=th.float32)
+    batch = SimpleNamespace(observations=observations)
+    for _ in range(steps):
+        action, log_prob = model.actor.action_log_prob(observations)
+        model._actor_step(batch, action, log_prob.reshape(-1, 1), th.tensor(0.0))
+    with th.no_grad():
+        return model.actor(observations, deterministic=True).abs().mean().item()
+
+
+def test_the_penalty_pulls_the_action_to_zero_where_the_critic_is_flat():
+    th.set_num_threads(1)
+    plain = _actor_after_flat_critic_steps(0.0)
+    penalised = _actor_after_flat_critic_steps(1.0)
+    assert plain == pytest.approx(np.tanh(1.0), abs=0.05)  # nothing moves it: the bias keeps thrusting
+    assert penalised < 0.5 * plain
 
 
 def test_a_bad_penalty_is_refused_by_name():
