@@ -192,6 +192,13 @@ COMMANDS: dict[str, Command] = {
         (option("--frames", type=positive_int, default=None, help="pretext frames (default 3000, smoke 12)"),
          option("--epochs", type=positive_int, default=None, help="epochs (default 3, smoke 1)")),
     ),
+    "train-hl-vehicle": Command(
+        "paper_repro.experiments.vehicle_hl:run",
+        "the HL pipeline (demos, RLPD, ship) on another vehicle preset, for table-vehicles' HL rows (~20 min)",
+        (option("--dynamics", choices=tuple(d for d in config.DYNAMICS_PRESETS if d != config.SimConfig().dynamics),
+                default="holoocean", help="the vehicle preset (the default preset's HL is train-hl's)"),
+         option("--fresh", action="store_true", help="discard the preset's demos and run and start over")),
+    ),
     "train-hl": Command(
         "paper_repro.agents.high_level.train:main",
         "train the HL RLPD policy from the demos (resumes); a finished paper-scale run ships it to data/checkpoints/hl_rlpd",
