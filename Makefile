@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents table-vehicles figures readme train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents table-vehicles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -116,6 +116,12 @@ figures: $(VENV_STAMP) ## Redraw every figure from the simulator and data/result
 
 readme: $(VENV_STAMP) ## Rewrite the README's generated results section from figures/
 	$(PY) -m paper_repro readme $(ARGS)
+
+sweep: $(VENV_STAMP) ## Train + evaluate N seeds of LL and HL on Ray (ARGS="--n 5 --kinds ll hl"; RAY_ADDRESS: a cluster; resumes)
+	$(PY) -m paper_repro sweep $(ARGS)
+
+sweep-report: $(VENV_STAMP) ## Tables over seeds and the claim table (figures/table_claims.md) from data/results/sweep
+	$(PY) -m paper_repro sweep-report $(ARGS)
 
 # From scratch: retrain LL, record demos with it (--overwrite: a new LL needs new demos),
 # pretrain the encoder, train HL from a fresh run; then evaluate. Hours on a 2-core CPU.

@@ -214,6 +214,21 @@ COMMANDS: dict[str, Command] = {
         (option("--record", action="store_true", help="rerun recordings of the first episode per area"),
          workers_option()),
     ),
+    "sweep": Command(
+        "paper_repro.experiments.sweep:main",
+        "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "
+        "then sweep-report",
+        (option("--n", type=positive_int, default=5, help="seeds per kind: 1..N (default 5)"),
+         option("--kinds", nargs="+", default=(), metavar="KIND",
+                help="trial kinds to run: ll, hl (default: both)"),
+         option("--cpus", type=positive_int, default=None,
+                help="CPUs of the local Ray instance (default: every core; ignored with RAY_ADDRESS)"),
+         option("--no-report", dest="report", action="store_false", help="skip sweep-report afterwards")),
+    ),
+    "sweep-report": Command(
+        "paper_repro.experiments.sweep_report:main",
+        "tables over seeds (figures/table_seeds_*) and the claim table (figures/table_claims) from the sweep's results",
+    ),
     "expert-success": Command(
         "paper_repro.experiments.demos:expert_success",
         "measure the scripted expert's success rate on the training goal areas (paper: 30 per area)",

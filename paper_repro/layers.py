@@ -11,7 +11,7 @@ placed here, or the test names it.
    ``manifest``, ``runlock``, ``info``, ``rendering``, ``layers``, ``targets``). ``benchmarks``
    is here too: it holds the ``Row`` type that every layer's benchmark module returns, and it
    reaches those modules only through "module:function" strings at run time.
-2. ``report``: tables, OpenCV drawing, rerun recordings, statistics. DESIGN.md draws the data flow
+2. ``report``: tables, OpenCV drawing, rerun recordings, statistics (``stats``; over seeds: ``seeds``). DESIGN.md draws the data flow
    as ``experiments -> report``: records flow from an experiment into a table. The imports go the
    other way: an experiment calls ``report.tables.write_table``, and ``report`` takes plain arrays
    and records and imports nothing above ``base``. Drawing is a library that whoever makes a
@@ -25,7 +25,8 @@ placed here, or the test names it.
 6. ``users``: ``agents``, ``planning``, ``demos``: what trains in, plans over and records from
    the envs. They may import each other (the HL trainer selects demos, a demo route uses the
    planner's map); the cycle check keeps those arrows one-way.
-7. ``experiments``: one module per paper table or figure.
+7. ``experiments``: one module per paper table or figure, and the seed sweep (``sweep`` on Ray,
+   ``sweep_trials``, ``sweep_report``), which calls the trainers and the tables' protocols.
 8. ``entry``: the command line, the notebook runner and the package root, whose
    ``__init__`` registers the envs (by entry-point strings, so importing it stays cheap).
 

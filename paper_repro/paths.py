@@ -154,7 +154,7 @@ def notebooks_dir() -> Path:
 
 
 def run_dir(name: str) -> Path:
-    """A named training run directory under ``data/runs``."""
-    if not name or "/" in name or name.startswith("."):
-        raise ValueError(f"run name {name!r} is not allowed: use a plain folder name")
+    """A named training run directory under ``data/runs`` (``sweep/ll_seed1``: one below ``sweep/``)."""
+    if not config.is_run_name(name):
+        raise ValueError(f"run name {name!r} is not allowed: use a plain folder name (or plain folders joined by '/')")
     return _ensure(runs_dir() / name)

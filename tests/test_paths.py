@@ -79,7 +79,12 @@ def test_run_dir_is_a_named_folder_under_runs(root):
     assert paths.run_dir("ll_sac_her_seed0").is_dir()
 
 
-@pytest.mark.parametrize("name", ["", "../escape", "a/b", ".hidden"])
+def test_run_dir_may_nest_plain_folders(root):
+    """The sweep keeps its runs together: ``data/runs/sweep/ll_seed1``."""
+    assert paths.run_dir("sweep/ll_seed1") == paths.runs_dir() / "sweep" / "ll_seed1"
+
+
+@pytest.mark.parametrize("name", ["", "../escape", "a/../b", "/abs", "a//b", "a/.hidden", ".hidden"])
 def test_run_dir_rejects_names_that_leave_runs(root, name):
     with pytest.raises(ValueError):
         paths.run_dir(name)

@@ -25,7 +25,7 @@ so callers write ``from paper_repro.config import X`` whichever module holds ``X
 
 from paper_repro.config.scale import DEFAULT_SCALE, SCALE_ENV_VAR, SCALES, ConfigError, by_scale, is_smoke, scale
 from paper_repro.config.checks import (DYNAMICS_PRESETS, LL_CONTROLLERS, check_choice, check_names, check_number,
-                                       check_shape, reject)
+                                       check_shape, is_run_name, reject)
 from paper_repro.config.simulator import (MAX_CURRENT, NOISE_PRESETS, SONAR_MODEL_DEFAULTS, SONAR_MODELS, CameraConfig,
                                           NoiseConfig, SimConfig, SonarConfig)
 from paper_repro.config.environments import (START_VELOCITY_LIMITS, START_VELOCITY_LIMITS_BY_DYNAMICS,
@@ -38,7 +38,7 @@ from paper_repro.config.serialize import describe, from_dict
 
 __all__ = [
     "DEFAULT_SCALE", "SCALE_ENV_VAR", "SCALES", "ConfigError", "by_scale", "is_smoke", "scale",
-    "DYNAMICS_PRESETS", "LL_CONTROLLERS", "check_choice", "check_names", "check_number", "check_shape", "reject",
+    "DYNAMICS_PRESETS", "LL_CONTROLLERS", "check_choice", "check_names", "check_number", "check_shape", "is_run_name", "reject",
     "MAX_CURRENT", "NOISE_PRESETS", "SONAR_MODEL_DEFAULTS", "SONAR_MODELS", "CameraConfig", "NoiseConfig",
     "SimConfig", "SonarConfig",
     "START_VELOCITY_LIMITS", "START_VELOCITY_LIMITS_BY_DYNAMICS", "HighLevelEnvConfig", "LowLevelEnvConfig",

@@ -39,6 +39,14 @@ LL_CONTROLLERS = ("default", "learned", "pd")  # "default": the learned SAC+HER 
 DYNAMICS_PRESETS = ("fossen", "holoocean")  # sim/vehicle.DYNAMICS; config stays free of sim imports
 
 
+def is_run_name(name: Any) -> bool:
+    """A run folder's name under ``data/runs``: a plain folder, or plain folders below one another
+    (``sweep/ll_seed1``: the sweep keeps its runs in one folder); nothing absolute, hidden or ``..``."""
+    if not isinstance(name, str) or not name or name.startswith("/"):
+        return False
+    return all(part and not part.startswith(".") for part in name.split("/"))
+
+
 def check_choice(obj: Any, name: str, allowed: Iterable[Any]) -> None:
     """Check that ``obj.name`` is one of ``allowed``."""
     allowed = tuple(allowed)

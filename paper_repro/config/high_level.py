@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_number, check_shape, reject
+from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_number, check_shape, is_run_name, reject
 from paper_repro.config.environments import HighLevelEnvConfig
 from paper_repro.config.scale import ConfigError, by_scale, is_smoke
 
@@ -222,8 +222,8 @@ class HLTrainConfig:
         check_number(self, "stop_after_target_evals", low=0, integer=True)
         check_choice(self, "record_eval", (True, False))
         check_number(self, "demo_batch", low=1, high=4096, integer=True)
-        if not self.run_name or "/" in self.run_name or self.run_name.startswith("."):
-            reject(self, "run_name", "must be a plain folder name")
+        if not is_run_name(self.run_name):
+            reject(self, "run_name", "must be a plain folder name (or plain folders joined by '/')")
 
     @classmethod
     def for_scale(cls, **overrides: Any) -> "HLTrainConfig":

@@ -8,6 +8,7 @@ naming the file and the fix, before the caller has drawn or written anything.
 
 from __future__ import annotations
 
+import fnmatch
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -29,6 +30,9 @@ SCHEMAS: dict[str, Schema | type] = {
     "ll_tracking.json": {"start": list, "commands": list, "paths": list},
     "expert_paths.json": {"route_planner": str, "controller": str, "goals": dict},
     "vehicles.json": {"default": str, "presets": dict},
+    # One sweep trial (``experiments/sweep.py``): data/results/sweep/<kind>_seed<k>.json.
+    "sweep/ll_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
+    "sweep/hl_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
 }
 
 LL_PROGRESS_COLUMNS = ("env_steps", "success_rate", "wall_clock_s")
@@ -40,10 +44,13 @@ def _fix(name: str) -> str:
 
 
 def _schema(name: str) -> Schema | type:
-    try:
+    """The schema of ``name``: its own entry, else the first wildcard entry it matches."""
+    if name in SCHEMAS:
         return SCHEMAS[name]
-    except KeyError:
-        raise KeyError(f"no schema for results file {name!r}; add one to results.SCHEMAS") from None
+    for pattern, schema in SCHEMAS.items():
+        if "*" in pattern and fnmatch.fnmatchcase(name, pattern):
+            return schema
+    raise KeyError(f"no schema for results file {name!r}; add one to results.SCHEMAS")
 
 
 def check(name: str, value: Any, path: str | Path | None = None) -> Any:

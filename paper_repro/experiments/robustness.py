@@ -48,15 +48,16 @@ def write_noise_configuration() -> dict[str, Path]:
 
 def evaluate_condition(episodes: Mapping[str, int], fog_density: float | None, noise: str, name: str,
                        record: bool = False, *, current: tuple[float, float, float] | None = None,
-                       workers: int | None = 1) -> list[Any]:
-    """Episodes of the shipped HL policy per area (counts may differ per area) in one condition
-    (fog, noise preset, and a water current in m/s, world frame, if given), in ``workers`` processes.
+                       workers: int | None = 1, policy: str | Path | None = None) -> list[Any]:
+    """Episodes of the shipped HL policy (or the one in the folder ``policy``) per area (counts may
+    differ per area) in one condition (fog, noise preset, and a water current in m/s, world frame,
+    if given), in ``workers`` processes.
 
     Area number ``k`` of ``table_tests``' seen + unseen list uses the seeds ``table_tests``
     uses for it, so every condition meets the same goals.
     """
     return table_tests.evaluate_episodes(episodes, fog_density, noise, table_tests.SEED, name if record else None,
-                                         workers=workers, current=current)
+                                         workers=workers, current=current, policy=policy)
 
 
 def _write(stem: str, records: Sequence[Any], paper: Mapping, caption: str, conditions: dict,

@@ -1,0 +1,136 @@
+"""The seed sweep (``experiments/sweep.py``) on a real local Ray instance, at smoke scale.
+
+Covered here with Ray: LL trials (the smoke LL config trains 400 steps in seconds): two seeds run,
+one of them killed mid-run (its Ray worker SIGKILLs itself after the checkpoint at 200 steps); a
+second sweep skips the finished seed and resumes the killed one from its checkpoint; a third reruns
+nothing. The HL trial (demos, RLPD, three success conditions, trajectory runs) takes minutes even at
+smoke scale, so its tables and claims are tested here from synthetic result files
+(``sweep_report``), and the HL trial itself is run by ``python -m paper_repro sweep --kinds hl``.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from paper_repro import paths
+from paper_repro.config import ConfigError
+from paper_repro.experiments import results, sweep, sweep_report, table_trajectory
+from paper_repro.scenario import TRAJECTORY_GOALS
+
+
+@pytest.fixture
+def root(tmp_path, monkeypatch):
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    return tmp_path
+
+
+def _events(since: int) -> list[tuple[str, str]]:
+    return [(e["event"], e["trial"]) for e in sweep.read_log()[since:]]
+
+
+def test_ll_sweep_on_ray_skips_finished_trials_and_resumes_a_killed_one(root):
+    pytest.importorskip("ray")
+    trials = [("ll", 1), ("ll", 2)]
+    first = sweep.run_trials(trials, cpus=2, kill_at_step={"ll_seed2": 300})
+    assert first["ll_seed1"] == "finished"
+    assert first["ll_seed2"].startswith("failed"), first  # its worker died mid-run
+    seed1 = paths.results_dir() / sweep.result_name("ll", 1)
+    seed2_run = paths.runs_dir() / "sweep" / "ll_seed2"
+    assert sweep.finished("ll", 1) and not sweep.finished("ll", 2)
+    checkpoint = json.loads((seed2_run / "checkpoints" / "state.json").read_text())
+    assert checkpoint["num_timesteps"] == 200  # the checkpoint before the kill at 300
+    stamp = seed1.stat().st_mtime_ns
+
+    mark = len(sweep.read_log())
+    second = sweep.run_trials(trials, cpus=2)
+    assert second == {"ll_seed1": "skipped", "ll_seed2": "finished"}
+    assert ("start", "ll_seed1") not in _events(mark)
+    assert seed1.stat().st_mtime_ns == stamp
+    resumed = results.check(sweep.result_name("ll", 2),
+                            json.loads((paths.results_dir() / sweep.result_name("ll", 2)).read_text()))
+    assert resumed["training"]["resumed_from_step"] == 200
+    assert resumed["training"]["env_steps"] == 400
+    assert resumed["ll"]["episodes"] == 20  # the paper's 20-goal test
+    rows = (seed2_run / "progress.csv").read_text().splitlines()[1:]
+    assert [int(float(r.split(",")[0])) for r in rows] == [200, 400]  # one run, continued
+
+    mark = len(sweep.read_log())
+    stamps = {k: (paths.results_dir() / sweep.result_name("ll", k)).stat().st_mtime_ns for k in (1, 2)}
+    third = sweep.run_trials(trials, cpus=2)
+    assert third == {"ll_seed1": "skipped", "ll_seed2": "skipped"}
+    assert {event for event, _ in _events(mark)} == {"skip"}
+    assert stamps == {k: (paths.results_dir() / sweep.result_name("ll", k)).stat().st_mtime_ns for k in (1, 2)}
+
+
+@pytest.mark.parametrize("n, kinds, text", [(0, (), "n = 0"), (2, ("ll", "rl"), "'rl'"), (-1, ("hl",), "n = -1")])
+def test_bad_requests_fail_naming_the_value_before_any_work(root, n, kinds, text):
+    with pytest.raises(ConfigError, match=text):
+        sweep.main(n=n, kinds=kinds)
+    assert not (root / "build" / "smoke" / "data" / "runs" / "sweep").exists()
+
+
+def test_a_damaged_result_file_is_not_finished(root):
+    path = paths.results_dir() / sweep.result_name("ll", 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text('{"trial": "ll_seed1"')
+    assert not sweep.finished("ll", 1)
+
+
+# ---------------------------------------------------------------------- report, from synthetic results
+
+
+def _ll(seed: int, successes: int, first: int | None) -> dict:
+    return {"trial": f"ll_seed{seed}", "kind": "ll", "seed": seed,
+            "training": {"env_steps": 150_000, "first_perfect_step": first},
+            "ll": {"successes": successes, "episodes": 20, "mean_final_position_error_m": 0.05,
+                   "mean_final_yaw_error_deg": 2.0}}
+
+
+def _hl(seed: int, rrt: dict[str, float], noise_success: int) -> dict:
+    counts = {"near_cube": [20, 20], "behind_cone": [20, 20], "near_cylinder": [20, 20],
+              "behind_cube": [10, 20], "far_behind_cone": [20, 20], "behind_cylinder": [20, 20]}
+    noise = {a: [noise_success, 20] for a in counts}
+    trajectory = {goal: [{"success": True, "collided": False, "seed": 0, "length": 1.05 * rrt[goal]}]
+                  for goal in TRAJECTORY_GOALS}
+    return {"trial": f"hl_seed{seed}", "kind": "hl", "seed": seed, "training": {"env_steps": 16},
+            "hl": {"conditions": {"tests": {"counts": counts}, "noise": {"counts": noise},
+                                  "fog": {"counts": counts}}, "trajectory": trajectory}}
+
+
+def _verdicts() -> dict[str, str]:
+    text = (paths.tables_dir() / "table_claims.csv").read_text().splitlines()
+    import csv
+
+    return {row["Claim"]: row["Verdict"] for row in csv.DictReader(text)}
+
+
+def test_claims_are_not_measured_without_sweep_results(root):
+    sweep_report.main()
+    assert set(_verdicts().values()) == {"not measured"}
+
+
+def test_tables_over_seeds_and_claim_verdicts_come_from_the_results_files(root):
+    records = results.read("trajectory_runs.json")  # the shipped RRT* + PD runs are the baseline
+    summary = table_trajectory.summarize(records)
+    rrt = {goal: summary[("rrt_star", goal)]["avg"] for goal in records["goals"]}
+    for seed in range(1, 6):
+        results.write(f"sweep/ll_seed{seed}.json", _ll(seed, 20, 50_000 + 10_000 * seed))
+        results.write(f"sweep/hl_seed{seed}.json", _hl(seed, rrt, noise_success=5))
+    sweep_report.main()
+    verdicts = _verdicts()
+    assert verdicts["LL policy reaches 20/20 random goals"] == "reproduced"
+    assert verdicts["LL trained in 150k env steps"] == "reproduced"
+    assert verdicts["HL reaches the seen goal areas"] == "reproduced"
+    assert verdicts["HL fails to the unseen area behind the cylinder"] == "exceeded"  # ours reaches it
+    assert verdicts["Learned paths within 4-6 % of RRT*"] == "reproduced"  # 5 % over RRT* on every goal
+    assert verdicts["No drop with sensor noise (all six areas)"] == "not reproduced"  # 25 % with noise
+    assert verdicts["No drop on the seen areas in fog 0.1"] == "reproduced"
+    ll_table = (paths.tables_dir() / "table_seeds_ll.md").read_text()
+    assert "20, 20, 20, 20, 20" in ll_table
+    tests_table = (paths.tables_dir() / "table_seeds_tests.csv").read_text()
+    assert "behind_cylinder" in tests_table and "[100, 100]" in tests_table
+    for stem in ("table_seeds_trajectory", "table_claims"):
+        assert (paths.tables_dir() / f"{stem}.md").exists()
+    assert (paths.figures_dir() / "seeds_spread.png").exists()  # the spread over seeds, drawn with OpenCV
