@@ -243,3 +243,21 @@ def test_vehicle_table_response_matches_the_presets(dynamics):
     assert 0.0 < surge["rise_time_s"] < table_vehicles.RESPONSE_SECONDS
     settle = table_vehicles.roll_settling_time(dynamics)
     assert settle is not None and settle < 10.0  # a 20 deg roll under 0.5 deg within 10 s
+
+
+def test_vehicle_table_rows_say_what_was_not_measured():
+    from paper_repro.experiments import table_tests, table_vehicles
+
+    response = {axis: {"terminal": 1.0, "rise_time_s": 0.2} for axis in table_vehicles.AXES}
+    response["yaw"] = {"terminal": None, "rise_time_s": None, "unstable_after_s": 8.0, "last_speed": 31.0}
+    areas = {a: {"successes": 3, "episodes": 4, "mean_path_length_m": 9.5 if a != "behind_cube" else None}
+             for a in table_tests.SEEN + table_tests.UNSEEN}
+    records = {"default": "fossen", "presets": {
+        "fossen": {"response": response, "roll_settling_s": 5.0, "ll": None, "hl": {"areas": areas}},
+        "holoocean": {"response": response, "roll_settling_s": None, "ll": None, "hl": None}}}
+    rows = {row[0]: row[1:] for row in table_vehicles.rows(records)}
+    assert rows["terminal yaw speed (rad/s)"][0].startswith("unstable after 8.0 s")
+    assert rows["roll 20 deg settles under 0.5 deg (s)"] == [5.0, "> 20"]
+    assert rows["LL 20-goal test from rest (reached)"] == ["no LL shipped"] * 2
+    assert rows["HL reached, near_cube (seen)"] == ["3/4", "no HL trained (make train-hl-vehicle)"]
+    assert rows["HL mean path length to near_cube (m)"][0] == 9.5

@@ -125,17 +125,20 @@ def hl_episodes(episodes: Mapping[str, int], seed: int = SEED, record: str | Non
 
 class HLWorker:
     """One worker's HL policy (a policy folder; None: the shipped one) and HL env in the given
-    conditions (built once, reused): fog, a noise preset and a water current (m/s, world frame;
-    None: still water)."""
+    conditions (built once, reused): fog, a noise preset, a water current (m/s, world frame;
+    None: still water) and a vehicle preset (None: the default, with its LL policy)."""
 
     def __init__(self, fog_density: float | None, noise: str | None,
-                 current: tuple[float, float, float] | None = None, policy: str | None = None):
+                 current: tuple[float, float, float] | None = None, policy: str | None = None,
+                 dynamics: str | None = None):
         from paper_repro.agents.high_level import evaluate, policy as policy_lib
         from paper_repro.config import HighLevelEnvConfig
 
         env_config = HighLevelEnvConfig()
         if current is not None:
             env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, current=tuple(current)))
+        if dynamics is not None:
+            env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, dynamics=dynamics))
         self.policy = policy_lib.load_policy(policy)
         self.env = evaluate.make_env(fog_density, noise, env_config=env_config)
         self.noise = evaluate._noise_name(noise)
@@ -162,14 +165,16 @@ def hl_episode(worker: HLWorker, spec: HLEpisode) -> Any:
 def evaluate_episodes(episodes: Mapping[str, int], fog_density: float | None = None, noise: str | None = None,
                       seed: int = SEED, record: str | None = None, *, workers: int | None = 1,
                       current: tuple[float, float, float] | None = None,
-                      policy: str | Path | None = None) -> list[Any]:
+                      policy: str | Path | None = None, dynamics: str | None = None) -> list[Any]:
     """The HL policy's episodes per area (counts may differ per area) in one condition, in
     ``workers`` processes; the records are those of a serial run whatever ``workers`` is.
-    ``policy``: a policy folder (a sweep's run checkpoint); None: the shipped policy."""
+    ``policy``: a policy folder (a sweep's run checkpoint); None: the shipped policy.
+    ``dynamics``: the vehicle preset (None: the default)."""
     specs = hl_episodes(episodes, seed, record)
     current = None if current is None else tuple(float(v) for v in current)
     policy = None if policy is None else str(policy)
-    return parallel.run_episodes(hl_episode, specs, HLWorker, (fog_density, noise, current, policy), workers=workers,
+    return parallel.run_episodes(hl_episode, specs, HLWorker, (fog_density, noise, current, policy, dynamics),
+                                 workers=workers,
                                  desc="HL evaluation", name=lambda s: f"{s.goal_area} #{s.index} (seed {s.seed})")
 
 

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from paper_repro import geometry, paths, scenario
-from paper_repro.config import DYNAMICS_PRESETS, LowLevelTrainConfig, SimConfig
+from paper_repro.config import DYNAMICS_PRESETS, LowLevelTrainConfig, SimConfig, by_scale
 from paper_repro.experiments import results
 from paper_repro.report import tables
 
@@ -110,14 +110,37 @@ def ll_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None
             "first_perfect_wall_clock_s": wall, "tracking": commands}
 
 
+def hl_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None:
+    """The HL policy trained on a preset (``experiments/vehicle_hl``; the default preset's is the
+    paper's) on table_tests' goals and seeds, training conditions: successes per area and the mean
+    path length of the successful episodes (None if no HL policy is shipped for the preset)."""
+    from paper_repro.agents.high_level import checkpoint
+    from paper_repro.experiments import table_tests, vehicle_hl
+
+    folder = vehicle_hl.shipped_dir(dynamics)
+    if not (folder / checkpoint.POLICY_FILE).exists():
+        return None
+    n = by_scale(smoke=1, paper=20)
+    records = table_tests.evaluate_episodes({a: n for a in table_tests.SEEN + table_tests.UNSEEN}, workers=workers,
+                                            policy=folder, dynamics=dynamics)
+    records = [r.as_dict() for r in records]
+    per_area = {}
+    for area, (successes, episodes) in table_tests.counts(records).items():
+        lengths = [r["path_length"] for r in records if r["goal_area"] == area and r["success"]]
+        per_area[area] = {"successes": successes, "episodes": episodes,
+                          "mean_path_length_m": float(np.mean(lengths)) if lengths else None}
+    return {"policy": paths.portable(folder), "episodes_per_area": n, "seed": table_tests.SEED, "areas": per_area}
+
+
 def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS, workers: int | None = 1) -> dict[str, Any]:
-    """Everything the table shows, per preset (the LL episodes in ``workers`` processes)."""
+    """Everything the table shows, per preset (the LL and HL episodes in ``workers`` processes)."""
     out = {}
     for dynamics in presets:
         out[dynamics] = {
             "response": {axis: step_response(dynamics, axis) for axis in AXES},
             "roll_settling_s": roll_settling_time(dynamics),
             "ll": ll_evidence(dynamics, workers),
+            "hl": hl_evidence(dynamics, workers),
         }
     return {"default": SimConfig().dynamics, "presets": out}
 
@@ -159,6 +182,23 @@ def rows(records: dict[str, Any]) -> list[list[Any]]:
         add(f"'{command}': lateral drift (m), learned / PD",
             ll(lambda e, c=command: f"{e['tracking']['learned'][c]['max_cross_track_m']:.2f} / "
                                     f"{e['tracking']['pd'][c]['max_cross_track_m']:.2f}"))
+
+    def hl(area: str, key: str):
+        def cell(r):
+            if not r.get("hl"):
+                return "no HL trained (make train-hl-vehicle)"
+            a = r["hl"]["areas"][area]
+            if key == "successes":
+                return f"{a['successes']}/{a['episodes']}"
+            return a["mean_path_length_m"] if a["mean_path_length_m"] is not None else "none reached"
+        return cell
+
+    from paper_repro.experiments.table_tests import SEEN, UNSEEN
+
+    for area in SEEN + UNSEEN:
+        add(f"HL reached, {area} ({'seen' if area in SEEN else 'unseen'})", hl(area, "successes"))
+    for area in SEEN:
+        add(f"HL mean path length to {area} (m)", hl(area, "length"))
     return body
 
 
@@ -168,6 +208,9 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
     notes = [f"Open loop: a full command on one axis from rest for {RESPONSE_SECONDS:g} s in open water (yaw: yaw rate).",
              "LL rows: the shipped policy of each preset; tracking commands re-issued every 0.5 s for 8 s through "
              "paper_repro/HighLevel-v0 (agents/low_level/tracking.py), PD on the same vehicle."]
+    notes.append("HL rows: the HL policy trained on each preset (the default's is the paper's; the other's "
+                 "`make train-hl-vehicle`: the same demos protocol, RLPD settings and pretrained trunk) on "
+                 "table_tests' goals and seeds, fog 0.03, no noise; path length: mean over the reached episodes.")
     written = tables.write_table(STEM, header, rows(records), caption="The two vehicle presets", notes=notes)
     return {"tables": written, "results": results.write(RESULTS_NAME, records, indent=1)}
 
