@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents table-vehicles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -107,6 +107,9 @@ table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all
 
 table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)
 	$(PY) -m paper_repro table-currents $(W) $(ARGS)
+
+train-hl-vehicle: $(VENV_STAMP) ## The HL pipeline on the other vehicle preset, for table-vehicles' HL rows (ARGS="--dynamics holoocean")
+	$(PY) -m paper_repro train-hl-vehicle $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
 	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)
