@@ -10,7 +10,6 @@ To add one, add one line to ``BENCHMARKS`` (name -> "module:function"), for exam
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import time

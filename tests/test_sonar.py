@@ -166,3 +166,21 @@ def test_vehicle_sonar_sees_cone_ahead_and_seafloor():
     assert np.array_equal(floor_rows, np.arange(floor_rows.min(), sonar.config.n_range_bins))
     # The seafloor is HoloOcean's landscape (R^2 0.66), dimmer than an obstacle facing the sonar.
     assert image[floor_rows, side].max() < 0.5 * 0.66
+
+
+@pytest.mark.parametrize("streaks", [-1, 1])
+def test_azimuth_streaks_reshape_a_row_of_head_on_returns(streaks):
+    """HoloOcean's AzimuthStreaks: a range row where enough returns meet a surface head-on is squared
+    (-1, streak removed) or brightened to 1 - (1 - x)^2 (1, streak added); other rows stay."""
+    import dataclasses
+
+    sonar, clean = _image(*_world(), CONFIG)
+    _, streaked = _image(*_world(), dataclasses.replace(CONFIG, azimuth_streaks=streaks))
+    centre = sonar.azimuth_bin_of(0.0)
+    row = int(np.argmax(clean[:, centre]))  # the wall, head-on
+    expected = clean[row] ** 2 if streaks == -1 else 1.0 - (1.0 - clean[row]) ** 2
+    assert np.allclose(streaked[row], expected, atol=1e-6)
+    assert not np.allclose(streaked[row], clean[row])
+    edge_row = int(np.argmax(clean[:, np.nonzero(clean.any(axis=0))[0].min()]))  # the wall's oblique edge
+    if edge_row != row:
+        assert np.allclose(streaked[edge_row], clean[edge_row])

@@ -186,9 +186,10 @@ class HLTrainConfig:
     controller: str = "default"  # the LL controller: the trained SAC+HER policy once shipped
     seed: int = 0
     # A fixed budget, no early stop: training on after the success target shortens the learned paths
-    # (the shipped policy: 95 % at 4k env steps; at 16k its paths behind the cone came within 1 % of
-    # RRT* + PD, from 6 % for the best policy of the same run stopped early, at 8k env steps, after 3
-    # evaluations >= 95 %; the same seed gives the same run up to there).
+    # (in the run that chose this budget, on the kit's first sensors: 95 % at 4k env steps; at 16k its
+    # paths behind the cone came within 1 % of RRT* + PD, from 6 % for the best policy of the same run
+    # stopped early, at 8k env steps, after 3 evaluations >= 95 %; the same seed gives the same run up
+    # to there). The policy shipped on HoloOcean's sensors: table_trajectory_length.
     total_env_steps: int = 16_000
     max_wall_clock_s: float = 7200.0
     learning_starts: int = 500

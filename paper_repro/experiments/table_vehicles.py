@@ -113,7 +113,8 @@ def ll_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None
 def hl_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None:
     """The HL policy trained on a preset (``experiments/vehicle_hl``; the default preset's is the
     paper's) on table_tests' goals and seeds, training conditions: successes per area and the mean
-    path length of the successful episodes (None if no HL policy is shipped for the preset)."""
+    path length of the successful episodes (None if no HL policy is shipped for the preset). The
+    default preset's episodes are table_tests' own (same policy, goals and seeds), read, not rerun."""
     from paper_repro.agents.high_level import checkpoint
     from paper_repro.experiments import table_tests, vehicle_hl
 
@@ -121,15 +122,27 @@ def hl_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None
     if not (folder / checkpoint.POLICY_FILE).exists():
         return None
     n = by_scale(smoke=1, paper=20)
-    records = table_tests.evaluate_episodes({a: n for a in table_tests.SEEN + table_tests.UNSEEN}, workers=workers,
-                                            policy=folder, dynamics=dynamics)
-    records = [r.as_dict() for r in records]
+    records = _table_tests_records(n) if dynamics == SimConfig().dynamics else None
+    if records is None:
+        records = [r.as_dict() for r in table_tests.evaluate_episodes(
+            {a: n for a in table_tests.SEEN + table_tests.UNSEEN}, workers=workers, policy=folder, dynamics=dynamics)]
     per_area = {}
     for area, (successes, episodes) in table_tests.counts(records).items():
         lengths = [r["path_length"] for r in records if r["goal_area"] == area and r["success"]]
         per_area[area] = {"successes": successes, "episodes": episodes,
                           "mean_path_length_m": float(np.mean(lengths)) if lengths else None}
     return {"policy": paths.portable(folder), "episodes_per_area": n, "seed": table_tests.SEED, "areas": per_area}
+
+
+def _table_tests_records(episodes_per_area: int) -> list[dict[str, Any]] | None:
+    """table_tests' records at this scale, if they were made with this protocol (else None)."""
+    from paper_repro.experiments import table_tests
+
+    raw = results.read("table_tests.json")
+    if raw is None or raw["protocol"].get("episodes_per_area") != episodes_per_area \
+            or raw["protocol"].get("seed") != table_tests.SEED:
+        return None
+    return raw["records"]
 
 
 def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS, workers: int | None = 1) -> dict[str, Any]:

@@ -27,11 +27,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def transmission(distance: np.ndarray, density: float) -> np.ndarray:
-    """Fraction of the object's light (green channel) that survives ``distance`` metres of water."""
-    return np.exp(-density * np.asarray(distance, dtype=np.float64))
-
-
 def apply_fog(rgb: np.ndarray, distance: np.ndarray, density: float, fog_rgb: tuple[float, float, float],
               channel_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> np.ndarray:
     """Fog a uint8 (H, W, 3) image given per-pixel distances (H, W) in metres (inf = no hit: the water

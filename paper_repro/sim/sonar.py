@@ -159,15 +159,13 @@ class ImagingSonar:
 
 
 def speckle_scale(config: SonarConfig) -> np.ndarray:
-    """HoloOcean's scale on the additive speckle per (range, azimuth) bin, as its loop computes it:
-    (i * RangeRes / RangeMax)^2 x (1 + 0.5 exp(-az^2 / (Az / 64))), az = j * AzRes - Az / 2 in
-    degrees (its column order); ones when ``scale_noise`` is off."""
+    """HoloOcean's scale on the additive speckle per (range, azimuth) bin, as its loop computes it
+    (its model only): (i * RangeRes / RangeMax)^2 x (1 + 0.5 exp(-az^2 / (Az / 64))), az = j * AzRes
+    - Az / 2 in degrees (its column order); ones when ``scale_noise`` is off."""
     shape = (config.n_range_bins, config.n_azimuth_bins)
     if not config.scale_noise:
         return np.ones(shape)
     rows = np.arange(config.n_range_bins) * config.range_resolution / config.max_range
     az = np.arange(config.n_azimuth_bins) * (config.azimuth_deg / config.n_azimuth_bins) - config.azimuth_deg / 2.0
     lobe = 1.0 + 0.5 * np.exp(-az**2 / (config.azimuth_deg / 64.0))
-    if config.model == "kit":
-        lobe = lobe[::-1]
     return np.outer(rows**2, lobe)

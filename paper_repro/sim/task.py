@@ -10,7 +10,7 @@ demand (``read_camera`` / ``read_sonar``) because the HL policy needs them only 
 from __future__ import annotations
 
 import numpy as np
-from dm_control import composer, mjcf
+from dm_control import composer
 from dm_control.composer.observation import observable
 from dm_env import specs
 

@@ -10,7 +10,6 @@ old policy, never a mix. A finished ``train-hl`` run at paper scale ships itself
 from __future__ import annotations
 
 import hashlib
-import json
 import shutil
 from pathlib import Path
 
