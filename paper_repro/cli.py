@@ -226,6 +226,8 @@ COMMANDS: dict[str, Command] = {
         "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "
         "then sweep-report",
         (option("--n", type=positive_int, default=5, help="seeds per kind: 1..N (default 5)"),
+         option("--hl-n", dest="hl_n", type=positive_int, default=None,
+                help="HL seeds: 1..HL_N (default: --n); HL trials are ~3x as long as LL trials"),
          option("--kinds", nargs="+", default=(), metavar="KIND",
                 help="trial kinds to run: ll, hl (default: both)"),
          option("--cpus", type=positive_int, default=None,

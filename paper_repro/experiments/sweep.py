@@ -155,12 +155,27 @@ def run_trials(trials: Sequence[tuple[str, int]], *, cpus: int | None = None,
     return outcome
 
 
-def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report: bool = True) -> dict[str, str]:
-    """``sweep``: seeds 1..n of each kind (default: ll and hl), resuming; then ``sweep-report``."""
+KINDS_LONGEST_FIRST = ("hl", "ll")  # an HL trial (demos, RLPD, three success tables) is ~3x an LL trial
+
+
+def plan(n: int, kinds: Sequence[str], hl_n: int | None = None) -> list[tuple[str, int]]:
+    """The ``(kind, seed)`` trials, longest first (HL before LL), so that the last trials to start are
+    the short ones and no core idles at the end behind one long trial."""
     kinds = check_request(n, kinds)
+    if hl_n is not None:
+        check_request(hl_n, ("hl",))
+    counts = {kind: (hl_n if kind == "hl" and hl_n is not None else n) for kind in kinds}
+    return [(kind, seed) for kind in sorted(kinds, key=KINDS_LONGEST_FIRST.index) for seed in range(1, counts[kind] + 1)]
+
+
+
+def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report: bool = True,
+         hl_n: int | None = None) -> dict[str, str]:
+    """``sweep``: seeds 1..n of each kind (default: ll and hl; ``hl_n`` seeds of hl when given),
+    resuming; then ``sweep-report``."""
+    trials = plan(n, kinds, hl_n)
     if cpus is not None and (isinstance(cpus, bool) or not isinstance(cpus, int) or cpus < 1):
         raise ConfigError(f"sweep: cpus = {cpus!r} is not allowed: need a whole number >= 1")
-    trials = [(kind, seed) for kind in kinds for seed in range(1, n + 1)]
     started = time.perf_counter()
     outcome = run_trials(trials, cpus=cpus)
     seconds = time.perf_counter() - started
@@ -169,7 +184,7 @@ def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report:
     print(f"sweep: {len(trials)} trials in {seconds:.0f} s; results in {paths.results_dir() / 'sweep'}, "
           f"runs in {paths.runs_dir() / 'sweep'}")
     atomic.write_json(paths.run_dir("sweep") / "last_sweep.json",
-                      {"n": n, "kinds": list(kinds), "seconds": round(seconds, 1), "outcome": outcome}, indent=2)
+                      {"n": n, "hl_n": hl_n, "trials": [sweep_trials.trial_name(*t) for t in trials], "seconds": round(seconds, 1), "outcome": outcome}, indent=2)
     if report:
         from paper_repro.experiments import sweep_report
 
