@@ -212,3 +212,30 @@ def test_checkpoint_counters_round_trip_and_a_foreign_state_file_is_refused(tmp_
     path.write_text(json.dumps({**dataclasses.asdict(counters), "surprise": 1, **rngs}))
     with pytest.raises(checkpoint.CheckpointError, match=f"{path}.*surprise.*--fresh"):
         train_lib._read_state(path)
+
+
+def test_a_policy_folder_can_name_a_shared_trunk_and_a_changed_trunk_is_refused(root, tmp_path):
+    """The sweep ships per-seed policies with a trunk.json naming the one shared trunk (not a copy)."""
+    name = "hl_shared_trunk"
+    resume(root, name, ship=False)
+    run_policy = paths.runs_dir() / name / train_lib.CHECKPOINT_DIR
+    own = policy_lib.load_policy(run_policy)
+    trunk = root / "data" / "checkpoints" / "shared" / encoder.ENCODER_FILE
+    trunk.parent.mkdir(parents=True)
+    trunk.write_bytes((run_policy / encoder.ENCODER_FILE).read_bytes())
+    folder = tmp_path / "seed_policy"
+    folder.mkdir()
+    (folder / checkpoint.POLICY_FILE).write_bytes((run_policy / checkpoint.POLICY_FILE).read_bytes())
+    (folder / checkpoint.SHARED_TRUNK_FILE).write_text(json.dumps(
+        {"trunk": "checkpoints/shared/encoder.npz", "sha256": manifest.sha256(trunk)}))
+    assert checkpoint.trunk_file(folder, encoder.ENCODER_FILE) == trunk
+    shared = policy_lib.load_policy(folder)
+    observation = {"camera": np.full((84, 84, 3), 90, np.uint8), "sonar": np.full((100, 100, 3), 0.2, np.float32),
+                   "state": np.linspace(-1, 1, 21).astype(np.float32)}
+    np.testing.assert_array_equal(shared.act(observation), own.act(observation))
+    trunk.write_bytes(trunk.read_bytes()[:-8] + b"\0" * 8)  # the shared trunk changed after shipping
+    with pytest.raises(checkpoint.CheckpointError, match=r"trunk\.json: the trunk at .* is not the one"):
+        policy_lib.load_policy(folder)
+    trunk.unlink()
+    with pytest.raises(checkpoint.CheckpointError, match="names the trunk checkpoints/shared/encoder.npz"):
+        policy_lib.load_policy(folder)

@@ -12,11 +12,13 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from paper_repro import paths
+from paper_repro import manifest, paths
+from paper_repro.control import learned
 from paper_repro.config import ConfigError
-from paper_repro.experiments import results, sweep, sweep_report, table_trajectory
+from paper_repro.experiments import results, sweep, sweep_report, sweep_ship, table_trajectory
 from paper_repro.scenario import TRAJECTORY_GOALS
 
 
@@ -62,6 +64,30 @@ def test_ll_sweep_on_ray_skips_finished_trials_and_resumes_a_killed_one(root):
     assert third == {"ll_seed1": "skipped", "ll_seed2": "skipped"}
     assert {event for event, _ in _events(mark)} == {"skip"}
     assert stamps == {k: (paths.results_dir() / sweep.result_name("ll", k)).stat().st_mtime_ns for k in (1, 2)}
+
+    # Each finished trial's evaluated policy ships to checkpoints/sweep/, once, and loads as a controller.
+    sweep.ship_finished(trials)
+    for seed in (1, 2):
+        shipped = sweep_ship.shipped_dir("ll", seed)
+        assert manifest.verify(shipped, "")["trial"] == f"ll_seed{seed}"
+        assert (shipped / learned.POLICY_FILE).read_bytes() == (
+            paths.runs_dir() / "sweep" / f"ll_seed{seed}" / "best" / learned.POLICY_FILE).read_bytes()
+        assert learned.load_controller(shipped).act(_observation()).shape == (4,)
+    shipped_stamp = (sweep_ship.shipped_dir("ll", 1) / "manifest.json").stat().st_mtime_ns
+    sweep.ship_finished(trials)
+    assert (sweep_ship.shipped_dir("ll", 1) / "manifest.json").stat().st_mtime_ns == shipped_stamp
+
+
+def _observation() -> dict:
+    return {"observation": np.zeros(15, np.float32), "achieved_goal": np.zeros(12, np.float32),
+            "desired_goal": np.full(12, 0.5, np.float32)}
+
+
+def test_the_plan_runs_the_long_hl_trials_first_and_takes_its_own_hl_count():
+    assert sweep.plan(2, (), hl_n=1) == [("hl", 1), ("ll", 1), ("ll", 2)]
+    assert sweep.plan(2, ("ll", "hl")) == [("hl", 1), ("hl", 2), ("ll", 1), ("ll", 2)]
+    with pytest.raises(ConfigError, match="n = 0"):
+        sweep.plan(2, (), hl_n=0)
 
 
 @pytest.mark.parametrize("n, kinds, text", [(0, (), "n = 0"), (2, ("ll", "rl"), "'rl'"), (-1, ("hl",), "n = -1")])

@@ -15,7 +15,8 @@ Resuming. A trial is finished when its result file ``data/results/sweep/<kind>_s
 exists and validates (``results.SCHEMAS``); finished trials are skipped, the others are started
 again and their trainers continue from the checkpoints in ``data/runs/sweep/<kind>_seed<k>/``.
 Results are written as each trial ends, so a sweep killed half-way keeps what it finished.
-Every start, skip, finish and failure is a line in ``data/runs/sweep/trials.jsonl``.
+Every start, skip, finish and failure is a line in ``data/runs/sweep/trials.jsonl``. At the end each
+finished trial's policy is shipped to ``data/checkpoints/sweep/`` (``sweep_ship``), to be committed.
 
 The encoder trunk is shared across HL seeds: every seed's run copies the one pretrained trunk
 (``data/checkpoints/hl_rlpd/encoder.npz``) and freezes it, and only demos and RLPD vary with the
@@ -169,6 +170,21 @@ def plan(n: int, kinds: Sequence[str], hl_n: int | None = None) -> list[tuple[st
 
 
 
+def ship_finished(trials: Sequence[tuple[str, int]]) -> None:
+    """Copy each finished trial's evaluated policy into ``checkpoints/sweep/`` (``sweep_ship``), once;
+    a trial whose run folder is not on this machine is named and left out."""
+    from paper_repro.experiments import sweep_ship
+
+    for kind, seed in trials:
+        if not finished(kind, seed) or (sweep_ship.shipped_dir(kind, seed) / "manifest.json").exists():
+            continue
+        result = json.loads((paths.results_dir() / result_name(kind, seed)).read_text())
+        try:
+            print(f"  shipped {sweep_ship.ship(kind, seed, result)}")
+        except (FileNotFoundError, DataError) as error:
+            print(f"  not shipped: {error}")
+
+
 def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report: bool = True,
          hl_n: int | None = None) -> dict[str, str]:
     """``sweep``: seeds 1..n of each kind (default: ll and hl; ``hl_n`` seeds of hl when given),
@@ -181,6 +197,7 @@ def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report:
     seconds = time.perf_counter() - started
     for name, what in outcome.items():
         print(f"  {name:12s} {what}")
+    ship_finished(trials)
     print(f"sweep: {len(trials)} trials in {seconds:.0f} s; results in {paths.results_dir() / 'sweep'}, "
           f"runs in {paths.runs_dir() / 'sweep'}")
     atomic.write_json(paths.run_dir("sweep") / "last_sweep.json",

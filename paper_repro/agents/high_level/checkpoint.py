@@ -26,12 +26,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from paper_repro import atomic, manifest
+from paper_repro import atomic, manifest, paths
 from paper_repro import config as config_lib
 from paper_repro.agents.high_level.encoder import config_hash, flatten, unflatten
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import RLPDConfig
-from paper_repro.validate import DataError, read_npz
+from paper_repro.validate import DataError, read_json, read_npz
 
 AGENT_FILE = "agent.npz"
 POLICY_FILE = "policy.npz"
@@ -39,6 +39,8 @@ POLICY_FILE = "policy.npz"
 
 class CheckpointError(DataError):
     """A checkpoint that is unreadable or does not belong to the configuration it is loaded into."""
+
+SHARED_TRUNK_FILE = "trunk.json"  # in a policy folder without encoder.npz: the shared trunk it was trained on
 
 FIX = "retrain with `make train-hl` (--fresh for a new run) or restore the shipped policy with git checkout"
 CHECKPOINT_DIR = "checkpoint"  # a training run's last checkpoint folder, inside the run folder
@@ -54,6 +56,26 @@ def load_checkpoint(run: Path) -> dict[str, Any] | None:
         raise CheckpointError(f"{run} is a run of an older kit layout (agent.npz beside config.json, "
                               f"no {CHECKPOINT_DIR}/ folder); {RESUME_FIX}")
     return manifest.load_verified(run / CHECKPOINT_DIR, RESUME_FIX)
+
+
+def trunk_file(folder: str | Path, encoder_file: str) -> Path:
+    """The frozen trunk a policy folder uses: its own ``encoder_file``, or the shared trunk that its
+    ``trunk.json`` names (a path below ``data/`` and its sha256; the sweep's per-seed policies
+    reference the one trunk instead of copying 19.7 MB per seed)."""
+    folder = Path(folder)
+    own = folder / encoder_file
+    reference = folder / SHARED_TRUNK_FILE
+    if own.exists() or not reference.exists():
+        return own
+    named = read_json(reference, {"trunk": str, "sha256": str}, fix=FIX)
+    trunk = paths.shipped(named["trunk"])
+    if not trunk.is_file():
+        raise CheckpointError(f"{reference} names the trunk {named['trunk']}, which is not at {trunk}; "
+                              "restore it with git checkout")
+    if manifest.sha256(trunk) != named["sha256"]:
+        raise CheckpointError(f"{reference}: the trunk at {trunk} is not the one this policy was trained on "
+                              f"(sha256 {named['sha256'][:12]}...); restore that trunk or retrain the policy")
+    return trunk
 
 
 def _header(config: RLPDConfig, feature_shapes: Mapping[str, tuple[int, ...]], **extra: Any) -> dict:

@@ -101,7 +101,8 @@ def output_dir() -> Path:
 
 
 def load_policy(folder: str | Path | None = None, stochastic: bool = False, seed: int = 0) -> HLPolicy:
-    """The HL policy in ``folder`` (default: the kit's output, else the shipped one): policy.npz + encoder.npz."""
+    """The HL policy in ``folder`` (default: the kit's output, else the shipped one): policy.npz + encoder.npz
+    (or a ``trunk.json`` naming a shared trunk: ``checkpoint.trunk_file``)."""
     candidates = [Path(folder)] if folder else [output_dir(), shipped_dir()]
     for candidate in candidates:
         if (candidate / checkpoint.POLICY_FILE).exists():
@@ -114,7 +115,7 @@ def load_policy(folder: str | Path | None = None, stochastic: bool = False, seed
         manifest.verify(folder, checkpoint.FIX)
     header, params = checkpoint.load_policy_arrays(folder / checkpoint.POLICY_FILE)
     rlpd = rlpd_config_from(header)
-    trunk_params, _ = encoder.load_trunk(folder / encoder.ENCODER_FILE, rlpd.trunk)
+    trunk_params, _ = encoder.load_trunk(checkpoint.trunk_file(folder, encoder.ENCODER_FILE), rlpd.trunk)
     trained_on, found = header.get("trunk_weights_sha"), encoder.weights_digest(trunk_params)
     if trained_on is not None and trained_on != found:
         raise checkpoint.CheckpointError(
