@@ -14,19 +14,6 @@ from paper_repro import layers
 
 PACKAGE_DIR = Path(layers.__file__).parent
 
-# Known, inside paper_repro/experiments/ (being reworked on its own branch): (module, target).
-# Remove an entry once it is fixed; the test fails while an entry is stale.
-KNOWN_UPWARD = {
-    # `import paper_repro` to register the envs, which importing any submodule already does.
-    ("paper_repro.experiments.paper_vs_ours", "paper_repro"),
-}
-KNOWN_CYCLES = {
-    # the RRT* figure and the learned-paths figure reuse the trajectory table's runs, and the table
-    # draws both figures.
-    frozenset({"paper_repro.experiments.figure_learned_paths", "paper_repro.experiments.figure_rrt_star",
-               "paper_repro.experiments.table_trajectory"}),
-}
-
 
 @pytest.fixture(scope="module")
 def found() -> list[layers.Import]:
@@ -39,22 +26,15 @@ def test_every_module_has_a_layer():
 
 
 def test_no_upward_imports(found):
-    bad = [item for item in layers.upward(found) if (item.module, item.target) not in KNOWN_UPWARD]
+    bad = layers.upward(found)
     assert not bad, "imports that point up a layer (paper_repro/layers.py):\n" + "\n".join(map(layers.describe, bad))
 
 
 def test_no_import_cycles(found):
-    bad = [group for group in layers.cycles(found) if frozenset(group) not in KNOWN_CYCLES]
+    bad = layers.cycles(found)
     lines = [f"cycle {' <-> '.join(group)}:\n  " + "\n  ".join(map(layers.describe, layers.cycle_imports(found, group)))
              for group in bad]
     assert not bad, "import cycles between modules:\n" + "\n".join(lines)
-
-
-def test_known_exceptions_still_exist(found):
-    upward = {(item.module, item.target) for item in layers.upward(found)}
-    cycles = {frozenset(group) for group in layers.cycles(found)}
-    assert not KNOWN_UPWARD - upward, f"fixed, remove from KNOWN_UPWARD: {sorted(KNOWN_UPWARD - upward)}"
-    assert not KNOWN_CYCLES - cycles, f"fixed, remove from KNOWN_CYCLES: {[sorted(c) for c in KNOWN_CYCLES - cycles]}"
 
 
 def _package(tmp_path: Path, files: dict[str, str]) -> Path:

@@ -59,7 +59,7 @@ def heading_plot(records: Mapping[str, Any], goal: str, width: int) -> np.ndarra
 
 
 def draw(records: Mapping[str, Any], goal: str) -> np.ndarray:
-    from paper_repro.experiments.table_trajectory import GOAL_LABELS, summarize
+    from paper_repro.experiments.trajectory_summary import GOAL_LABELS, summarize
 
     image = top_down(records, goal)
     heading = heading_plot(records, goal, image.shape[1])

@@ -81,7 +81,7 @@ def panel(records: Mapping[str, Any], goal: str, pixels_per_metre: float = 22.0,
         if plan["goal"] == goal and plan["method"] == "rrt_star":
             canvas.draw_polyline(np.asarray(plan["waypoints"]), RRT_PATHS[plan["path_index"] % len(RRT_PATHS)], 2)
     canvas.draw_point(records["goals"][goal][:2], GOAL, radius=6)
-    from paper_repro.experiments.table_trajectory import GOAL_LABELS, summarize
+    from paper_repro.experiments.trajectory_summary import GOAL_LABELS, summarize
 
     stats = summarize(records)
     parts = [GOAL_LABELS.get(goal, goal)]

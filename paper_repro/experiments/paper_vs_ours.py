@@ -34,10 +34,11 @@ def observation_claims() -> list[Claim]:
     """The MDPs' observation sizes, ours read from the registered environments' spaces."""
     import gymnasium as gym
 
-    import paper_repro  # noqa: F401 - registers the environments
+    from paper_repro.envs import registration
 
-    hl = gym.make("paper_repro/HighLevel-v0", controller="pd")
-    ll = gym.make("paper_repro/LowLevel-v0")
+    registration.register_envs()
+    hl = gym.make(registration.HIGH_LEVEL_ID, controller="pd")
+    ll = gym.make(registration.LOW_LEVEL_ID)
     try:
         ll_size = sum(space.shape[0] for space in ll.observation_space.spaces.values())
         ours = {"camera": hl.observation_space["camera"].shape, "sonar": hl.observation_space["sonar"].shape,

@@ -39,6 +39,7 @@ import numpy as np
 from paper_repro import atomic, config as config_lib, paths, targets
 from paper_repro.config import TrajectoryTableConfig
 from paper_repro.experiments import paper_numbers, results
+from paper_repro.experiments.trajectory_summary import GOAL_LABELS, METHOD_LABELS, METHODS, summarize
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 from paper_repro.validate import read_json
 
@@ -53,10 +54,6 @@ LEARNED_SOURCE: str | None = "paper_repro.experiments.learned_trajectories:learn
 
 LearnedSource = Callable[[str, np.ndarray, int, int], Sequence[Any]]
 
-METHODS = ("rrt_star", "learned", "potential_field")
-METHOD_LABELS = {"rrt_star": "RRT* + PD", "learned": "Ours (HL + LL policy)", "potential_field": "PF + PD"}
-GOAL_LABELS = {"behind_cone": "Behind Cone", "cone_cylinder": "Cone Cylinder", "cube_cone": "Cube Cone",
-               "far_behind_cone": "Far Behind Cone"}
 
 # The paper's Table "trajectory length" (m): its own row label and (avg, std, min, max) from
 # ``paper_numbers`` (the kit's one transcription of the paper).
@@ -383,30 +380,6 @@ class _RunRecorder:
 
 
 # ---------------------------------------------------------------------------------- summary
-
-
-def summarize(records: Mapping[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
-    """(method, goal) -> runs, reached, collisions and length statistics of the reached runs."""
-    out: dict[tuple[str, str], dict[str, Any]] = {}
-    goals = list(records["goals"])
-    for method in METHODS:
-        for goal in goals:
-            chosen = [r for r in records["runs"] if r["method"] == method and r["goal"] == goal]
-            plans = [p for p in records["plans"] if p["method"] == method and p["goal"] == goal]
-            lengths = np.array([r["length"] for r in chosen if r["success"]], dtype=np.float64)
-            out[(method, goal)] = {
-                "runs": len(chosen),
-                "reached": sum(r["success"] for r in chosen),
-                "collisions": sum(r["collided"] for r in chosen),
-                "avg": float(lengths.mean()) if lengths.size else None,
-                "std": float(lengths.std()) if lengths.size else None,  # population std over the runs
-                "min": float(lengths.min()) if lengths.size else None,
-                "max": float(lengths.max()) if lengths.size else None,
-                "planned": float(np.mean([p["length"] for p in plans if p["success"]]))
-                if any(p["success"] for p in plans) else None,
-                "plan_failures": [p["reason"] for p in plans if not p["success"]],
-            }
-    return out
 
 
 def table_rows(records: Mapping[str, Any]) -> list[list[Any]]:
