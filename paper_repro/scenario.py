@@ -204,6 +204,11 @@ TRAINING = Scenario(
     goal_areas=(NEAR_CUBE, BEHIND_CONE, NEAR_CYLINDER, BEHIND_CUBE, FAR_BEHIND_CONE, BEHIND_CYLINDER),
 )
 
+# The goal areas' names, seen (training) first, in the scenario's order: every protocol and table
+# that lists them reads them here.
+SEEN_AREAS: tuple[str, ...] = tuple(a.name for a in TRAINING.seen_areas)
+UNSEEN_AREAS: tuple[str, ...] = tuple(a.name for a in TRAINING.unseen_areas)
+
 OPEN_WATER = Scenario(
     name="open_water",
     obstacles=(),

@@ -71,9 +71,10 @@ def test_from_dict_validates_like_the_constructor():
 
 
 def test_each_section_module_is_reexported():
-    from paper_repro.config import checks, demos, environments, high_level, low_level, planning, scale, simulator
+    from paper_repro.config import (checks, demos, environments, high_level, low_level, planning, protocols, scale,
+                                    simulator)
 
-    for module in (scale, checks, simulator, environments, planning, low_level, demos, high_level):
+    for module in (scale, checks, simulator, environments, planning, low_level, demos, high_level, protocols):
         public = [name for name, value in vars(module).items()
                   if not name.startswith("_") and getattr(value, "__module__", module.__name__) == module.__name__
                   and not isinstance(value, type(dataclasses))]

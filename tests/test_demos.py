@@ -17,9 +17,9 @@ from paper_repro.demos import figures, recorder, views
 from paper_repro.demos.expert import ScriptedExpert
 from paper_repro.demos.route import GridPlanner
 from paper_repro.demos.teleop import TeleopApp, TeleopSession
-from paper_repro.scenario import TRAINING
+from paper_repro.scenario import SEEN_AREAS, TRAINING
 
-TRAINING_AREAS = ("near_cube", "behind_cone", "near_cylinder")
+TRAINING_AREAS = SEEN_AREAS
 
 
 @pytest.fixture(autouse=True)

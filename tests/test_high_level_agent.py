@@ -115,10 +115,10 @@ def test_target_uses_exactly_two_distinct_critics(agent):
     from paper_repro.agents.high_level import rlpd
 
     k_drop_actor, k_sample, _, k_drop_target = jax.random.split(key, 4)
-    enc = rlpd._encode(agent, agent.critic.params["encoder"], batch["next_observations"], k_drop_actor)
-    mean, log_std = rlpd._policy(agent, agent.actor.params, enc)
+    enc = rlpd.encode(agent, agent.critic.params["encoder"], batch["next_observations"], k_drop_actor)
+    mean, log_std = rlpd.actor_distribution(agent, agent.actor.params, enc)
     next_actions, _ = networks.tanh_gaussian_sample(k_sample, mean, log_std)
-    target_enc = rlpd._encode(agent, agent.target_critic["encoder"], batch["next_observations"], k_drop_target)
+    target_enc = rlpd.encode(agent, agent.target_critic["encoder"], batch["next_observations"], k_drop_target)
     all_qs = agent.modules.ensemble.apply({"params": agent.target_critic["ensemble"]}, target_enc, next_actions)
     chosen = np.min(np.asarray(all_qs)[np.asarray(indices)], axis=0)
     expected = np.asarray(batch["rewards"]) + TINY.discount * np.asarray(batch["masks"]) * chosen
@@ -424,25 +424,25 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
 
 
 def test_success_table_and_trajectory_figure_from_records(tmp_path, monkeypatch):
-    from paper_repro.experiments import paper_numbers, table_tests
+    from paper_repro.experiments import paper_numbers, success_tables
 
     records = []
-    for area in table_tests.SEEN + table_tests.UNSEEN:
+    for area in success_tables.SEEN + success_tables.UNSEEN:
         for i in range(4):
             records.append({"goal_area": area, "success": i < 3, "goal": [10.0, 0.0, 2.0],
                             "path": [[0.0, 0.0, 2.0], [5.0, float(i), 2.0], [9.0, 0.5, 2.0]]})
-    rows = table_tests.success_rows(records, paper_numbers.TESTS)
+    rows = success_tables.success_rows(records, paper_numbers.TESTS)
     assert rows[0][:3] == ["Seen goals", "paper", "20/20 (84-100 %)"]
     assert rows[1][2] == "3/4 (30-95 %)" and rows[3][0] == "Unseen goals"
-    written = table_tests.write_success_table("table_tests_check", records, paper_numbers.TESTS, "check")
+    written = success_tables.write_success_table("table_tests_check", records, paper_numbers.TESTS, "check")
     assert {p.suffix for p in written.values()} == {".md", ".csv", ".tex"}
     assert "19/20" in written["md"].read_text()
-    image = table_tests.trajectory_figure(records, table_tests.UNSEEN, "Unseen", tmp_path / "t.png")
+    image = success_tables.trajectory_figure(records, success_tables.UNSEEN, "Unseen", tmp_path / "t.png")
     import cv2
 
     picture = cv2.imread(str(image))
     assert picture is not None and picture.shape[0] > 100
-    assert np.any(np.all(picture == table_tests.FAILURE_BGR, axis=-1))  # failed paths drawn in red
+    assert np.any(np.all(picture == success_tables.FAILURE_BGR, axis=-1))  # failed paths drawn in red
 
 
 def test_the_trunk_source_is_recorded_relative_to_the_checkout():

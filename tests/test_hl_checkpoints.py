@@ -190,14 +190,14 @@ def test_a_garbage_run_config_is_refused_by_name(root):
 
 def test_ship_keeps_the_pretraining_report_when_only_the_trunk_metadata_differs(tmp_path):
     """Same weights, metadata naming another path (or lacking a digest): still the same trunk."""
-    from paper_repro.agents.high_level.ship import _weights_sha
+    from paper_repro.agents.high_level.ship import weights_sha
 
     weights = {"conv": np.arange(6, dtype=np.float32)}
     np.savez(tmp_path / "a.npz", __metadata__=np.array('{"path": "/one/place"}'), **weights)
     np.savez(tmp_path / "b.npz", __metadata__=np.array('{"path": "/another", "weights_sha": "x"}'), **weights)
     np.savez(tmp_path / "c.npz", __metadata__=np.array('{"path": "/one/place"}'), conv=np.ones(6, np.float32))
-    assert _weights_sha(tmp_path / "a.npz") == _weights_sha(tmp_path / "b.npz")
-    assert _weights_sha(tmp_path / "a.npz") != _weights_sha(tmp_path / "c.npz")
+    assert weights_sha(tmp_path / "a.npz") == weights_sha(tmp_path / "b.npz")
+    assert weights_sha(tmp_path / "a.npz") != weights_sha(tmp_path / "c.npz")
 
 
 def test_checkpoint_counters_round_trip_and_a_foreign_state_file_is_refused(tmp_path):
@@ -208,7 +208,7 @@ def test_checkpoint_counters_round_trip_and_a_foreign_state_file_is_refused(tmp_
     rngs = {"rng": {"state": 1}, "extractor_rng": {"state": 2}}
     path = tmp_path / train_lib.STATE_FILE
     path.write_text(json.dumps({**dataclasses.asdict(counters), **rngs}))
-    assert train_lib._read_state(path) == (counters, rngs)
+    assert train_lib.read_state(path) == (counters, rngs)
     path.write_text(json.dumps({**dataclasses.asdict(counters), "surprise": 1, **rngs}))
     with pytest.raises(checkpoint.CheckpointError, match=f"{path}.*surprise.*--fresh"):
-        train_lib._read_state(path)
+        train_lib.read_state(path)

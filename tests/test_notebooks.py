@@ -99,6 +99,15 @@ def test_notebook_has_a_try_it_cell_and_closes_with_its_own_claims(path):
     assert f'paper_vs_ours.closing_markdown("{path.stem}")' in last.source, f"{path.name}: close with its claims"
 
 
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda path: path.name)
+def test_notebook_links_the_paper_index_from_its_first_cell(path):
+    first = _cells(path)[0]
+    assert first.cell_type == "markdown"
+    assert "](../paper_repro/experiments/__init__.py)" in first.source, f"{path.name}: link experiments.PAPER_ITEMS"
+    assert "](README.md#where-each-paper-table-and-figure-is-made)" in first.source
+    assert "### Where each paper table and figure is made" in notebooks.readme_block(timings={})
+
+
 def test_every_notebook_has_closing_claims_and_the_paper_index_points_at_real_code():
     assert set(paper_vs_ours.CLAIMS) == {path.stem for path in NOTEBOOKS}
     for item in PAPER_ITEMS:

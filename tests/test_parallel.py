@@ -111,11 +111,11 @@ def _same(serial, parallel_records):
 
 
 def test_hl_evaluation_records_are_the_same_with_1_and_2_workers():
-    from paper_repro.experiments import table_tests
+    from paper_repro.experiments import success_tables
 
     episodes = {"near_cube": 2, "behind_cone": 1}
-    serial = table_tests.evaluate_episodes(episodes, noise="paper", workers=1, current=(0.0, 0.2, 0.0))
-    _same(serial, table_tests.evaluate_episodes(episodes, noise="paper", workers=2, current=(0.0, 0.2, 0.0)))
+    serial = success_tables.evaluate_episodes(episodes, noise="paper", workers=1, current=(0.0, 0.2, 0.0))
+    _same(serial, success_tables.evaluate_episodes(episodes, noise="paper", workers=2, current=(0.0, 0.2, 0.0)))
     assert [(r.goal_area, r.index, r.seed) for r in serial] == [("near_cube", 0, 70_000), ("near_cube", 1, 70_001),
                                                                 ("behind_cone", 0, 71_000)]
 

@@ -170,7 +170,7 @@ def test_reproduce_reports_a_corrupt_input_as_one_line(monkeypatch):
         raise DataError("data/results/table_tests.json: not valid JSON; regenerate it")
 
     monkeypatch.setattr(reproduce, "run_step", corrupt)
-    assert reproduce._attempt(reproduce.STEPS[0]) == "error: data/results/table_tests.json: not valid JSON; regenerate it"
+    assert reproduce.attempt(reproduce.STEPS[0]) == "error: data/results/table_tests.json: not valid JSON; regenerate it"
 
 
 def test_table_ll_refuses_a_truncated_progress_csv_before_evaluating_or_writing(root, monkeypatch):

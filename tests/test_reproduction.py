@@ -7,7 +7,7 @@ import pytest
 import paper_repro  # noqa: F401
 from paper_repro import paths
 from paper_repro.config import NoiseConfig
-from paper_repro.experiments import figures, learned_trajectories, paper_numbers, robustness, table_tests
+from paper_repro.experiments import figures, learned_trajectories, paper_numbers, results, success_tables, table_noise
 from paper_repro.report import readme
 
 
@@ -18,12 +18,12 @@ def root(tmp_path, monkeypatch):
 
 
 def test_noise_configuration_comes_from_the_preset():
-    rows = robustness.noise_configuration_rows()
+    rows = table_noise.noise_configuration_rows()
     assert [r[2] for r in rows] == [p[2] for p in paper_numbers.SENSOR_NOISE]  # paper column
     ours = {(r[0], r[1]): r[3] for r in rows}
     assert ours[("Pose", "Position noise (sigma_pos)")] == 0.1
     assert ours[("Sonar", "Range sigma (sigma_range)")] == 0.025
-    louder = robustness.noise_configuration_rows(NoiseConfig.preset("paper", velocity=0.2))
+    louder = table_noise.noise_configuration_rows(NoiseConfig.preset("paper", velocity=0.2))
     assert [r[3] for r in louder if r[0] == "DVL"] == [0.2]  # the kit's column follows the preset
 
 
@@ -36,10 +36,10 @@ def _records(successes_per_area):
 
 
 def test_success_tables_are_deterministic_and_show_the_paper_beside_ours(root):
-    records = _records({a: (3, 4) for a in table_tests.SEEN + table_tests.UNSEEN})
-    first = table_tests.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
+    records = _records({a: (3, 4) for a in success_tables.SEEN + success_tables.UNSEEN})
+    first = success_tables.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
     text = first["md"].read_text()
-    second = table_tests.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
+    second = success_tables.write_success_table("t_unit", records, paper_numbers.TESTS_NOISE, "unit")
     assert second["md"].read_text() == text and first["csv"].read_text() == second["csv"].read_text()
     assert "18/20" in text  # the paper's behind-cone cell under noise
     assert "3/4" in text and text.count("3/4") == 6
@@ -70,7 +70,7 @@ def test_figure_step_draws_and_says_why_it_skips(root):
     written = functions["pipeline"]()
     assert written.exists() and written.is_relative_to(root)
     message = functions["trajectories_seen_fog"]()
-    if not paths.shipped("results/table_tests_fog.json").exists():
+    if not paths.shipped(f"results/{results.TABLE_TESTS_FOG}").exists():
         assert isinstance(message, str) and message.startswith("skipped")
 
 
@@ -119,6 +119,6 @@ def test_trajectory_table_keeps_learned_rows_pending_without_a_policy(monkeypatc
     from paper_repro.experiments import table_trajectory
 
     monkeypatch.setattr(learned_trajectories, "available", lambda: False)
-    assert table_trajectory._resolve_learned_source() is None
+    assert table_trajectory.resolve_learned_source() is None
     monkeypatch.setattr(learned_trajectories, "available", lambda: True)
-    assert table_trajectory._resolve_learned_source() is learned_trajectories.learned_runs
+    assert table_trajectory.resolve_learned_source() is learned_trajectories.learned_runs

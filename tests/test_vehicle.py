@@ -246,12 +246,12 @@ def test_vehicle_table_response_matches_the_presets(dynamics):
 
 
 def test_vehicle_table_rows_say_what_was_not_measured():
-    from paper_repro.experiments import table_tests, table_vehicles
+    from paper_repro.experiments import success_tables, table_vehicles
 
     response = {axis: {"terminal": 1.0, "rise_time_s": 0.2} for axis in table_vehicles.AXES}
     response["yaw"] = {"terminal": None, "rise_time_s": None, "unstable_after_s": 8.0, "last_speed": 31.0}
     areas = {a: {"successes": 3, "episodes": 4, "mean_path_length_m": 9.5 if a != "behind_cube" else None}
-             for a in table_tests.SEEN + table_tests.UNSEEN}
+             for a in success_tables.SEEN + success_tables.UNSEEN}
     records = {"default": "fossen", "presets": {
         "fossen": {"response": response, "roll_settling_s": 5.0, "ll": None, "hl": {"areas": areas}},
         "holoocean": {"response": response, "roll_settling_s": None, "ll": None, "hl": None}}}

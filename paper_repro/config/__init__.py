@@ -20,6 +20,7 @@ so callers write ``from paper_repro.config import X`` whichever module holds ``X
 - ``low_level``: SAC + HER training
 - ``demos``: the scripted expert, the demo dataset, the expert's success measurement
 - ``high_level``: RLPD, its trunk and pretraining, HL training
+- ``protocols``: the HL success tables' protocols (seed, episodes per area, fog, noise)
 - ``serialize``: ``describe`` and ``from_dict``
 """
 
@@ -34,6 +35,8 @@ from paper_repro.config.planning import FollowerConfig, PotentialFieldConfig, RR
 from paper_repro.config.low_level import LowLevelTrainConfig
 from paper_repro.config.demos import DemoConfig, ExpertConfig, ExpertEvalConfig, check_conditions
 from paper_repro.config.high_level import RLPD_PRESETS, HLTrainConfig, PretrainConfig, RLPDConfig, TrunkConfig
+from paper_repro.config.protocols import (AREA_ORDER, CROSS_CURRENTS, CURRENTS_PROTOCOL, FOG_PROTOCOL, NOISE_PROTOCOL,
+                                          SUCCESS_TABLE_SEED, TESTS_PROTOCOL, SuccessTableProtocol)
 from paper_repro.config.serialize import describe, from_dict
 
 __all__ = [
@@ -46,5 +49,7 @@ __all__ = [
     "LowLevelTrainConfig",
     "DemoConfig", "ExpertConfig", "ExpertEvalConfig", "check_conditions",
     "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
+    "AREA_ORDER", "CROSS_CURRENTS", "CURRENTS_PROTOCOL", "FOG_PROTOCOL", "NOISE_PROTOCOL", "SUCCESS_TABLE_SEED",
+    "TESTS_PROTOCOL", "SuccessTableProtocol",
     "describe", "from_dict",
 ]

@@ -9,6 +9,7 @@ from typing import Any
 from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_names, check_number
 from paper_repro.config.scale import by_scale
 from paper_repro.config.simulator import NOISE_PRESETS
+from paper_repro import scenario as scenario_lib
 
 
 def check_conditions(obj: Any) -> None:
@@ -81,7 +82,7 @@ class DemoConfig:
 
     n_episodes: int = 80  # the paper's 80 demonstrations
     seed: int = 0
-    goal_areas: tuple[str, ...] = ("near_cube", "behind_cone", "near_cylinder")
+    goal_areas: tuple[str, ...] = scenario_lib.SEEN_AREAS
     nearby_every: int = 4  # 0 = never
     nearby_margin: float = 2.0  # m
     nearby_min_clearance: float = 1.0  # m
@@ -114,7 +115,7 @@ class ExpertEvalConfig:
 
     episodes_per_area: int = 30
     seed: int = 10_000  # differs from DemoConfig.seed: the measured goals are not the demos' goals
-    goal_areas: tuple[str, ...] = ("near_cube", "behind_cone", "near_cylinder")
+    goal_areas: tuple[str, ...] = scenario_lib.SEEN_AREAS
     controller: str = "default"
     fog_density: float = 0.03
     noise: str = "none"

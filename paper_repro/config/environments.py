@@ -7,6 +7,7 @@ import math
 
 from paper_repro.config.checks import check_names, check_number, check_shape, reject
 from paper_repro.config.simulator import SimConfig
+from paper_repro import scenario as scenario_lib
 
 
 # Random start velocities for LL training (body frame): about the vehicle's top speeds in surge and
@@ -77,7 +78,7 @@ class HighLevelEnvConfig:
     """The paper's HL MDP: a body-frame subgoal every 0.5 s, executed by a LL controller."""
 
     scenario: str = "training"
-    goal_areas: tuple[str, ...] = ("near_cube", "behind_cone", "near_cylinder")
+    goal_areas: tuple[str, ...] = scenario_lib.SEEN_AREAS
     ll_steps_per_hl_step: int = 5  # 2 Hz over a 10 Hz LL controller
     max_subgoal: float = 1.9  # m; action bounds [-1.9, 1.9]^3 x [-pi, pi]
     success_radius: float = 1.9  # m; episode ends with the bonus

@@ -35,23 +35,23 @@ from paper_repro.scenario import get_scenario
 
 TABLE_STEM = "table_expert_success"
 PATHS_STEM = "table_expert_paths"
-EXPERT_PATHS_NAME = "expert_paths.json"
+EXPERT_PATHS_NAME = results.EXPERT_PATHS
 EXPERT_PATH_RUNS = 3  # per trajectory goal
 EXPERT_PATH_SEED = 90_000
 
 
 def summary_path():
-    return paths.results_dir() / "demos_summary.json"
+    return paths.results_dir() / results.DEMOS_SUMMARY
 
 
 def demo_paths_path():
     """The demos' path records (``figures.path_records``): ``make figures`` draws from them
     when the dataset itself (not committed) is not on disk."""
-    return paths.results_dir() / "demo_paths.json"
+    return paths.results_dir() / results.DEMO_PATHS
 
 
 def expert_results_path():
-    return paths.results_dir() / "expert_success.json"
+    return paths.results_dir() / results.EXPERT_SUCCESS
 
 
 def record(n: int | None = None, seed: int | None = None, out: str | None = None, controller: str | None = None,
@@ -75,15 +75,14 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
     summary["scale"] = config_lib.scale()
     if summary["demos_missing"]:
         print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
-    results.write(demo_paths_path().name, figures.path_records(episodes), separators=(",", ":"))
+    results.write(results.DEMO_PATHS, figures.path_records(episodes), separators=(",", ":"))
     if figures_too:
         summary["figures"] = {
             "trajectories": paths.portable(figures.trajectories_figure(episodes)),
             "tool_view": paths.portable(figures.tool_view_figure(controller=config.controller)),
         }
     summary["path"] = paths.portable(folder)
-    path = summary_path()
-    results.write(path.name, summary, indent=2)
+    path = results.write(results.DEMOS_SUMMARY, summary, indent=2)
     stats = summary["statistics"]
     print(f"demos: {stats['episodes']} demonstrations, {stats['transitions']} transitions, lengths "
           f"{stats['length_min']}-{stats['length_max']} (mean {stats['length_mean']:.1f}) HL steps, LL controller "
@@ -193,8 +192,7 @@ def expert_success(episodes: int | None = None, controller: str | None = None,
              "steps, without collision. Target: >= 95 %."]
     written = tables.write_table(TABLE_STEM, header, rows,
                                  caption="Scripted expert's success rate on the training goal areas", notes=notes)
-    path = expert_results_path()
-    results.write(path.name, result, indent=2)
+    path = results.write(results.EXPERT_SUCCESS, result, indent=2)
     print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
           f"the {result['ll_controller']} LL controller; " + ", ".join(
               f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))

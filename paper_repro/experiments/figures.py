@@ -31,8 +31,8 @@ from tqdm import tqdm
 from paper_repro import paths
 from paper_repro.experiments import results
 
-INPUTS = ("table_tests.json", "table_tests_noise.json", "table_tests_fog.json", "ll_eval.json",
-          "trajectory_runs.json", "demo_paths.json")
+INPUTS = (results.TABLE_TESTS, results.TABLE_TESTS_NOISE, results.TABLE_TESTS_FOG, results.LL_EVAL,
+          results.TRAJECTORY_RUNS, results.DEMO_PATHS)
 
 
 def check_inputs() -> None:
@@ -46,12 +46,12 @@ def check_inputs() -> None:
 
 
 def _trajectories(name: str, areas, title: str, out: str) -> Path | str:
-    from paper_repro.experiments import table_tests
+    from paper_repro.experiments import success_tables
 
     raw = results.read(name)
     if raw is None:
         return f"skipped: no data/results/{name} (run its table step first)"
-    return table_tests.trajectory_figure(raw["records"], areas, title, paths.figures_dir() / out)
+    return success_tables.trajectory_figure(raw["records"], areas, title, paths.figures_dir() / out)
 
 
 def _demo_figures() -> list[Path] | str:
@@ -60,14 +60,14 @@ def _demo_figures() -> list[Path] | str:
 
     out = [demo_figures.tool_view_figure()]
     folder = dataset.default_demo_path()
-    recorded = results.read(demos.demo_paths_path().name)  # the demos' path records, committed
+    recorded = results.read(results.DEMO_PATHS)  # the demos' path records, committed
     if Path(folder).exists():
         out.append(demo_figures.trajectories_figure(dataset.load_dataset(folder)))
     elif recorded is not None:
         out.append(demo_figures.trajectories_figure(recorded))
     else:
         return (f"tool view redrawn; demo_trajectories.png kept: no demos in {folder} and no "
-                f"data/results/{demos.demo_paths_path().name} (record them with make demos)")
+                f"data/results/{results.DEMO_PATHS} (record them with make demos)")
     return out
 
 
@@ -78,9 +78,9 @@ def _ll_figures() -> list[Path] | str:
     from paper_repro.report.plots import save_png
 
     progress = learned.shipped_checkpoint_dir() / "progress.csv"
-    raw = results.read("ll_eval.json")
+    raw = results.read(results.LL_EVAL)
     if not progress.exists() or raw is None:
-        return "skipped: no shipped LL progress.csv / data/results/ll_eval.json (run make table-ll)"
+        return f"skipped: no shipped LL progress.csv / data/results/{results.LL_EVAL} (run make table-ll)"
     rows = results.ll_progress(progress)
     curve = save_png(table_ll.learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")
     records = [evaluation.EpisodeRecord(**r) for r in raw["records"]]
@@ -93,7 +93,7 @@ def _rrt_star() -> Path | str:
 
     raw = results.read(table_trajectory.RESULTS_NAME)
     if raw is None:
-        return "skipped: no data/results/trajectory_runs.json (run make table-trajectory)"
+        return f"skipped: no data/results/{results.TRAJECTORY_RUNS} (run make table-trajectory)"
     from paper_repro.experiments import figure_learned_paths
 
     return [figure_rrt_star.save(raw, paths.figures_dir() / table_trajectory.FIGURE_NAME),
@@ -113,7 +113,8 @@ def _ll_tracking() -> Path | str:
 
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
-    from paper_repro.experiments import figure_pipeline, figures_sim, table_tests
+    from paper_repro.experiments import figure_pipeline, figures_sim
+    from paper_repro.experiments.success_tables import SEEN, UNSEEN
 
     return {
         "pipeline": figure_pipeline.figure_pipeline,
@@ -125,14 +126,14 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "low_level": _ll_figures,
         "ll_tracking": _ll_tracking,
         "rrt_star": _rrt_star,
-        "trajectories_seen": lambda: _trajectories("table_tests.json", table_tests.SEEN, "Seen goal areas",
+        "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
-        "trajectories_unseen": lambda: _trajectories("table_tests.json", table_tests.UNSEEN, "Unseen goal areas",
+        "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",
                                                      "trajectories_unseen.png"),
-        "trajectories_seen_noise": lambda: _trajectories("table_tests_noise.json", table_tests.SEEN,
+        "trajectories_seen_noise": lambda: _trajectories(results.TABLE_TESTS_NOISE, SEEN,
                                                          "Seen goal areas, sensor noise",
                                                          "trajectories_seen_noise.png"),
-        "trajectories_seen_fog": lambda: _trajectories("table_tests_fog.json", table_tests.SEEN,
+        "trajectories_seen_fog": lambda: _trajectories(results.TABLE_TESTS_FOG, SEEN,
                                                        "Seen goal areas, fog 0.1 + noise", "trajectories_seen_fog.png"),
     }
 

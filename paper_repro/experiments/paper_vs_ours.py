@@ -52,14 +52,14 @@ def observation_claims() -> list[Claim]:
 
 
 def low_level_claims() -> list[Claim]:
-    raw = results.read_paper_scale("ll_eval.json")
+    raw = results.read_paper_scale(results.LL_EVAL)
     ours = _count(raw["summary"]["successes"], raw["summary"]["episodes"]) if raw else MISSING
     return [Claim("LL goals held (20 cm, 11 deg)", _count(*paper_numbers.LOW_LEVEL), ours, "make table-ll")]
 
 
 def demonstration_claims() -> list[Claim]:
-    demos = results.read_paper_scale("demos_summary.json")
-    expert = results.read_paper_scale("expert_success.json")
+    demos = results.read_paper_scale(results.DEMOS_SUMMARY)
+    expert = results.read_paper_scale(results.EXPERT_SUCCESS)
     return [Claim("demonstrations recorded", str(paper_numbers.DEMONSTRATIONS),
                   str(demos["demos"]) if demos else MISSING, "make demos"),
             Claim("scripted expert's successes (ours only)", "-",
@@ -69,29 +69,29 @@ def demonstration_claims() -> list[Claim]:
 def _success_claims(name: str, paper: Mapping[str, Mapping[str, tuple[int, int]]], command: str,
                     condition: str) -> list[Claim]:
     """One claim per goal area of an HL success table (seen, then unseen)."""
-    from paper_repro.experiments import table_tests
+    from paper_repro.experiments import success_tables
 
     raw = results.read_paper_scale(name)
-    ours = table_tests.counts(raw["records"]) if raw else {}
+    ours = success_tables.counts(raw["records"]) if raw else {}
     claims = []
-    for kind, areas in (("seen", table_tests.SEEN), ("unseen", table_tests.UNSEEN)):
+    for kind, areas in (("seen", success_tables.SEEN), ("unseen", success_tables.UNSEEN)):
         for area in areas:
             value = _count(*ours[area]) if area in ours else MISSING
-            claims.append(Claim(f"HL {condition}: {area} ({kind})", _count(*paper[kind][table_tests.COLUMN[area]]),
+            claims.append(Claim(f"HL {condition}: {area} ({kind})", _count(*paper[kind][success_tables.COLUMN[area]]),
                                 value, command))
     return claims
 
 
 def tests_claims() -> list[Claim]:
-    return _success_claims("table_tests.json", paper_numbers.TESTS, "make table-tests", "no noise")
+    return _success_claims(results.TABLE_TESTS, paper_numbers.TESTS, "make table-tests", "no noise")
 
 
 def noise_claims() -> list[Claim]:
-    return _success_claims("table_tests_noise.json", paper_numbers.TESTS_NOISE, "make table-noise", "sensor noise")
+    return _success_claims(results.TABLE_TESTS_NOISE, paper_numbers.TESTS_NOISE, "make table-noise", "sensor noise")
 
 
 def fog_claims() -> list[Claim]:
-    return _success_claims("table_tests_fog.json", paper_numbers.TESTS_FOG, "make table-fog", "fog 0.1 + noise")
+    return _success_claims(results.TABLE_TESTS_FOG, paper_numbers.TESTS_FOG, "make table-fog", "fog 0.1 + noise")
 
 
 def _percent_longer(ours: float | None, reference: float | None) -> str:

@@ -64,7 +64,7 @@ def run_step(step: Step, workers: int | None = None) -> None:
     function(workers=workers) if step.parallel else function()
 
 
-def _attempt(step: Step, workers: int | None = None) -> str | None:
+def attempt(step: Step, workers: int | None = None) -> str | None:
     """Run one step; None when it succeeded, else the traceback (a failure never stops the rest)."""
     try:
         run_step(step, workers)
@@ -97,7 +97,7 @@ def main(steps: Sequence[str] | None = None, workers: int | None = None) -> None
                 progress.write(f"not built yet: {step.name} (issue {step.issue})")
                 missing.append(step.name)
                 continue
-            error = _attempt(step, workers)
+            error = attempt(step, workers)
             if error:
                 progress.write(f"failed: {step.name}\n{error}")
                 failed.append(step.name)

@@ -15,24 +15,44 @@ from typing import Any, Sequence
 from paper_repro import atomic, paths
 from paper_repro.validate import Schema, check_schema, fail, read_json, read_numeric_csv
 
+# One name per results file (relative to ``data/results/``): callers name a file only through these.
+TABLE_TESTS = "table_tests.json"
+TABLE_TESTS_NOISE = "table_tests_noise.json"
+TABLE_TESTS_FOG = "table_tests_fog.json"
+TABLE_TESTS_CURRENTS = "table_tests_currents.json"
+LL_EVAL = "ll_eval.json"
+TRAJECTORY_RUNS = "trajectory_runs.json"
+EXPERT_SUCCESS = "expert_success.json"
+DEMOS_SUMMARY = "demos_summary.json"
+DEMO_PATHS = "demo_paths.json"
+LL_TRACKING = "ll_tracking.json"
+EXPERT_PATHS = "expert_paths.json"
+VEHICLES = "vehicles.json"
+SWEEP_TRIAL = "sweep/{kind}_seed{seed}.json"  # one sweep trial (``experiments/sweep.py``)
+
+
+def sweep_trial(kind: str, seed: int) -> str:
+    """The results name of one sweep trial: ``sweep/<kind>_seed<k>.json``."""
+    return SWEEP_TRIAL.format(kind=kind, seed=seed)
+
+
 _EPISODES = {"protocol": dict, "records": list}  # an HL evaluation: table_tests and its variants
 
 SCHEMAS: dict[str, Schema | type] = {
-    "table_tests.json": _EPISODES,
-    "table_tests_noise.json": _EPISODES,
-    "table_tests_fog.json": _EPISODES,
-    "table_tests_currents.json": _EPISODES,
-    "ll_eval.json": {"protocol": dict, "summary": dict, "records": list},
-    "trajectory_runs.json": {"scale": str, "config": dict, "goals": dict, "plans": list, "runs": list},
-    "expert_success.json": {"config": dict, "successes": int, "episodes": int, "per_area": dict},
-    "demos_summary.json": {"demos": int, "requested": int},
-    "demo_paths.json": list,
-    "ll_tracking.json": {"start": list, "commands": list, "paths": list},
-    "expert_paths.json": {"route_planner": str, "controller": str, "goals": dict},
-    "vehicles.json": {"default": str, "presets": dict},
-    # One sweep trial (``experiments/sweep.py``): data/results/sweep/<kind>_seed<k>.json.
-    "sweep/ll_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
-    "sweep/hl_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
+    TABLE_TESTS: _EPISODES,
+    TABLE_TESTS_NOISE: _EPISODES,
+    TABLE_TESTS_FOG: _EPISODES,
+    TABLE_TESTS_CURRENTS: _EPISODES,
+    LL_EVAL: {"protocol": dict, "summary": dict, "records": list},
+    TRAJECTORY_RUNS: {"scale": str, "config": dict, "goals": dict, "plans": list, "runs": list},
+    EXPERT_SUCCESS: {"config": dict, "successes": int, "episodes": int, "per_area": dict},
+    DEMOS_SUMMARY: {"demos": int, "requested": int},
+    DEMO_PATHS: list,
+    LL_TRACKING: {"start": list, "commands": list, "paths": list},
+    EXPERT_PATHS: {"route_planner": str, "controller": str, "goals": dict},
+    VEHICLES: {"default": str, "presets": dict},
+    sweep_trial("ll", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
+    sweep_trial("hl", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
 }
 
 LL_PROGRESS_COLUMNS = ("env_steps", "success_rate", "wall_clock_s")
@@ -82,9 +102,17 @@ def read_paper_scale(name: str) -> Any | None:
     return None
 
 
-def write(name: str, value: Any, **dumps: Any) -> Path:
-    """Validate ``value`` and write it as ``paths.results_dir()/name``, atomically."""
-    path = paths.results_dir() / name
+def read_at(name: str, path: str | Path, fix: str | None = None) -> Any | None:
+    """Results file ``name`` kept elsewhere than ``data/results`` (a test's or a check's folder),
+    validated; None when ``path`` does not exist."""
+    if not Path(path).exists():
+        return None
+    return check(name, read_json(path, fix=fix or _fix(name)), path)
+
+
+def write(name: str, value: Any, *, path: str | Path | None = None, **dumps: Any) -> Path:
+    """Validate ``value`` and write it as ``paths.results_dir()/name`` (or ``path``), atomically."""
+    path = Path(path) if path is not None else paths.results_dir() / name
     check(name, value, path)
     return atomic.write_json(path, value, **dumps)
 

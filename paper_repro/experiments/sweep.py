@@ -56,7 +56,7 @@ def check_request(n: int, kinds: Sequence[str]) -> tuple[str, ...]:
 
 def result_name(kind: str, seed: int) -> str:
     """The trial's results file below ``data/results``."""
-    return f"sweep/{sweep_trials.trial_name(kind, seed)}.json"
+    return results.sweep_trial(kind, seed)
 
 
 def finished(kind: str, seed: int) -> bool:
@@ -65,7 +65,7 @@ def finished(kind: str, seed: int) -> bool:
     if not path.is_file():
         return False
     try:
-        results.check(result_name(kind, seed), json.loads(path.read_text()), path)
+        results.read_at(result_name(kind, seed), path)
     except (DataError, ValueError):
         return False
     return True

@@ -28,10 +28,9 @@ from typing import Any, Callable, Mapping, Sequence
 from paper_repro import paths
 from paper_repro.experiments import paper_numbers, results, table_trajectory
 from paper_repro.experiments.sweep_trials import CONDITIONS, KINDS
-from paper_repro.experiments.table_tests import COLUMN, SEEN, UNSEEN
+from paper_repro.experiments.success_tables import COLUMN, SEEN, UNSEEN
 from paper_repro.report import plots, seeds as stats
 from paper_repro.report import tables
-from paper_repro.validate import read_json
 
 # Area -> (the paper's row, its column) in its success tables.
 AREA_PAPER = {area: ("seen" if area in SEEN else "unseen", COLUMN[area]) for area in SEEN + UNSEEN}
@@ -53,7 +52,7 @@ def read_trials() -> dict[str, list[dict[str, Any]]]:
     for kind in KINDS:
         found = []
         for path in folder.glob(f"{kind}_seed*.json"):
-            found.append(results.check(f"sweep/{path.name}", read_json(path, fix="rerun `make sweep`"), path))
+            found.append(results.read_at(f"sweep/{path.name}", path, fix="rerun `make sweep`"))
         out[kind] = sorted(found, key=lambda r: r["seed"])
     return out
 
@@ -127,7 +126,7 @@ def _mean_length(runs: Sequence[Mapping[str, Any]]) -> float | None:
 
 def our_rrt_star() -> dict[str, float | None]:
     """Our RRT* + PD mean length per goal, from the trajectory table's records (None where none)."""
-    records = results.read("trajectory_runs.json")
+    records = results.read(results.TRAJECTORY_RUNS)
     if records is None:
         return {}
     summary = table_trajectory.summarize(records)

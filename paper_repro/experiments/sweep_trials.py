@@ -10,7 +10,7 @@ sweep's driver validates and writes, so results land where the driver runs, clus
 * ``hl``: the scripted expert's demos recorded with this seed into the run folder (the recorder
   resumes), HL RLPD (``agents.high_level.train``) with this seed, in ``data/runs/sweep/hl_seed<k>/``;
   then the success protocol in the three conditions of the paper's tables (training conditions,
-  sensor noise, fog 0.1 without sonar noise: ``robustness.evaluate_condition``) and the learned
+  sensor noise, fog 0.1 without sonar noise: ``success_tables.evaluate_protocol``) and the learned
   rows of the trajectory table (``learned_trajectories``), on the run's best policy.
 
 Both trainers resume from their run folder, so a killed trial continues from its last checkpoint.
@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from paper_repro import paths
+from paper_repro.config import FOG_PROTOCOL, NOISE_PROTOCOL, TESTS_PROTOCOL, SuccessTableProtocol
 
 KINDS = ("ll", "hl")
 
@@ -102,24 +103,17 @@ def ll_trial(seed: int, kill_at_step: int | None = None) -> dict[str, Any]:
 
 # ---------------------------------------------------------------------- HL
 
-CONDITIONS = ("tests", "noise", "fog")  # the paper's three success tables
+CONDITION_PROTOCOLS = {"tests": TESTS_PROTOCOL, "noise": NOISE_PROTOCOL, "fog": FOG_PROTOCOL}
+CONDITIONS = tuple(CONDITION_PROTOCOLS)  # the paper's three success tables
 
 
-def condition_episodes(condition: str) -> tuple[dict[str, int], float | None, str | None]:
-    """(episodes per area, fog density, noise preset) of one success table, at this scale, as
-    ``table_tests`` / ``robustness`` run them."""
-    from paper_repro.config import by_scale
-    from paper_repro.experiments import robustness, table_tests
-
-    areas = table_tests.SEEN + table_tests.UNSEEN
-    n = by_scale(smoke=1, paper=20)
-    if condition == "tests":
-        return {a: n for a in areas}, None, None
-    if condition == "noise":
-        return {a: n for a in areas}, None, "paper"
-    if condition == "fog":
-        return {a: by_scale(smoke=1, paper=k) for a, k in robustness.FOG_EPISODES.items()}, 0.1, "paper_no_sonar"
-    raise ValueError(f"unknown condition {condition!r}; known: {', '.join(CONDITIONS)}")
+def condition_protocol(condition: str) -> SuccessTableProtocol:
+    """The protocol of one success table (``config.protocols``), as ``table_tests`` /
+    ``table_noise`` / ``table_fog`` run it."""
+    try:
+        return CONDITION_PROTOCOLS[condition]
+    except KeyError:
+        raise ValueError(f"unknown condition {condition!r}; known: {', '.join(CONDITIONS)}") from None
 
 
 def trajectory_runs(policy: Any) -> dict[str, list[dict[str, Any]]]:
@@ -146,7 +140,7 @@ def hl_trial(seed: int) -> dict[str, Any]:
     from paper_repro.agents.high_level.checkpoint import CHECKPOINT_DIR
     from paper_repro.config import DemoConfig, HLTrainConfig
     from paper_repro.demos import recorder
-    from paper_repro.experiments import robustness, table_tests
+    from paper_repro.experiments import success_tables
 
     name = run_name("hl", seed)
     folder = paths.run_dir(name)
@@ -157,11 +151,10 @@ def hl_trial(seed: int) -> dict[str, Any]:
     policy_dir = folder / CHECKPOINT_DIR
     hl: dict[str, Any] = {"policy": paths.portable(policy_dir), "conditions": {}}
     for condition in CONDITIONS:
-        episodes, fog, noise = condition_episodes(condition)
-        records = robustness.evaluate_condition(episodes, fog, noise, f"sweep_{trial_name('hl', seed)}", workers=1,
-                                               policy=policy_dir)
-        hl["conditions"][condition] = {"fog_density": fog, "noise": noise or "none",
-                                       "counts": {a: list(c) for a, c in table_tests.counts(records).items()}}
+        protocol = condition_protocol(condition)
+        records = success_tables.evaluate_protocol(protocol, workers=1, policy=policy_dir)
+        hl["conditions"][condition] = {"fog_density": protocol.fog_density, "noise": protocol.recorded_noise,
+                                       "counts": {a: list(c) for a, c in success_tables.counts(records).items()}}
     hl["trajectory"] = trajectory_runs(policy_lib.load_policy(policy_dir))
     return {
         "training": {"run": paths.portable(folder), "env_steps": summary.get("env_steps"),

@@ -13,16 +13,18 @@ per area. Written:
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Sequence
 
 from paper_repro import paths
-from paper_repro.config import by_scale
-from paper_repro.experiments import parallel, results, robustness, table_tests
+from paper_repro.config import CROSS_CURRENTS, CURRENTS_PROTOCOL
+from paper_repro.experiments import parallel, results, success_tables
+from paper_repro.experiments.success_tables import SEEN, UNSEEN, cell, counts
 from paper_repro.report import tables
 
 STEM = "table_currents"
-RESULTS_NAME = "table_tests_currents.json"
-CROSS_CURRENTS = (0.2, 0.5)  # m/s, along +y (world), across the start-to-goal direction (+x)
+RESULTS_NAME = results.TABLE_TESTS_CURRENTS
+PROTOCOL = CURRENTS_PROTOCOL  # CROSS_CURRENTS: m/s, along +y (world), across the start-to-goal direction (+x)
 
 
 def current_vector(speed: float) -> tuple[float, float, float]:
@@ -32,12 +34,11 @@ def current_vector(speed: float) -> tuple[float, float, float]:
 def evaluate(speeds: Sequence[float] = CROSS_CURRENTS, episodes: int | None = None,
              workers: int | None = 1) -> list[dict[str, Any]]:
     """Episodes per area and current (``workers`` processes); each record carries its current."""
-    n = episodes or by_scale(smoke=1, paper=20)
-    areas = table_tests.SEEN + table_tests.UNSEEN
+    protocol = PROTOCOL if episodes is None else dataclasses.replace(PROTOCOL, episodes_per_area=episodes,
+                                                                      smoke_episodes_per_area=episodes)
     out = []
     for speed in speeds:
-        records = robustness.evaluate_condition({a: n for a in areas}, None, "none", STEM,
-                                                current=current_vector(speed), workers=workers)
+        records = success_tables.evaluate_protocol(protocol, current=current_vector(speed), workers=workers)
         out += [{**r.as_dict(), "current_m_s": list(current_vector(speed))} for r in records]
     return out
 
@@ -51,9 +52,9 @@ def rows(records: Sequence[dict[str, Any]], still: Sequence[dict[str, Any]] | No
         conditions.append((f"{speed:g} m/s across", [r for r in records if r["current_m_s"][1] == speed]))
     body = []
     for label, chosen in conditions:
-        counted = table_tests.counts(chosen)
-        for kind, areas in (("seen", table_tests.SEEN), ("unseen", table_tests.UNSEEN)):
-            body.append([label, kind] + [table_tests.cell(*counted[a]) if a in counted else None for a in areas])
+        counted = counts(chosen)
+        for kind, areas in (("seen", SEEN), ("unseen", UNSEEN)):
+            body.append([label, kind] + [cell(*counted[a]) if a in counted else None for a in areas])
     return body
 
 
@@ -61,14 +62,13 @@ def run(workers: int | None = None) -> dict[str, Any]:
     """Evaluate in both currents (``workers`` processes, default one per core), write the table, the
     records and the figure."""
     parallel.check_workers(workers)
-    n = by_scale(smoke=1, paper=20)
-    records = evaluate(episodes=n, workers=workers)
-    raw = {"protocol": {"seed": table_tests.SEED, "fog_density": 0.03, "noise": "none", "episodes_per_area": n,
+    records = evaluate(workers=workers)
+    raw = {"protocol": {"seed": PROTOCOL.seed, **PROTOCOL.describe(),
                         "currents_m_s": [list(current_vector(s)) for s in CROSS_CURRENTS]},
-           "ll_controller": table_tests.ll_controller_name(), "records": records}
+           "ll_controller": success_tables.ll_controller_name(), "records": records}
     written_results = results.write(RESULTS_NAME, raw, default=str)
-    still = (results.read("table_tests.json") or {}).get("records")
-    header = ["Current", "Goals", *[f"{a} / {b}" for a, b in zip(table_tests.SEEN, table_tests.UNSEEN)]]
+    still = (results.read(results.TABLE_TESTS) or {}).get("records")
+    header = ["Current", "Goals", *[f"{a} / {b}" for a, b in zip(SEEN, UNSEEN)]]
     notes = ["Ours: the shipped HL policy (trained in still water); a steady current along +y (world), across the "
              "start-to-goal direction; goals and seeds of table_tests, fog 0.03, no sensor noise.",
              "Columns: seen area / unseen area in the same column (near cube / behind cube, behind cone / far behind "
@@ -77,9 +77,9 @@ def run(workers: int | None = None) -> dict[str, Any]:
     written = tables.write_table(STEM, header, rows(records, still), caption="HL success rates in cross-currents",
                                  notes=notes)
     strongest = max(CROSS_CURRENTS)
-    picture = table_tests.trajectory_figure([r for r in records if r["current_m_s"][1] == strongest],
-                                            table_tests.SEEN, f"Seen goal areas, {strongest:g} m/s cross-current",
-                                            paths.figures_dir() / "trajectories_currents.png")
+    picture = success_tables.trajectory_figure([r for r in records if r["current_m_s"][1] == strongest],
+                                               SEEN, f"Seen goal areas, {strongest:g} m/s cross-current",
+                                               paths.figures_dir() / "trajectories_currents.png")
     for label, *cells in rows(records, None):
         print(f"  {label}: {cells}")
     for path in [*written.values(), written_results, picture]:

@@ -205,7 +205,7 @@ def run(workers: int | None = None) -> dict[str, Any]:
                                                       "success_yaw_deg": cfg.success_yaw_deg},
               "summary": summary, "first_perfect_step": first, "shipped": shipped,
               "records": [r.as_dict() for r in records]}
-    results_path = results.write("ll_eval.json", result, indent=2)
+    results_path = results.write(results.LL_EVAL, result, indent=2)
     figures = {"reached_poses": plots.save_png(reached_poses(records), paths.figures_dir() / "ll_reached_poses.png")}
     if rows:
         figures["learning_curve"] = plots.save_png(learning_curve(rows), paths.figures_dir() / "ll_learning_curve.png")

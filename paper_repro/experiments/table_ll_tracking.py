@@ -26,7 +26,7 @@ from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
 STEM = "table_ll_tracking"
 PATHS_STEM = "table_ll_tracking_paths"
-RESULTS_NAME = "ll_tracking.json"
+RESULTS_NAME = results.LL_TRACKING
 FIGURE_NAME = "ll_tracking.png"
 CONTROLLERS = {"learned": "learned SAC+HER", "pd": "PD"}
 

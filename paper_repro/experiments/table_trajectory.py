@@ -41,10 +41,9 @@ from paper_repro.config import TrajectoryTableConfig
 from paper_repro.experiments import paper_numbers, results
 from paper_repro.experiments.trajectory_summary import GOAL_LABELS, METHOD_LABELS, METHODS, summarize
 from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
-from paper_repro.validate import read_json
 
 STEM = "table_trajectory_length"
-RESULTS_NAME = "trajectory_runs.json"
+RESULTS_NAME = results.TRAJECTORY_RUNS
 FIGURE_NAME = "rrt_star_planner.png"
 PENDING = "pending (HL policy not trained yet)"
 
@@ -133,9 +132,7 @@ class _Checkpoint:
                 self.plans, self.runs = saved.get("plans", {}), saved.get("runs", {})
 
     def save(self) -> None:
-        tmp = self.path.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"fingerprint": self.key, "plans": self.plans, "runs": self.runs}))
-        tmp.replace(self.path)
+        atomic.write_json(self.path, {"fingerprint": self.key, "plans": self.plans, "runs": self.runs})
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)
@@ -231,7 +228,7 @@ def measure(config: TrajectoryTableConfig | None = None, learned: LearnedSource 
     config = config or default_config()
     for name in config.goals:
         goal_point(name)  # clear error for unknown goals
-    learned = learned or _resolve_learned_source()
+    learned = learned or resolve_learned_source()
     store = _Checkpoint(config) if checkpoint else None
     plans: dict[str, dict] = dict(store.plans) if store else {}
     runs: dict[str, dict] = dict(store.runs) if store else {}
@@ -346,7 +343,7 @@ def _no_path_run(method: str, goal: str, path_index: int, execution: int, seed: 
             "length": None, "positions": []}
 
 
-def _resolve_learned_source() -> LearnedSource | None:
+def resolve_learned_source() -> LearnedSource | None:
     if not LEARNED_SOURCE:
         return None
     module = targets.module_of(LEARNED_SOURCE)
@@ -449,10 +446,7 @@ def write(records: Mapping[str, Any], folder: Path | None = None, results_path: 
     written = dict(tables.write_table(STEM, HEADER, table_rows(records),
                                       caption="Trajectory length (m): RRT* + PD, ours, PF + PD; paper beside ours",
                                       notes=notes(records), digits=6, folder=folder))
-    results_path = results_path or paths.results_dir() / RESULTS_NAME
-    results.check(RESULTS_NAME, records, results_path)
-    atomic.write_json(results_path, records, separators=(",", ":"))
-    written["results"] = results_path
+    written["results"] = results.write(RESULTS_NAME, records, path=results_path, separators=(",", ":"))
     if figure:
         from paper_repro.experiments import figure_learned_paths, figure_rrt_star
 
@@ -467,9 +461,7 @@ def read_records(path: Path | None = None) -> dict[str, Any] | None:
     """The shipped records (``data/results/trajectory_runs.json``; the root's first), if any."""
     if path is None:
         return results.read(RESULTS_NAME)
-    if not Path(path).exists():
-        return None
-    return results.check(RESULTS_NAME, read_json(path, fix="rerun make table-trajectory"), path)
+    return results.read_at(RESULTS_NAME, path, fix="rerun make table-trajectory")
 
 
 def run(learned: LearnedSource | None = None, record: bool = False, workers: int | None = None) -> dict[str, Any]:

@@ -21,12 +21,12 @@ from typing import Any
 import numpy as np
 
 from paper_repro import geometry, paths, scenario
-from paper_repro.config import DYNAMICS_PRESETS, LowLevelTrainConfig, SimConfig, by_scale
+from paper_repro.config import DYNAMICS_PRESETS, TESTS_PROTOCOL, LowLevelTrainConfig, SimConfig
 from paper_repro.experiments import results
 from paper_repro.report import tables
 
 STEM = "table_vehicles"
-RESULTS_NAME = "vehicles.json"
+RESULTS_NAME = results.VEHICLES
 AXES = {"surge": (0, "m/s"), "sway": (1, "m/s"), "heave": (2, "m/s"), "yaw": (3, "rad/s")}
 RESPONSE_SECONDS = 20.0
 ROLL_START_DEG, ROLL_SETTLED_DEG = 20.0, 0.5
@@ -116,31 +116,29 @@ def hl_evidence(dynamics: str, workers: int | None = 1) -> dict[str, Any] | None
     path length of the successful episodes (None if no HL policy is shipped for the preset). The
     default preset's episodes are table_tests' own (same policy, goals and seeds), read, not rerun."""
     from paper_repro.agents.high_level import checkpoint
-    from paper_repro.experiments import table_tests, vehicle_hl
+    from paper_repro.experiments import success_tables, vehicle_hl
 
     folder = vehicle_hl.shipped_dir(dynamics)
     if not (folder / checkpoint.POLICY_FILE).exists():
         return None
-    n = by_scale(smoke=1, paper=20)
+    n = TESTS_PROTOCOL.per_area_count()
     records = _table_tests_records(n) if dynamics == SimConfig().dynamics else None
     if records is None:
-        records = [r.as_dict() for r in table_tests.evaluate_episodes(
-            {a: n for a in table_tests.SEEN + table_tests.UNSEEN}, workers=workers, policy=folder, dynamics=dynamics)]
+        records = [r.as_dict() for r in success_tables.evaluate_protocol(TESTS_PROTOCOL, workers=workers, policy=folder,
+                                                                         dynamics=dynamics)]
     per_area = {}
-    for area, (successes, episodes) in table_tests.counts(records).items():
+    for area, (successes, episodes) in success_tables.counts(records).items():
         lengths = [r["path_length"] for r in records if r["goal_area"] == area and r["success"]]
         per_area[area] = {"successes": successes, "episodes": episodes,
                           "mean_path_length_m": float(np.mean(lengths)) if lengths else None}
-    return {"policy": paths.portable(folder), "episodes_per_area": n, "seed": table_tests.SEED, "areas": per_area}
+    return {"policy": paths.portable(folder), "episodes_per_area": n, "seed": TESTS_PROTOCOL.seed, "areas": per_area}
 
 
 def _table_tests_records(episodes_per_area: int) -> list[dict[str, Any]] | None:
     """table_tests' records at this scale, if they were made with this protocol (else None)."""
-    from paper_repro.experiments import table_tests
-
-    raw = results.read("table_tests.json")
+    raw = results.read(results.TABLE_TESTS)
     if raw is None or raw["protocol"].get("episodes_per_area") != episodes_per_area \
-            or raw["protocol"].get("seed") != table_tests.SEED:
+            or raw["protocol"].get("seed") != TESTS_PROTOCOL.seed:
         return None
     return raw["records"]
 
@@ -206,11 +204,10 @@ def rows(records: dict[str, Any]) -> list[list[Any]]:
             return a["mean_path_length_m"] if a["mean_path_length_m"] is not None else "none reached"
         return cell
 
-    from paper_repro.experiments.table_tests import SEEN, UNSEEN
-
-    for area in SEEN + UNSEEN:
-        add(f"HL reached, {area} ({'seen' if area in SEEN else 'unseen'})", hl(area, "successes"))
-    for area in SEEN:
+    seen, unseen = scenario.SEEN_AREAS, scenario.UNSEEN_AREAS
+    for area in seen + unseen:
+        add(f"HL reached, {area} ({'seen' if area in seen else 'unseen'})", hl(area, "successes"))
+    for area in seen:
         add(f"HL mean path length to {area} (m)", hl(area, "length"))
     return body
 

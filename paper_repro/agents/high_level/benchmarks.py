@@ -39,7 +39,7 @@ def critic_step_gflop(config: RLPDConfig) -> float:
     example = {k: v[0] for k, v in _batch(one, shapes, 1)["observations"].items()}
     agent = rlpd.RLPDAgent.create(one, example)
     batch = jax.device_put(_batch(one, shapes, one.batch_size))
-    cost = jax.jit(rlpd._critic_step).lower(agent, batch).compile().cost_analysis()
+    cost = jax.jit(rlpd.critic_step).lower(agent, batch).compile().cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     return float(cost.get("flops", float("nan"))) / 1e9
 

@@ -45,7 +45,8 @@ class EpisodeRecord:
         return dataclasses.asdict(self)
 
 
-def _noise_name(noise: str | NoiseConfig | None) -> str:
+def noise_name(noise: str | NoiseConfig | None) -> str:
+    """The noise preset's name the records carry ("none" for None, "custom" for an unnamed config)."""
     if noise is None:
         return "none"
     if isinstance(noise, str):
@@ -56,6 +57,25 @@ def _noise_name(noise: str | NoiseConfig | None) -> str:
         if preset == noise:
             return name
     return "custom"
+
+
+class EpisodeRecorder:
+    """A rerun recording of one HL episode: adapts ``report.recording.EpisodeRecording`` to
+    ``run_episode``'s ``on_step(obs, info)`` (the trainer's evaluations and the tables record with it)."""
+
+    def __init__(self, name: str, scenario):
+        from paper_repro.report.recording import EpisodeRecording
+
+        self.recording = EpisodeRecording(name, scenario)
+        self.t = 0.0
+
+    def log_step(self, obs: dict, info: dict) -> None:
+        self.recording.log_step(self.t, info["pose"], camera=obs["camera"], sonar=obs["sonar"], goal=info["goal"],
+                                scalars={"distance": info["distance"]})
+        self.t += 0.5
+
+    def close(self):
+        return self.recording.close()
 
 
 def make_env(fog_density: float | None = None, noise: str | NoiseConfig | None = None, controller: Any = "default",
@@ -136,7 +156,7 @@ def evaluate(policy: Any, goal_areas: Iterable[str], episodes: int, seed: int, f
                 if recorder is not None:
                     recorder.close()
                 records.append(EpisodeRecord(goal_area=area.name, seen=area.seen, index=i, seed=episode_seed,
-                                             fog_density=float(fog), noise=_noise_name(noise), **outcome))
+                                             fog_density=float(fog), noise=noise_name(noise), **outcome))
                 bar.update(1)
                 bar.set_postfix(success=f"{np.mean([r.success for r in records]):.2f}")
     finally:

@@ -206,28 +206,30 @@ def _prepare(agent: RLPDAgent, batch: dict, key: jax.Array) -> dict:
     return batch
 
 
-def _encode(agent: RLPDAgent, encoder_params: Any, observations: dict, key: jax.Array | None) -> jax.Array:
+def encode(agent: RLPDAgent, encoder_params: Any, observations: dict, key: jax.Array | None) -> jax.Array:
+    """The shared encoder's output for a batch (``key``: dropout on, training; None: off)."""
     rngs = {"dropout": key} if key is not None else {}
     return agent.modules.encoder.apply({"params": encoder_params}, observations, train=key is not None, rngs=rngs)
 
 
-def _policy(agent: RLPDAgent, actor_params: Any, encoding: jax.Array):
+def actor_distribution(agent: RLPDAgent, actor_params: Any, encoding: jax.Array):
+    """The actor's Gaussian (mean, log std) before the tanh squashing, for an encoding."""
     return agent.modules.actor.apply({"params": actor_params}, encoding)
 
 
 @jax.jit
 def _sample_actions(agent: RLPDAgent, observations: dict, key: jax.Array) -> jax.Array:
     observations = _prepare_acting(agent, observations)
-    encoding = _encode(agent, agent.critic.params["encoder"], observations, None)
-    mean, log_std = _policy(agent, agent.actor.params, encoding)
+    encoding = encode(agent, agent.critic.params["encoder"], observations, None)
+    mean, log_std = actor_distribution(agent, agent.actor.params, encoding)
     return tanh_gaussian_sample(key, mean, log_std)[0]
 
 
 @jax.jit
 def _eval_actions(agent: RLPDAgent, observations: dict) -> jax.Array:
     observations = _prepare_acting(agent, observations)
-    encoding = _encode(agent, agent.critic.params["encoder"], observations, None)
-    return jnp.tanh(_policy(agent, agent.actor.params, encoding)[0])
+    encoding = encode(agent, agent.critic.params["encoder"], observations, None)
+    return jnp.tanh(actor_distribution(agent, agent.actor.params, encoding)[0])
 
 
 def _prepare_acting(agent: RLPDAgent, observations: dict) -> dict:
@@ -241,11 +243,11 @@ def _target_values(agent: RLPDAgent, batch: dict, key: jax.Array) -> tuple[jax.A
     k_drop_actor, k_sample, k_subset, k_drop_target = jax.random.split(key, 4)
     next_obs = batch["next_observations"]
     # The actor reads the online encoder through stop_gradient (DrQ).
-    actor_encoding = jax.lax.stop_gradient(_encode(agent, agent.critic.params["encoder"], next_obs, k_drop_actor))
-    mean, log_std = _policy(agent, agent.actor.params, actor_encoding)
+    actor_encoding = jax.lax.stop_gradient(encode(agent, agent.critic.params["encoder"], next_obs, k_drop_actor))
+    mean, log_std = actor_distribution(agent, agent.actor.params, actor_encoding)
     next_actions, next_log_probs = tanh_gaussian_sample(k_sample, mean, log_std)
     indices = subset_indices(k_subset, agent.config.num_critics, agent.config.critic_subset)
-    target_encoding = _encode(agent, agent.target_critic["encoder"], next_obs, k_drop_target)
+    target_encoding = encode(agent, agent.target_critic["encoder"], next_obs, k_drop_target)
     subset_params = gather_critics(agent.target_critic["ensemble"], indices)
     next_qs = agent.modules.target_ensemble.apply({"params": subset_params}, target_encoding, next_actions)
     next_q = jnp.min(next_qs, axis=0)
@@ -255,12 +257,12 @@ def _target_values(agent: RLPDAgent, batch: dict, key: jax.Array) -> tuple[jax.A
     return jax.lax.stop_gradient(target), indices
 
 
-def _critic_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
+def critic_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
     rng, k_target, k_drop = jax.random.split(agent.rng, 3)
     target, _ = _target_values(agent, minibatch, k_target)
 
     def loss_fn(params):
-        encoding = _encode(agent, params["encoder"], minibatch["observations"], k_drop)
+        encoding = encode(agent, params["encoder"], minibatch["observations"], k_drop)
         qs = agent.modules.ensemble.apply({"params": params["ensemble"]}, encoding, minibatch["actions"])
         return jnp.mean((qs - target[None]) ** 2), qs
 
@@ -272,16 +274,16 @@ def _critic_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
     return agent, {"critic_loss": loss, "q": jnp.mean(qs), "target_q": jnp.mean(target)}
 
 
-def _actor_temperature_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
+def actor_temperature_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
     rng, k_drop, k_sample, k_drop_q = jax.random.split(agent.rng, 4)
     obs = minibatch["observations"]
-    encoding = jax.lax.stop_gradient(_encode(agent, agent.critic.params["encoder"], obs, k_drop))
+    encoding = jax.lax.stop_gradient(encode(agent, agent.critic.params["encoder"], obs, k_drop))
     temperature = agent.temperature
 
     def actor_loss_fn(actor_params):
-        mean, log_std = _policy(agent, actor_params, encoding)
+        mean, log_std = actor_distribution(agent, actor_params, encoding)
         actions, log_probs = tanh_gaussian_sample(k_sample, mean, log_std)
-        q_encoding = _encode(agent, agent.critic.params["encoder"], obs, k_drop_q)
+        q_encoding = encode(agent, agent.critic.params["encoder"], obs, k_drop_q)
         qs = agent.modules.ensemble.apply({"params": agent.critic.params["ensemble"]}, q_encoding, actions)
         loss = jnp.mean(temperature * log_probs - jnp.mean(qs, axis=0))
         return loss, -jnp.mean(log_probs)
@@ -310,10 +312,10 @@ def _update(agent: RLPDAgent, batch: dict) -> tuple[RLPDAgent, dict]:
     minibatches = jax.tree_util.tree_map(lambda x: x.reshape((utd, size) + x.shape[1:]), batch)
 
     def body(carry, minibatch):
-        return _critic_step(carry, minibatch)
+        return critic_step(carry, minibatch)
 
     agent, critic_info = jax.lax.scan(body, agent, minibatches)
     last = jax.tree_util.tree_map(lambda x: x[-1], minibatches)
-    agent, actor_info = _actor_temperature_step(agent, last)
+    agent, actor_info = actor_temperature_step(agent, last)
     info = {k: jnp.mean(v) for k, v in critic_info.items()} | actor_info
     return agent.replace(steps=agent.steps + 1), info

@@ -25,7 +25,7 @@ from paper_repro.validate import read_npz
 CARRIED = ("encoder.json",)  # the trunk's pretraining report, kept while the trunk is the same
 
 
-def _weights_sha(path: Path) -> str | None:
+def weights_sha(path: Path) -> str | None:
     """A digest of the trunk's weight arrays alone (not its metadata, which names paths), computed
     here so trunks written before metadata carried a digest compare too."""
     if not path.exists():
@@ -48,7 +48,7 @@ def ship(run: str | Path, target: str | Path | None = None) -> Path:
                                          "(make train-hl resumes) before shipping")
     policy = policy_lib.load_policy(source)  # refuses a policy that would not load once shipped
     target = Path(target) if target is not None else policy_lib.output_dir()
-    same_trunk = _weights_sha(target / encoder.ENCODER_FILE) == _weights_sha(source / encoder.ENCODER_FILE)
+    same_trunk = weights_sha(target / encoder.ENCODER_FILE) == weights_sha(source / encoder.ENCODER_FILE)
     with manifest.staged(target, int(policy.metadata.get("env_steps") or 0), run=paths.portable(run)) as folder:
         for name in (checkpoint.POLICY_FILE, encoder.ENCODER_FILE):
             shutil.copy2(source / name, folder / name)

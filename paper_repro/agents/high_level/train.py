@@ -114,24 +114,6 @@ def acting_batch(features: dict) -> dict:
     return {"camera": features["camera"][None, 0], "sonar": features["sonar"][None, 0], "state": features["state"][None]}
 
 
-class _Recorder:
-    """Adapts report.recording.EpisodeRecording to evaluate()'s ``log_step(obs, info)``."""
-
-    def __init__(self, name: str, scenario):
-        from paper_repro.report.recording import EpisodeRecording
-
-        self.recording = EpisodeRecording(name, scenario)
-        self.t = 0.0
-
-    def log_step(self, obs: dict, info: dict) -> None:
-        self.recording.log_step(self.t, info["pose"], camera=obs["camera"], sonar=obs["sonar"], goal=info["goal"],
-                                scalars={"distance": info["distance"]})
-        self.t += 0.5
-
-    def close(self):
-        return self.recording.close()
-
-
 def _read_progress(path: Path, up_to_steps: int) -> list[dict]:
     if not path.exists():
         return []
@@ -369,7 +351,7 @@ def _start(config: HLTrainConfig, folder: Path, trunk: Trunk, extractor: encoder
     rng = np.random.default_rng(config.seed)
     saved = folder / CHECKPOINT_DIR
     if load_checkpoint(folder) is not None:
-        counters, rng_states = _read_state(saved / STATE_FILE)
+        counters, rng_states = read_state(saved / STATE_FILE)
         agent = checkpoint.load_agent(saved / checkpoint.AGENT_FILE, agent, shapes)
         online = buffers.FeatureBuffer.load(saved / "online_buffer", "online buffer", config.buffer_capacity)
         rng.bit_generator.state = rng_states["rng"]
@@ -387,7 +369,7 @@ def _start(config: HLTrainConfig, folder: Path, trunk: Trunk, extractor: encoder
                wall_before=float(counters.wall_clock_s), started=started, bar=bar)
 
 
-def _read_state(path: Path) -> tuple[Counters, dict[str, Any]]:
+def read_state(path: Path) -> tuple[Counters, dict[str, Any]]:
     """A checkpoint's counters and rng states (the manifest has verified the file)."""
     saved = json.loads(path.read_text())
     names = {field.name for field in dataclasses.fields(Counters)}
@@ -464,7 +446,7 @@ def _evaluate(run: Run) -> None:
     record = None
     if config.record_eval:
         index = counters.evaluations
-        record = lambda area, i: _Recorder(f"hl_train_eval{index:03d}_{area}", run.env.scenario) if i == 0 else None  # noqa: E731
+        record = lambda area, i: evaluation.EpisodeRecorder(f"hl_train_eval{index:03d}_{area}", run.env.scenario) if i == 0 else None  # noqa: E731
     records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
                                   env=run.env, env_config=config.env, record=record, progress=False)
     counters.evaluations += 1
