@@ -71,12 +71,28 @@ def test_from_dict_validates_like_the_constructor():
 
 
 def test_each_section_module_is_reexported():
-    from paper_repro.config import (checks, demos, environments, high_level, low_level, planning, protocols, scale,
-                                    simulator)
+    from paper_repro.config import (checks, control, demos, environments, high_level, low_level, planning, protocols,
+                                    scale, simulator)
 
-    for module in (scale, checks, simulator, environments, planning, low_level, demos, high_level, protocols):
+    for module in (scale, checks, simulator, environments, control, planning, low_level, demos, high_level, protocols):
         public = [name for name, value in vars(module).items()
                   if not name.startswith("_") and getattr(value, "__module__", module.__name__) == module.__name__
                   and not isinstance(value, type(dataclasses))]
         missing = [name for name in public if name not in ("annotations", "T") and getattr(config, name, None) is None]
         assert not missing, f"{module.__name__}: not re-exported from paper_repro.config: {missing}"
+
+
+def test_the_values_that_lived_in_their_modules_are_config_and_validated():
+    from paper_repro.agents.low_level import train as ll_train
+    from paper_repro.control import PDController, PDGains
+
+    assert PDGains is config.PDGains and PDController().gains == config.PDGains()
+    assert ll_train.default_config() == config.LowLevelTrainConfig.for_scale()
+    assert config.LowLevelTrainConfig.for_scale().total_steps == 400  # smoke (the tests' scale)
+    assert config.LowLevelTrainConfig.for_scale("holoocean", seed=3).seed == 3
+    for bad, match in ((lambda: config.PDGains(yaw=-0.1), r"PDGains.yaw = -0.1"),
+                       (lambda: config.LearnedRunConfig(max_hl_steps=0), r"max_hl_steps = 0"),
+                       (lambda: config.ExpertPathsConfig(runs_per_goal=0), r"runs_per_goal = 0")):
+        with pytest.raises(ConfigError, match=match):
+            bad()
+

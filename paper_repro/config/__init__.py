@@ -16,9 +16,10 @@ so callers write ``from paper_repro.config import X`` whichever module holds ``X
 - ``checks``: the validation helpers and the shared choices (LL controllers, vehicle presets)
 - ``simulator``: camera and fog, sonar, sensor noise and its presets, the world
 - ``environments``: the LL and HL MDPs
-- ``planning``: RRT*, potential field, waypoint follower, the trajectory table
+- ``control``: the PD controller's gains
+- ``planning``: RRT*, potential field, waypoint follower, the trajectory table and its learned runs
 - ``low_level``: SAC + HER training
-- ``demos``: the scripted expert, the demo dataset, the expert's success measurement
+- ``demos``: the scripted expert, the demo dataset, the expert's success measurement and paths
 - ``high_level``: RLPD, its trunk and pretraining, HL training
 - ``protocols``: the HL success tables' protocols (seed, episodes per area, fog, noise)
 - ``serialize``: ``describe`` and ``from_dict``
@@ -31,9 +32,11 @@ from paper_repro.config.simulator import (MAX_CURRENT, NOISE_PRESETS, SONAR_MODE
                                           NoiseConfig, SimConfig, SonarConfig)
 from paper_repro.config.environments import (START_VELOCITY_LIMITS, START_VELOCITY_LIMITS_BY_DYNAMICS,
                                              HighLevelEnvConfig, LowLevelEnvConfig)
-from paper_repro.config.planning import FollowerConfig, PotentialFieldConfig, RRTStarConfig, TrajectoryTableConfig
+from paper_repro.config.control import PDGains
+from paper_repro.config.planning import (FollowerConfig, LearnedRunConfig, PotentialFieldConfig, RRTStarConfig,
+                                         TrajectoryTableConfig)
 from paper_repro.config.low_level import LowLevelTrainConfig
-from paper_repro.config.demos import DemoConfig, ExpertConfig, ExpertEvalConfig, check_conditions
+from paper_repro.config.demos import DemoConfig, ExpertConfig, ExpertEvalConfig, ExpertPathsConfig, check_conditions
 from paper_repro.config.high_level import RLPD_PRESETS, HLTrainConfig, PretrainConfig, RLPDConfig, TrunkConfig
 from paper_repro.config.protocols import (AREA_ORDER, CROSS_CURRENTS, CURRENTS_PROTOCOL, FOG_PROTOCOL, NOISE_PROTOCOL,
                                           SUCCESS_TABLE_SEED, TESTS_PROTOCOL, SuccessTableProtocol)
@@ -45,9 +48,10 @@ __all__ = [
     "MAX_CURRENT", "NOISE_PRESETS", "SONAR_MODEL_DEFAULTS", "SONAR_MODELS", "CameraConfig", "NoiseConfig",
     "SimConfig", "SonarConfig",
     "START_VELOCITY_LIMITS", "START_VELOCITY_LIMITS_BY_DYNAMICS", "HighLevelEnvConfig", "LowLevelEnvConfig",
-    "FollowerConfig", "PotentialFieldConfig", "RRTStarConfig", "TrajectoryTableConfig",
+    "PDGains",
+    "FollowerConfig", "LearnedRunConfig", "PotentialFieldConfig", "RRTStarConfig", "TrajectoryTableConfig",
     "LowLevelTrainConfig",
-    "DemoConfig", "ExpertConfig", "ExpertEvalConfig", "check_conditions",
+    "DemoConfig", "ExpertConfig", "ExpertEvalConfig", "ExpertPathsConfig", "check_conditions",
     "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
     "AREA_ORDER", "CROSS_CURRENTS", "CURRENTS_PROTOCOL", "FOG_PROTOCOL", "NOISE_PROTOCOL", "SUCCESS_TABLE_SEED",
     "TESTS_PROTOCOL", "SuccessTableProtocol",

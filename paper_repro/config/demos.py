@@ -132,3 +132,16 @@ class ExpertEvalConfig:
         """The scale's size: 30 episodes per area (paper) or 2 (smoke)."""
         overrides.setdefault("episodes_per_area", by_scale(smoke=2, paper=30))
         return cls(**overrides)
+
+
+@dataclasses.dataclass(frozen=True)
+class ExpertPathsConfig:
+    """The expert flown to each trajectory goal (``experiments/demos.expert_paths``): run ``e`` to
+    goal ``k`` is seeded ``seed + 100 k + e``, apart from every other protocol's seeds."""
+
+    runs_per_goal: int = 3
+    seed: int = 90_000
+
+    def __post_init__(self) -> None:
+        check_number(self, "runs_per_goal", low=1, high=1_000, integer=True)
+        check_number(self, "seed", low=0, high=2**31 - 1, integer=True)

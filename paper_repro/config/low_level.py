@@ -6,7 +6,7 @@ import dataclasses
 
 from paper_repro.config.checks import check_number, reject
 from paper_repro.config.environments import START_VELOCITY_LIMITS_BY_DYNAMICS, LowLevelEnvConfig
-from paper_repro.config.scale import ConfigError
+from paper_repro.config.scale import ConfigError, by_scale
 
 
 @dataclasses.dataclass(frozen=True)
@@ -100,3 +100,18 @@ class LowLevelTrainConfig:
         check_number(self, "success_yaw_deg", low=0.0, low_open=True, high=180.0)
         if not isinstance(self.env, LowLevelEnvConfig):
             reject(self, "env", "must be a LowLevelEnvConfig")
+
+    @classmethod
+    def for_scale(cls, dynamics: str | None = None, **overrides) -> "LowLevelTrainConfig":
+        """The configuration for the current scale (smoke: a few hundred steps with a tiny net);
+        ``dynamics`` trains on another vehicle preset (``for_dynamics``), then ``overrides`` apply."""
+        base = by_scale(
+            smoke=cls(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
+                      learning_starts=150, eval_interval=200, eval_episodes=2,
+                      checkpoint_interval=200, stop_after_perfect_evals=0,
+                      tracking_validation_commands=1),
+            paper=cls(),
+        )
+        if dynamics is not None:
+            base = base.for_dynamics(dynamics)
+        return dataclasses.replace(base, **overrides)

@@ -150,3 +150,14 @@ class TrajectoryTableConfig:
         overrides.setdefault("learned_runs_per_goal", by_scale(smoke=2, paper=10))
         overrides.setdefault("rrt", RRTStarConfig(iterations=by_scale(smoke=1000, paper=5000)))
         return cls(**overrides)
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnedRunConfig:
+    """The learned policy's runs to a trajectory goal (``experiments/learned_trajectories``): the HL
+    env's episode limit for them, longer than training's 100 HL steps (50 s)."""
+
+    max_hl_steps: int = 200  # 100 s: room for the far goal and the final leg
+
+    def __post_init__(self) -> None:
+        check_number(self, "max_hl_steps", low=1, high=100_000, integer=True)

@@ -9,21 +9,10 @@ gains give a near critically damped response for the vehicle's mass plus added m
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
+from paper_repro.config import PDGains  # the gains live in config; re-exported here for callers
 from paper_repro.geometry import wrap_angle
-
-
-@dataclasses.dataclass(frozen=True)
-class PDGains:
-    position: float = 1.0  # command per metre of horizontal error
-    velocity: float = 0.8  # command per m/s
-    depth: float = 1.0
-    heave_velocity: float = 0.8
-    yaw: float = 0.5  # command per rad
-    yaw_rate: float = 0.3  # command per rad/s
 
 
 class PDController:

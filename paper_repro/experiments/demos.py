@@ -26,7 +26,7 @@ import numpy as np
 
 from paper_repro import config as config_lib
 from paper_repro import paths
-from paper_repro.config import DemoConfig, ExpertEvalConfig, HighLevelEnvConfig
+from paper_repro.config import DemoConfig, ExpertEvalConfig, ExpertPathsConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import figures, recorder
 from paper_repro.demos.expert import ScriptedExpert
@@ -36,8 +36,6 @@ from paper_repro.scenario import get_scenario
 TABLE_STEM = "table_expert_success"
 PATHS_STEM = "table_expert_paths"
 EXPERT_PATHS_NAME = results.EXPERT_PATHS
-EXPERT_PATH_RUNS = 3  # per trajectory goal
-EXPERT_PATH_SEED = 90_000
 
 
 def summary_path():
@@ -205,19 +203,21 @@ def expert_success(episodes: int | None = None, controller: str | None = None,
     return result
 
 
-def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PATH_RUNS,
+def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int | None = None,
                  workers: int | None = 1) -> dict[str, Any]:
     """The expert flown to each trajectory goal (like the learned rows of the trajectory table)
     against the shortest path from the start at the expert's clearance; run ``e`` to goal ``k``
-    is seeded ``EXPERT_PATH_SEED + 100 k + e``."""
+    is seeded ``ExpertPathsConfig.seed + 100 k + e``; ``n_runs`` per goal (None: the config's)."""
     from paper_repro.demos.route import ShortestPlanner
     from paper_repro.experiments import learned_trajectories
     from paper_repro.planning.map2d import polyline_length
     from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
     config = config or ExpertEvalConfig.for_scale()
+    protocol = ExpertPathsConfig()
+    n_runs = protocol.runs_per_goal if n_runs is None else n_runs
     shortest = ShortestPlanner(TRAINING, clearance=config.expert.clearance)
-    specs = [learned_trajectories.LearnedRun(name, tuple(goal), EXPERT_PATH_SEED + 100 * k + e, e)
+    specs = [learned_trajectories.LearnedRun(name, tuple(goal), protocol.seed + 100 * k + e, e)
              for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items()) for e in range(n_runs)]
     flown = parallel.run_episodes(learned_trajectories.learned_episode, specs, learned_trajectories.LearnedWorker,
                                   (config.controller, config.expert), workers=workers, desc="expert paths",

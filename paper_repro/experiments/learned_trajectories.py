@@ -16,11 +16,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from paper_repro.config import FollowerConfig, HighLevelEnvConfig
+from paper_repro.config import FollowerConfig, HighLevelEnvConfig, LearnedRunConfig
 from paper_repro.scenario import TRAINING
 
 HL_SUCCESS_RADIUS = HighLevelEnvConfig().success_radius
-MAX_HL_STEPS = 200  # 100 s: room for the far goal and the final leg
 
 
 def available() -> bool:
@@ -37,7 +36,8 @@ def available() -> bool:
 def final_leg_action(observation: dict) -> np.ndarray:
     """The subgoal straight to the goal (body frame), keeping the heading."""
     goal = np.asarray(observation["state"][9:12], dtype=np.float64)
-    return np.array([*np.clip(goal, -1.9, 1.9), 0.0], np.float32)
+    bound = HighLevelEnvConfig().max_subgoal
+    return np.array([*np.clip(goal, -bound, bound), 0.0], np.float32)
 
 
 def make_env(controller: Any = "default"):
@@ -45,7 +45,7 @@ def make_env(controller: Any = "default"):
     from paper_repro.envs.high_level import HighLevelEnv
 
     config = dataclasses.replace(HighLevelEnvConfig(), success_radius=FollowerConfig().goal_tolerance,
-                                 max_episode_steps=MAX_HL_STEPS)
+                                 max_episode_steps=LearnedRunConfig().max_hl_steps)
     return HighLevelEnv(config, controller=controller)
 
 

@@ -106,18 +106,9 @@ PROGRESS_FIELDS = (
 
 
 def default_config(dynamics: str | None = None, **overrides: Any) -> LowLevelTrainConfig:
-    """The configuration for the current scale; ``smoke`` is a few hundred steps with a tiny net.
-    ``dynamics`` trains on another vehicle preset (``LowLevelTrainConfig.for_dynamics``)."""
-    base = by_scale(
-        smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
-                                  learning_starts=150, eval_interval=200, eval_episodes=2,
-                                  checkpoint_interval=200, stop_after_perfect_evals=0,
-                                  tracking_validation_commands=1),
-        paper=LowLevelTrainConfig(),
-    )
-    if dynamics is not None:
-        base = base.for_dynamics(dynamics)
-    return dataclasses.replace(base, **overrides)
+    """The configuration for the current scale (``LowLevelTrainConfig.for_scale``; smoke: a few
+    hundred steps with a tiny net), on another vehicle preset if ``dynamics`` is given."""
+    return LowLevelTrainConfig.for_scale(dynamics, **overrides)
 
 
 def run_name_for(config: LowLevelTrainConfig) -> str:
