@@ -64,7 +64,7 @@ def test_high_level_passes_env_checker(hl_env):
 def test_low_level_observation_layout(ll_env):
     obs, info = ll_env.reset(seed=3)
     assert obs["observation"].shape == (15,) and obs["achieved_goal"].shape == (12,)
-    goal = ll_env.goal
+    goal = ll_env.goal_in_anchor
     assert np.all(np.abs(goal[:3]) <= 2.0) and abs(goal[3]) <= np.pi
     assert np.allclose(obs["desired_goal"][[0, 1, 2, 5]], goal, atol=1e-6)
     assert np.allclose(obs["desired_goal"][6:], 0.0)  # desired twist is zero

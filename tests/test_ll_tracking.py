@@ -27,13 +27,13 @@ def test_paper_episodes_start_at_rest_and_hold_one_goal():
     env = LowLevelEnv()
     obs, _ = env.reset(seed=5)
     assert np.allclose(obs["observation"][6:12], 0.0, atol=1e-9)
-    goal = env.goal
+    goal = env.goal_in_anchor
     steps, truncated = 0, False
     while not truncated:
         obs, _, terminated, truncated, _ = env.step(np.zeros(4))
         assert not terminated
         steps += 1
-        assert np.allclose(env.goal, goal)
+        assert np.allclose(env.goal_in_anchor, goal)
     assert steps == env.config.max_episode_steps
     env.close()
 
@@ -201,12 +201,12 @@ def test_a_held_goal_stays_put_in_the_world_across_re_anchors():
 
     env = LowLevelEnv(LowLevelEnvConfig(reissue_probability=1.0, repeat_probability=0.0, hold_probability=1.0))
     env.reset(seed=2, options={"goal": [1.5, -0.5, 0.3, 0.7]})
-    world = compose_pose(env._anchor, env.goal)
+    world = compose_pose(env._anchor, env.goal_in_anchor)
     for _ in range(3):
         for _ in range(env.config.reissue_interval):
             env.step(np.array([0.5, 0.2, 0.0, 0.1]))
         env.reset()
-        assert np.allclose(compose_pose(env._anchor, env.goal)[[0, 1, 2, 5]], world[[0, 1, 2, 5]], atol=1e-6)
+        assert np.allclose(compose_pose(env._anchor, env.goal_in_anchor)[[0, 1, 2, 5]], world[[0, 1, 2, 5]], atol=1e-6)
     env.close()
 
 

@@ -304,7 +304,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
             builder, outcome = run_episode(env, expert, goal, env_seed)
             if outcome["success"]:
                 metadata = ds.make_metadata(
-                    scenario=env.scenario.name, goal_area=area, goal=env.goal.tolist(), seed=env_seed,
+                    scenario=env.scenario.name, goal_area=area, goal=env.goal_pose_world.tolist(), seed=env_seed,
                     source="expert", fog_density=config.fog_density, noise=config.noise, success=True,
                     ll_controller=controller, goal_kind=kind, demo_index=index, attempt=attempt,
                     demo_seed=config.seed, ll_controller_details=controller_details(env.controller),

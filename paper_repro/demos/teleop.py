@@ -162,7 +162,7 @@ class TeleopSession:
             raise RuntimeError("no episode to save: call new_episode() and act first")
         info = self.info or {}
         metadata = ds.make_metadata(
-            scenario=self.env.scenario.name, goal_area=self.goal_area, goal=self.env.goal.tolist(), seed=self.seed,
+            scenario=self.env.scenario.name, goal_area=self.goal_area, goal=self.env.goal_pose_world.tolist(), seed=self.seed,
             source="human", fog_density=self.fog_density, noise=self.noise, success=bool(info.get("is_success")),
             ll_controller=controller_name(self.env.controller),
             ll_controller_details=controller_details(self.env.controller),

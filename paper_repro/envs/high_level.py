@@ -88,7 +88,7 @@ class HighLevelEnv(ComposerAdapter):
         self._needs_reset = "call reset() before the first step"
 
     @property
-    def goal(self) -> np.ndarray:
+    def goal_pose_world(self) -> np.ndarray:
         """The goal pose [x, y, z, roll, pitch, yaw] in the world."""
         return self._goal.copy()
 

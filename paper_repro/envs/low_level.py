@@ -52,7 +52,7 @@ class LowLevelEnv(ComposerAdapter):
         self._task = self._env.task
         self.observation_space = ll_spaces()
         self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
-        self._goal = np.zeros(4)
+        self._goal_in_anchor = np.zeros(4)
         self.scenario_start = self._task.start_pose.copy()
         self._anchor = self._task.start_pose.copy()
         self._steps = 0  # in the current episode (subgoal)
@@ -63,10 +63,10 @@ class LowLevelEnv(ComposerAdapter):
         self._last = None
 
     @property
-    def goal(self) -> np.ndarray:
+    def goal_in_anchor(self) -> np.ndarray:
         """The current goal [x, y, z, yaw] in the anchor's heading frame (the run's start, or the
         pose where a re-anchored subgoal was issued)."""
-        return self._goal.copy()
+        return self._goal_in_anchor.copy()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         if self._continue_run and seed is None and not options:
@@ -76,9 +76,9 @@ class LowLevelEnv(ComposerAdapter):
         goal = pose_option(options, "goal", 4, "[x, y, z, yaw]", start, offset=start) if "goal" in options else None
         self._seed(seed)
         if goal is not None:
-            self._goal = goal
+            self._goal_in_anchor = goal
         else:
-            self._goal = self._random_goal()
+            self._goal_in_anchor = self._random_goal()
         cfg = self.config
         # Draw only where a probability is set, so the paper's episodes keep their random stream.
         moving = cfg.moving_start_probability > 0 and self.np_random.random() < cfg.moving_start_probability
@@ -119,10 +119,10 @@ class LowLevelEnv(ComposerAdapter):
         if draw < cfg.repeat_probability:
             pass  # re-issued: the same relative subgoal from the new pose
         elif draw < cfg.repeat_probability + cfg.hold_probability:
-            world = compose_pose(old_anchor, self._goal)  # held still: the same world goal, re-expressed
-            self._goal = relative_pose(world, self._anchor)[[0, 1, 2, 5]]
+            world = compose_pose(old_anchor, self._goal_in_anchor)  # held still: the same world goal, re-expressed
+            self._goal_in_anchor = relative_pose(world, self._anchor)[[0, 1, 2, 5]]
         else:
-            self._goal = self._random_goal()
+            self._goal_in_anchor = self._random_goal()
         self._steps = 0
         obs = self._observe(self._last)  # the last step's readings, now relative to the new anchor
         return obs, self._info(obs)
@@ -168,7 +168,8 @@ class LowLevelEnv(ComposerAdapter):
     def _observe(self, raw: dict) -> dict[str, np.ndarray]:
         self._last = raw
         velocity = np.concatenate([raw["auv/body_velocity"], raw["auv/angular_velocity"]])
-        return ll_observation(raw["auv/pose"], velocity, raw["auv/linear_acceleration"], self._anchor, self._goal)
+        return ll_observation(raw["auv/pose"], velocity, raw["auv/linear_acceleration"], self._anchor,
+                              self._goal_in_anchor)
 
     def _info(self, obs) -> dict[str, Any]:
         distance, yaw_error = goal_errors(obs["achieved_goal"], obs["desired_goal"])
