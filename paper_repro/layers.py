@@ -25,8 +25,10 @@ placed here, or the test names it.
 6. ``users``: ``agents``, ``planning``, ``demos``: what trains in, plans over and records from
    the envs. They may import each other (the HL trainer selects demos, a demo route uses the
    planner's map); the cycle check keeps those arrows one-way.
-7. ``experiments``: one module per paper table or figure, and the seed sweep (``sweep`` on Ray,
-   ``sweep_trials``, ``sweep_report``), which calls the trainers and the tables' protocols.
+7. ``experiments``: one module per paper table or figure (indexed in ``experiments/__init__.py``),
+   the code several tables share beneath them (``success_tables``, ``trajectory_summary``,
+   ``results``, ``parallel``), and the seed sweep (``sweep`` on Ray, ``sweep_trials``,
+   ``sweep_report``), which calls the trainers and the tables' protocols.
 8. ``entry``: the command line, the notebook runner and the package root, whose
    ``__init__`` registers the envs (by entry-point strings, so importing it stays cheap).
 
