@@ -26,7 +26,7 @@ import numpy as np
 
 from paper_repro import config as config_lib
 from paper_repro import paths
-from paper_repro.config import DemoConfig, ExpertEvalConfig, HighLevelEnvConfig
+from paper_repro.config import DemoConfig, ExpertEvalConfig, ExpertPathsConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos import figures, recorder
 from paper_repro.demos.expert import ScriptedExpert
@@ -35,23 +35,21 @@ from paper_repro.scenario import get_scenario
 
 TABLE_STEM = "table_expert_success"
 PATHS_STEM = "table_expert_paths"
-EXPERT_PATHS_NAME = "expert_paths.json"
-EXPERT_PATH_RUNS = 3  # per trajectory goal
-EXPERT_PATH_SEED = 90_000
+EXPERT_PATHS_NAME = results.EXPERT_PATHS
 
 
 def summary_path():
-    return paths.results_dir() / "demos_summary.json"
+    return paths.results_dir() / results.DEMOS_SUMMARY
 
 
 def demo_paths_path():
     """The demos' path records (``figures.path_records``): ``make figures`` draws from them
     when the dataset itself (not committed) is not on disk."""
-    return paths.results_dir() / "demo_paths.json"
+    return paths.results_dir() / results.DEMO_PATHS
 
 
 def expert_results_path():
-    return paths.results_dir() / "expert_success.json"
+    return paths.results_dir() / results.EXPERT_SUCCESS
 
 
 def record(n: int | None = None, seed: int | None = None, out: str | None = None, controller: str | None = None,
@@ -75,15 +73,14 @@ def record(n: int | None = None, seed: int | None = None, out: str | None = None
     summary["scale"] = config_lib.scale()
     if summary["demos_missing"]:
         print(f"demos: the expert failed every attempt for demos {summary['demos_missing']}; they are left out")
-    results.write(demo_paths_path().name, figures.path_records(episodes), separators=(",", ":"))
+    results.write(results.DEMO_PATHS, figures.path_records(episodes), separators=(",", ":"))
     if figures_too:
         summary["figures"] = {
             "trajectories": paths.portable(figures.trajectories_figure(episodes)),
             "tool_view": paths.portable(figures.tool_view_figure(controller=config.controller)),
         }
     summary["path"] = paths.portable(folder)
-    path = summary_path()
-    results.write(path.name, summary, indent=2)
+    path = results.write(results.DEMOS_SUMMARY, summary, indent=2)
     stats = summary["statistics"]
     print(f"demos: {stats['episodes']} demonstrations, {stats['transitions']} transitions, lengths "
           f"{stats['length_min']}-{stats['length_max']} (mean {stats['length_mean']:.1f}) HL steps, LL controller "
@@ -193,8 +190,7 @@ def expert_success(episodes: int | None = None, controller: str | None = None,
              "steps, without collision. Target: >= 95 %."]
     written = tables.write_table(TABLE_STEM, header, rows,
                                  caption="Scripted expert's success rate on the training goal areas", notes=notes)
-    path = expert_results_path()
-    results.write(path.name, result, indent=2)
+    path = results.write(results.EXPERT_SUCCESS, result, indent=2)
     print(f"expert-success: {result['successes']}/{result['episodes']} ({100 * result['success_rate']:.1f} %) with "
           f"the {result['ll_controller']} LL controller; " + ", ".join(
               f"{k} {v['successes']}/{v['episodes']}" for k, v in result["per_area"].items()))
@@ -207,19 +203,21 @@ def expert_success(episodes: int | None = None, controller: str | None = None,
     return result
 
 
-def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int = EXPERT_PATH_RUNS,
+def expert_paths(config: ExpertEvalConfig | None = None, n_runs: int | None = None,
                  workers: int | None = 1) -> dict[str, Any]:
     """The expert flown to each trajectory goal (like the learned rows of the trajectory table)
     against the shortest path from the start at the expert's clearance; run ``e`` to goal ``k``
-    is seeded ``EXPERT_PATH_SEED + 100 k + e``."""
+    is seeded ``ExpertPathsConfig.seed + 100 k + e``; ``n_runs`` per goal (None: the config's)."""
     from paper_repro.demos.route import ShortestPlanner
     from paper_repro.experiments import learned_trajectories
     from paper_repro.planning.map2d import polyline_length
     from paper_repro.scenario import TRAINING, TRAJECTORY_GOALS
 
     config = config or ExpertEvalConfig.for_scale()
+    protocol = ExpertPathsConfig()
+    n_runs = protocol.runs_per_goal if n_runs is None else n_runs
     shortest = ShortestPlanner(TRAINING, clearance=config.expert.clearance)
-    specs = [learned_trajectories.LearnedRun(name, tuple(goal), EXPERT_PATH_SEED + 100 * k + e, e)
+    specs = [learned_trajectories.LearnedRun(name, tuple(goal), protocol.seed + 100 * k + e, e)
              for k, (name, goal) in enumerate(TRAJECTORY_GOALS.items()) for e in range(n_runs)]
     flown = parallel.run_episodes(learned_trajectories.learned_episode, specs, learned_trajectories.LearnedWorker,
                                   (config.controller, config.expert), workers=workers, desc="expert paths",
