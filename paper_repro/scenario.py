@@ -219,12 +219,275 @@ TRAJECTORY_GOALS: dict[str, tuple[float, float, float]] = {
     "far_behind_cone": FAR_BEHIND_CONE.center,
 }
 
-SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER)}
+# --------------------------------------------------------------------------------------
+# Occlusion: the straight line from the start to a goal runs through an obstacle.
+# --------------------------------------------------------------------------------------
+
+# A straight line counts as blocked when it passes at least this far inside an obstacle's
+# cross-section: the hull's half-diagonal in the plane (sim/vehicle.py HULL_SIZE 0.7 x 0.5 m:
+# 0.43 m), so no part of the vehicle could slip past on the straight line either.
+OCCLUSION_MARGIN = 0.45  # m
+_LINE_STEP = 0.05  # m between the points checked along a line (a sampled depth is never deeper than the true one)
+
+
+def cross_section(obstacle: Obstacle, z: float) -> tuple[Shape2D, ...]:
+    """An obstacle's horizontal cut at height ``z`` (empty above it): what a vehicle at ``z`` meets.
+
+    Why not the footprint: the cone narrows with height and the lying capsule is round, so at
+    travel depth both are smaller than their bases on the map."""
+    x, y = obstacle.position
+    if obstacle.kind == "cube":
+        half = obstacle.size[0] / 2.0
+        return (Rectangle((x, y), (half, half), obstacle.yaw),) if 0.0 <= z < obstacle.size[0] else ()
+    if obstacle.kind == "cone":
+        radius, height = obstacle.size
+        return (Circle((x, y), radius * (1.0 - z / height)),) if 0.0 <= z < height else ()
+    radius, half_length = obstacle.size
+    if abs(z - radius) >= radius:
+        return ()
+    width = math.sqrt(radius**2 - (z - radius) ** 2)
+    dx, dy = half_length * math.cos(obstacle.yaw), half_length * math.sin(obstacle.yaw)
+    return (Rectangle((x, y), (half_length, width), obstacle.yaw),
+            Circle((x + dx, y + dy), width), Circle((x - dx, y - dy), width))
+
+
+def line_depth(obstacles: tuple[Obstacle, ...], start_xy, goal_xy, z: float) -> np.ndarray | float:
+    """How deep (m) the straight segment from ``start_xy`` to ``goal_xy`` runs into the deepest
+    obstacle's cross-section at height ``z`` (<= 0: it misses every obstacle). ``goal_xy`` may be
+    (G, 2+) goals at once: then one depth per goal."""
+    a = np.asarray(start_xy, float)[:2]
+    goals = np.asarray(goal_xy, float)
+    b = np.atleast_2d(goals)[:, :2]
+    n = max(2, int(math.ceil(np.max(np.linalg.norm(b - a, axis=1)) / _LINE_STEP)) + 1)
+    points = a + np.linspace(0.0, 1.0, n)[None, :, None] * (b - a)[:, None, :]  # (G, n, 2)
+    shapes = [shape for obstacle in obstacles for shape in cross_section(obstacle, z)]
+    if not shapes:
+        depth = np.full(len(b), -math.inf)
+    else:
+        depth = -np.min([shape.signed_distance(points).min(axis=1) for shape in shapes], axis=0)
+    return depth if goals.ndim > 1 else float(depth[0])
+
+
+def area_points(area: GoalArea, per_axis: int = 5) -> np.ndarray:
+    """A grid of (per_axis^2 x 2) points over a goal area's box, corners included: the goals to check."""
+    low = np.asarray(area.center) - np.asarray(area.half_extents)
+    high = np.asarray(area.center) + np.asarray(area.half_extents)
+    xs, ys = (np.linspace(low[i], high[i], per_axis) for i in (0, 1))
+    grid = np.stack(np.meshgrid(xs, ys, [low[2], high[2]], indexing="ij"), axis=-1)
+    return grid.reshape(-1, 3)
+
+
+def area_occluded(scenario: Scenario, area: GoalArea, margin: float = OCCLUSION_MARGIN, per_axis: int = 5) -> bool:
+    """Whether the straight line from the start to every goal of ``area`` runs at least ``margin``
+    deep into an obstacle, at the start's and at the goal's height (the line's heights lie between)."""
+    start = np.asarray(scenario.start_position)
+    goals = area_points(area, per_axis)
+    for z in sorted({float(start[2]), *goals[:, 2].tolist()}):
+        chosen = goals if z == start[2] else goals[goals[:, 2] == z]
+        if np.min(line_depth(scenario.obstacles, start, chosen, z)) < margin:
+            return False
+    return True
+
+
+# Occluded variants of the unseen areas: the paper's "behind cube" area is reached by a nearly
+# straight line that clears the cube's corner by ~0.6 m, so these sit on the line from the start
+# through the obstacle's centre, where the obstacle blocks every straight approach
+# (tests/test_layouts.py checks every goal of each). Rows of their own, not in the paper's tables.
+BEHIND_CUBE_OCCLUDED = GoalArea("behind_cube_occluded", (13.7, 9.6, _Z), (0.6, 0.6, 0.3), False,
+                                "Behind Cube (occluded)")
+BEHIND_CYLINDER_OCCLUDED = GoalArea("behind_cylinder_occluded", (15.2, -8.7, _Z), (0.6, 0.6, 0.3), False,
+                                    "Behind Cylinder (occluded)")
+OCCLUDED_AREAS = (BEHIND_CUBE_OCCLUDED, BEHIND_CYLINDER_OCCLUDED)
+
+# The paper's scene with the occluded areas added: a scenario of its own so that the paper's
+# (its goal areas set the planners' map bounds and the figures) stays exactly as it was.
+TRAINING_OCCLUDED = dataclasses.replace(TRAINING, name="training_occluded",
+                                        goal_areas=TRAINING.goal_areas + OCCLUDED_AREAS)
+
+SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED)}
 
 
 def get_scenario(name: str) -> Scenario:
-    """Look a scenario up by name with a clear error for unknown names."""
+    """Look a scenario up by name with a clear error for unknown names.
+
+    A randomised family's name (``randomised``, ``randomised_<N>``, ``randomised_capsule``) gives its
+    first layout, the representative whose goal-area names every layout of the family shares."""
+    scenes = randomised_scenes(name)
+    if scenes is not None:
+        return random_layout(0, capsule=scenes.capsule)
     try:
         return SCENARIOS[name]
     except KeyError:
-        raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+        raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
+                         f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule") from None
+
+
+# --------------------------------------------------------------------------------------
+# Randomised scenes: seeded layouts of the paper's training primitives.
+# --------------------------------------------------------------------------------------
+
+RANDOMISED = "randomised"
+# Layout seeds below this are training layouts; held-out benchmark layouts use seeds from it on.
+HELD_OUT_LAYOUT_SEED = 1_000_000
+LAYOUT_GOAL_AREAS = ("behind_first", "behind_second")  # every layout's goal areas, by these names
+LAYOUT_START_HALF_RANGE = 2.0  # m: the start is drawn in [-2, 2]^2 around the origin
+LAYOUT_OBSTACLES = (3, 5)  # obstacles per layout, inclusive
+LAYOUT_DISTANCE = (6.0, 14.0)  # m from the start to an obstacle's centre
+# Between two obstacles' bounding circles: twice the scripted expert's clearance (1 m, ExpertConfig)
+# plus room, so the footprints inflated by the clearance never touch. Disjoint convex obstacles
+# leave the plane connected, so every draw is solvable by construction (RRT* confirms it:
+# planning/layouts.py).
+LAYOUT_GAP = 2.5  # m
+LAYOUT_GOAL_CLEARANCE = 1.5  # m from every footprint to each goal (the expert flies 1 m clear)
+LAYOUT_BEHIND = (2.0, 3.5)  # m from an obstacle's bounding circle to the goal area's centre
+LAYOUT_AREA_HALF_EXTENTS = ((0.6, 0.6, 0.3), (0.35, 0.35, 0.3))  # the larger first, if occluded
+MAX_LAYOUT_DRAWS = 1000
+# Sizes: cubes and cones as tall as the paper's (the vehicle passes beside them at travel depth,
+# never over); the capsule at least as thick as the paper's cylinder (its top above travel depth).
+CUBE_EDGE = (2.8, 4.0)  # m
+CONE_RADIUS, CONE_HEIGHT = (1.5, 2.5), (4.5, 6.0)  # m
+CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = (1.3, 1.6), (1.5, 3.0)  # m
+
+
+@dataclasses.dataclass(frozen=True)
+class RandomisedScenes:
+    """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not."""
+
+    capsule: bool = False
+    layouts: int = 0
+
+
+def randomised_scenes(name: str) -> RandomisedScenes | None:
+    """The family a scenario name asks for, or None for a fixed scenario's name.
+
+    ``randomised``: any training layout of cubes and cones; ``randomised_<N>``: the first N
+    (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule."""
+    if not isinstance(name, str) or not name.startswith(RANDOMISED):
+        return None
+    rest = name[len(RANDOMISED):]
+    if rest == "":
+        return RandomisedScenes()
+    if rest == "_capsule":
+        return RandomisedScenes(capsule=True)
+    if rest.startswith("_") and rest[1:].isdigit() and not rest[1:].startswith("0") \
+            and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
+        return RandomisedScenes(layouts=int(rest[1:]))
+    raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
+                     f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts) or {RANDOMISED}_capsule")
+
+
+def check_layout_seed(seed, what: str = "layout_seed") -> int:
+    """A layout seed as an int: any non-negative integer (training and held-out alike)."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"{what} = {seed!r} is not allowed: use a non-negative integer (training layouts "
+                         f"0..{HELD_OUT_LAYOUT_SEED - 1}, held-out from {HELD_OUT_LAYOUT_SEED})")
+    return int(seed)
+
+
+def check_training_layout_seed(seed, what: str = "layout_seed") -> int:
+    """A training entry point's layout seed: below :data:`HELD_OUT_LAYOUT_SEED`, else an error."""
+    seed = check_layout_seed(seed, what)
+    if seed >= HELD_OUT_LAYOUT_SEED:
+        raise ValueError(f"{what} = {seed} is a held-out benchmark layout; training uses layout seeds "
+                         f"0..{HELD_OUT_LAYOUT_SEED - 1} only")
+    return seed
+
+
+def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0) -> Scenario:
+    """Layout ``layout_seed``: 3-5 cubes and cones (one of them the lying capsule if ``capsule``) of
+    random sizes, positions and yaws, a random start and two goal areas behind obstacles.
+
+    Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone; a draw that breaks
+    a rule (obstacles too close, a goal not occluded or too near a footprint) is redrawn, and the
+    first valid draw is the layout (``skip``: the one after ``skip`` valid draws, which is how the
+    RRT* check in ``planning/layouts.py`` redraws). Same seed, same layout."""
+    layout_seed = check_layout_seed(layout_seed)
+    if isinstance(skip, bool) or not isinstance(skip, (int, np.integer)) or skip < 0:
+        raise ValueError(f"skip = {skip!r} must be a non-negative integer")
+    valid = 0
+    for draw in range(MAX_LAYOUT_DRAWS):
+        rng = np.random.default_rng(np.random.SeedSequence([layout_seed, int(bool(capsule)), draw]))
+        layout = draw_layout(rng, layout_seed, bool(capsule))
+        if layout is not None:
+            if valid == skip:
+                return layout
+            valid += 1
+    raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip})")
+
+
+def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool) -> Scenario | None:
+    """One raw draw of a layout, or None when it breaks a rule (see :func:`random_layout`)."""
+    h = LAYOUT_START_HALF_RANGE
+    start = np.array([rng.uniform(-h, h), rng.uniform(-h, h)])
+    start_yaw = float(rng.uniform(-math.pi, math.pi))
+    count = int(rng.integers(LAYOUT_OBSTACLES[0], LAYOUT_OBSTACLES[1] + 1))
+    kinds = ["cylinder" if capsule and i == 0 else ("cube" if rng.random() < 0.5 else "cone") for i in range(count)]
+    obstacles: list[Obstacle] = []
+    for index, kind in enumerate(kinds):
+        size, yaw = _draw_size(rng, kind)
+        reach = _bounding_radius(kind, size)
+        distance, bearing = rng.uniform(*LAYOUT_DISTANCE), rng.uniform(-math.pi, math.pi)
+        centre = start + distance * np.array([math.cos(bearing), math.sin(bearing)])
+        if distance < reach + LAYOUT_GAP:
+            return None
+        for other in obstacles:
+            gap = np.linalg.norm(centre - np.asarray(other.position)) - reach - _bounding_radius(other.kind, other.size)
+            if gap < LAYOUT_GAP:
+                return None
+        obstacles.append(Obstacle(f"{kind}_{index}", kind, (float(centre[0]), float(centre[1])), size, yaw,
+                                  _LAYOUT_RGBA[kind]))
+    seen = layout_seed < HELD_OUT_LAYOUT_SEED
+    base = Scenario(name=f"{RANDOMISED}{'_capsule' if capsule else ''}_{layout_seed}", obstacles=tuple(obstacles),
+                    start_position=(float(start[0]), float(start[1]), TRAVEL_ALTITUDE), start_yaw=start_yaw)
+    areas: list[GoalArea] = []
+    for obstacle in obstacles:  # in order: the capsule first, so a capsule layout hides a goal behind it
+        if len(areas) == len(LAYOUT_GOAL_AREAS):
+            break
+        area = _area_behind(rng, base, obstacle, LAYOUT_GOAL_AREAS[len(areas)], seen)
+        if area is not None:
+            areas.append(area)
+        elif capsule and obstacle.kind == "cylinder":
+            return None
+    if len(areas) < len(LAYOUT_GOAL_AREAS):
+        return None
+    return dataclasses.replace(base, goal_areas=tuple(areas))
+
+
+_LAYOUT_RGBA = {"cube": CUBE.rgba, "cone": CONE.rgba, "cylinder": CYLINDER.rgba}
+
+
+def _draw_size(rng: np.random.Generator, kind: str) -> tuple[tuple[float, ...], float]:
+    if kind == "cube":
+        return (float(rng.uniform(*CUBE_EDGE)),), float(rng.uniform(0.0, math.pi / 2))
+    if kind == "cone":
+        return (float(rng.uniform(*CONE_RADIUS)), float(rng.uniform(*CONE_HEIGHT))), 0.0
+    return (float(rng.uniform(*CAPSULE_RADIUS)), float(rng.uniform(*CAPSULE_HALF_LENGTH))), \
+        float(rng.uniform(0.0, math.pi))
+
+
+def _bounding_radius(kind: str, size: tuple[float, ...]) -> float:
+    """The radius of the circle around an obstacle's footprint (any yaw)."""
+    if kind == "cube":
+        return size[0] / math.sqrt(2.0)
+    if kind == "cone":
+        return size[0]
+    return size[0] + size[1]
+
+
+def _area_behind(rng: np.random.Generator, layout: Scenario, obstacle: Obstacle, name: str,
+                 seen: bool) -> GoalArea | None:
+    """A goal area on the far side of ``obstacle`` from the start, occluded and clear, or None."""
+    start = np.asarray(layout.start_position[:2])
+    centre = np.asarray(obstacle.position)
+    direction = (centre - start) / np.linalg.norm(centre - start)
+    behind = _bounding_radius(obstacle.kind, obstacle.size) + rng.uniform(*LAYOUT_BEHIND)
+    goal_xy = centre + behind * direction
+    for half in LAYOUT_AREA_HALF_EXTENTS:
+        area = GoalArea(name, (float(goal_xy[0]), float(goal_xy[1]), TRAVEL_ALTITUDE), half, seen,
+                        f"Behind {obstacle.kind} ({name})")
+        points = area_points(area)
+        if np.min(layout.clearance(points[:, :2])) < LAYOUT_GOAL_CLEARANCE:
+            return None
+        if area_occluded(layout, area):
+            return area
+    return None

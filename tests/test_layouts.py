@@ -1,0 +1,142 @@
+"""Honest unseen areas and randomised layouts (issue 16): occlusion, rules, determinism, solvability."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from paper_repro import scenario as sc
+from paper_repro.sim import vehicle
+
+
+def _depths(layout: sc.Scenario, area: sc.GoalArea, per_axis: int = 11) -> np.ndarray:
+    """For a dense grid of an area's goals: how deep the straight line from the start runs into an
+    obstacle's cut at the start's and the goal's heights (the shallower of the two)."""
+    start = np.asarray(layout.start_position)
+    goals = sc.area_points(area, per_axis)
+    return np.array([min(sc.line_depth(layout.obstacles, start, goal, z) for z in (start[2], goal[2]))
+                     for goal in goals])
+
+
+def test_occlusion_margin_covers_the_hull():
+    half_diagonal = float(np.linalg.norm(vehicle.HULL_SIZE[:2] / 2))
+    assert sc.OCCLUSION_MARGIN >= half_diagonal
+
+
+@pytest.mark.parametrize("area", sc.OCCLUDED_AREAS, ids=lambda a: a.name)
+def test_occluded_areas_block_every_straight_line(area):
+    depths = _depths(sc.TRAINING, area)
+    assert np.min(depths) >= sc.OCCLUSION_MARGIN, f"{area.name}: a straight line only {np.min(depths):.2f} m deep"
+    corners = np.asarray(area.center)[:2] + np.array([[sx, sy] for sx in (-1, 1) for sy in (-1, 1)]) * area.half_extents[:2]
+    assert np.min(sc.TRAINING.clearance(corners)) >= 1.0  # the expert's 1 m clearance reaches them
+    assert not area.seen
+
+
+def test_the_papers_behind_cube_is_not_occluded_and_its_scene_is_unchanged():
+    # Why the variants exist: the straight line to the paper's area's centre misses the cube, and to
+    # none of its goals does it run deep enough to block the vehicle.
+    assert sc.line_depth(sc.TRAINING.obstacles, sc.TRAINING.start_position, sc.BEHIND_CUBE.center, 2.0) < 0
+    assert np.max(_depths(sc.TRAINING, sc.BEHIND_CUBE)) < sc.OCCLUSION_MARGIN
+    assert not sc.area_occluded(sc.TRAINING, sc.BEHIND_CUBE)
+    assert [a.name for a in sc.TRAINING.goal_areas] == ["near_cube", "behind_cone", "near_cylinder", "behind_cube",
+                                                        "far_behind_cone", "behind_cylinder"]
+    occluded = sc.get_scenario("training_occluded")
+    assert occluded.obstacles == sc.TRAINING.obstacles and occluded.start_position == sc.TRAINING.start_position
+    assert occluded.goal_areas[:6] == sc.TRAINING.goal_areas
+    assert [a.name for a in occluded.unseen_areas][-2:] == ["behind_cube_occluded", "behind_cylinder_occluded"]
+
+
+def test_cross_sections_follow_the_shapes():
+    assert sc.cross_section(sc.CONE, 2.5)[0].radius == pytest.approx(1.0)  # radius 2 m halves at half height
+    assert sc.cross_section(sc.CUBE, 3.1) == ()  # above the 3 m cube
+    rect = sc.cross_section(sc.CYLINDER, 1.25)[0]  # the capsule's axis height: its full width
+    assert rect.half_extents == pytest.approx((3.0, 1.25))
+    assert sc.cross_section(sc.CYLINDER, 2.6) == ()
+
+
+@pytest.mark.parametrize("capsule", [False, True])
+def test_layouts_follow_their_rules(capsule):
+    for seed in list(range(12)) + [sc.HELD_OUT_LAYOUT_SEED + k for k in range(4)]:
+        layout = sc.random_layout(seed, capsule=capsule)
+        kinds = [o.kind for o in layout.obstacles]
+        assert sc.LAYOUT_OBSTACLES[0] <= len(kinds) <= sc.LAYOUT_OBSTACLES[1]
+        assert set(kinds) <= ({"cube", "cone", "cylinder"} if capsule else {"cube", "cone"})
+        assert kinds.count("cylinder") == int(capsule)
+        assert tuple(a.name for a in layout.goal_areas) == sc.LAYOUT_GOAL_AREAS
+        for area in layout.goal_areas:
+            assert area.seen == (seed < sc.HELD_OUT_LAYOUT_SEED)
+            assert np.min(_depths(layout, area, 7)) >= sc.OCCLUSION_MARGIN
+            assert np.min(layout.clearance(sc.area_points(area)[:, :2])) >= sc.LAYOUT_GOAL_CLEARANCE
+        # the footprints inflated by the expert's clearance are disjoint: no corridor is closed
+        grid = np.stack(np.meshgrid(np.linspace(-30, 30, 241), np.linspace(-30, 30, 241)), -1).reshape(-1, 2)
+        inside = np.stack([np.min([s.signed_distance(grid) for s in sc.obstacle_footprint(o)], axis=0) < 1.0
+                           for o in layout.obstacles])
+        assert np.max(inside.sum(axis=0)) <= 1
+        assert np.min(layout.clearance(np.asarray(layout.start_position[:2])[None])) >= sc.LAYOUT_GAP
+    if capsule:  # the capsule hides a goal
+        behind = sc.random_layout(5, capsule=True)
+        cylinder = [o for o in behind.obstacles if o.kind == "cylinder"]
+        assert sc.line_depth(tuple(cylinder), behind.start_position, behind.goal_areas[0].center, 2.0) > 0
+
+
+def test_same_seed_same_layout_and_seeds_differ():
+    assert sc.random_layout(7) == sc.random_layout(7)
+    assert sc.random_layout(7, capsule=True) == sc.random_layout(7, capsule=True)
+    assert sc.random_layout(7) != sc.random_layout(8)
+    assert sc.random_layout(7, skip=1) != sc.random_layout(7)
+    assert len({sc.random_layout(s).obstacles for s in range(10)}) == 10
+
+
+def test_layout_seed_checks():
+    with pytest.raises(ValueError, match=r"layout_seed = -1 is not allowed"):
+        sc.random_layout(-1)
+    with pytest.raises(ValueError, match=r"layout_seed = True is not allowed"):
+        sc.random_layout(True)
+    with pytest.raises(ValueError, match=r"layout_seed = 1000000 is a held-out benchmark layout; training uses "
+                                         r"layout seeds 0..999999 only"):
+        sc.check_training_layout_seed(1_000_000)
+    assert sc.check_training_layout_seed(999_999) == 999_999
+
+
+def test_randomised_scene_names():
+    assert sc.randomised_scenes("training") is None
+    assert sc.randomised_scenes("randomised") == sc.RandomisedScenes()
+    assert sc.randomised_scenes("randomised_16") == sc.RandomisedScenes(layouts=16)
+    assert sc.randomised_scenes("randomised_capsule") == sc.RandomisedScenes(capsule=True)
+    for bad in ("randomised_0", "randomised_x", "randomised_016", "randomised_2000000"):
+        with pytest.raises(ValueError, match=rf"scenario '{bad}' is not allowed"):
+            sc.randomised_scenes(bad)
+    assert sc.get_scenario("randomised") == sc.random_layout(0)
+
+
+def test_layouts_are_solvable_by_rrt_star():
+    from paper_repro.planning import layouts
+
+    for seed, capsule in ((0, False), (1, False), (sc.HELD_OUT_LAYOUT_SEED, True)):
+        checked = layouts.solvable_layout(seed, capsule=capsule)
+        assert checked.skipped == 0 and checked.scenario == sc.random_layout(seed, capsule=capsule)
+        assert set(checked.rrt_lengths) == set(sc.LAYOUT_GOAL_AREAS)
+        for name, length in checked.rrt_lengths.items():
+            straight = np.linalg.norm(np.subtract(checked.scenario.goal_area(name).center[:2],
+                                                  checked.scenario.start_position[:2]))
+            assert length > straight  # the obstacle in the way makes RRT* go around
+
+
+def test_an_unsolvable_draw_is_redrawn(monkeypatch):
+    from paper_repro.planning import layouts
+    from paper_repro.planning.map2d import PlanningError
+
+    first = sc.random_layout(3)
+    real = layouts.rrt_lengths
+
+    def refuse_first(layout, config=None, seed=1):
+        if layout == first:
+            raise PlanningError("pretend no path")
+        return real(layout, config, seed)
+
+    monkeypatch.setattr(layouts, "rrt_lengths", refuse_first)
+    checked = layouts.solvable_layout(3)
+    assert checked.skipped == 1 and checked.scenario == sc.random_layout(3, skip=1)
+    assert dataclasses.replace(checked.scenario) == layouts.solvable_layout(3).scenario
