@@ -21,7 +21,16 @@ error, success and collision flags, the subgoal, and ``ll_poses``: the true pose
 each LL step of the HL step (10 Hz), from which trajectory lengths are measured.
 
 Inputs are checked (``envs/common.py``): ``reset`` options are ``goal`` [x, y, z], ``goal_area``
-(a name) and ``start_pose`` [x, y, z, yaw], inside the workspace; anything else is an error.
+(a name) and ``start_pose`` [x, y, z, yaw], inside the workspace, and ``layout_seed`` (randomised
+scenes only); anything else is an error.
+
+Randomised scenes (``scenario="randomised"``, ``"randomised_<N>"``, ``"randomised_capsule"``: see
+``scenario.randomised_scenes``): every reset flies in a layout of ``scenario.random_layout``, layout
+``options["layout_seed"]`` or, without it, one drawn from the env's seeded RNG among the training
+layouts (the first N for ``randomised_<N>``). A new layout rebuilds the MuJoCo world (camera and
+sonar see its obstacles); the sensor-noise stream carries over, so a seeded reset gives the same
+episode whichever layout came before. Goals come from the layout's areas
+(``scenario.LAYOUT_GOAL_AREAS``) and ``info["layout_seed"]`` says which layout it was.
 An episode also ends (terminated, counted as a collision: the same penalty) when the vehicle
 leaves the workspace (``info["out_of_workspace"]``) or MuJoCo reports a divergent state
 (``info["physics_error"]``); after that, ``step`` needs a ``reset`` first.
@@ -41,11 +50,12 @@ from paper_repro.config import HighLevelEnvConfig, NoiseConfig
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
                                      pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
-from paper_repro.scenario import get_scenario
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, check_layout_seed, get_scenario,
+                                  random_layout, randomised_scenes)
 from paper_repro.sim.task import make_environment
 
 STATE_SIZE = 21
-RESET_OPTIONS = ("goal", "goal_area", "start_pose")
+RESET_OPTIONS = ("goal", "goal_area", "start_pose", "layout_seed")
 
 
 class HighLevelEnv(ComposerAdapter):
@@ -56,12 +66,15 @@ class HighLevelEnv(ComposerAdapter):
     def __init__(self, config: HighLevelEnvConfig = HighLevelEnvConfig(), controller: Any = "default",
                  fog_density: float | None = None, noise: str | NoiseConfig | None = None,
                  render_mode: str | None = None, dynamics: str | None = None,
-                 current: tuple[float, float, float] | None = None):
+                 current: tuple[float, float, float] | None = None, scenario: str | None = None):
         self._check_render_mode(render_mode)
-        config = _with_conditions(config, fog_density, noise, dynamics, current)
+        config = _with_conditions(config, fog_density, noise, dynamics, current, scenario)
         self.config = config
+        self._scenes = randomised_scenes(config.scenario)  # None: a fixed scenario
+        self._layout_seed: int | None = None if self._scenes is None else 0
         self.scenario = get_scenario(config.scenario)
-        for name in config.goal_areas:
+        self._goal_areas = _areas_to_draw(config, self._scenes is not None)
+        for name in self._goal_areas:
             self.scenario.goal_area(name)  # clear error for unknown areas
         self.controller = control.resolve_controller(controller, dynamics=config.sim.dynamics)
         self._env = make_environment(self.scenario, config.sim)
@@ -96,9 +109,13 @@ class HighLevelEnv(ComposerAdapter):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = check_options(options, RESET_OPTIONS, type(self).__name__)
+        layout_seed = self._layout_option(options)
         start_pose = self._start_pose(options)  # every option checked before anything is reseeded
         explicit_goal = self._goal_option(options)
         self._seed(seed)
+        if self._scenes is not None:
+            self._use_layout(layout_seed)
+            start_pose = self._start_pose(options)  # the new layout's start
         self._goal, self.goal_area = self._choose_goal(options, explicit_goal)
         self._task.start_pose = start_pose
         timestep = self._env.reset()
@@ -183,10 +200,37 @@ class HighLevelEnv(ComposerAdapter):
         else:
             area_name = options.get("goal_area")
             if area_name is None:
-                area_name = self.config.goal_areas[int(self.np_random.integers(len(self.config.goal_areas)))]
+                area_name = self._goal_areas[int(self.np_random.integers(len(self._goal_areas)))]
             position = self.scenario.goal_area(area_name).sample(self.np_random)
         bearing = float(np.arctan2(position[1] - start[1], position[0] - start[0]))
         return np.array([*position, 0.0, 0.0, bearing]), area_name
+
+    def _layout_option(self, options: dict) -> int | None:
+        """``options["layout_seed"]`` checked (None when absent); only randomised scenes have layouts."""
+        if "layout_seed" not in options:
+            return None
+        if self._scenes is None:
+            raise ValueError(f"options['layout_seed'] is only for randomised scenes (scenario='randomised', "
+                             f"'randomised_<N>' or 'randomised_capsule'); this env's scenario is "
+                             f"{self.config.scenario!r}")
+        return check_layout_seed(options["layout_seed"], "options['layout_seed']")
+
+    def _use_layout(self, layout_seed: int | None) -> None:
+        """Fly in layout ``layout_seed`` (None: one drawn from ``np_random``); a new layout rebuilds the
+        world, and the composer random state (the sensor noise, just seeded) moves to the new world."""
+        if layout_seed is None:
+            layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
+        if layout_seed == self._layout_seed:
+            return
+        layout = random_layout(layout_seed, capsule=self._scenes.capsule)
+        noise_state = self._env.random_state.get_state()
+        old = self._env
+        self._env = make_environment(layout, self.config.sim)
+        self._env.random_state.set_state(noise_state)
+        self._task = self._env.task
+        old.task.close_camera()  # its GL context
+        old.close()
+        self.scenario, self._layout_seed = layout, layout_seed
 
     def _velocity(self) -> np.ndarray:
         return np.concatenate([self._raw["auv/body_velocity"], self._raw["auv/angular_velocity"]])
@@ -220,13 +264,26 @@ class HighLevelEnv(ComposerAdapter):
             "collision_with": self._task.collision_with,
             "subgoal": None if subgoal is None else np.asarray(subgoal, dtype=np.float64),
             "steps": self._steps,
+            **({} if self._scenes is None else {"layout_seed": self._layout_seed}),
         }
 
 
-def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=None, current=None) -> HighLevelEnvConfig:
-    """Apply the fog, noise, dynamics and current constructor options to a config."""
+def _areas_to_draw(config: HighLevelEnvConfig, randomised: bool) -> tuple[str, ...]:
+    """The goal areas a reset without a goal draws from: the config's, or in randomised scenes the
+    layouts' own (when the config still names the paper's areas, which no layout has)."""
+    if randomised and not set(config.goal_areas) & set(LAYOUT_GOAL_AREAS):
+        return LAYOUT_GOAL_AREAS
+    return tuple(config.goal_areas)
+
+
+def _with_conditions(config: HighLevelEnvConfig, fog_density, noise, dynamics=None, current=None,
+                     scenario=None) -> HighLevelEnvConfig:
+    """Apply the fog, noise, dynamics, current and scenario constructor options to a config."""
     import dataclasses
 
+    if scenario is not None:
+        get_scenario(scenario)  # an unknown name: an error listing the known ones
+        config = dataclasses.replace(config, scenario=scenario)
     sim = config.sim
     if fog_density is not None:
         # no float(): CameraConfig refuses bools and text (fog_density=True is not fog 1.0)

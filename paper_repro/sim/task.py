@@ -141,6 +141,12 @@ class NavigationTask(composer.Task):
         """One sonar frame with the configured noise: float32 (range bins, azimuth bins)."""
         return self.auv.sonar_frame(physics, noise=self._sonar_noise, random_state=random_state)
 
+    def close_camera(self) -> None:
+        """Free the camera's renderer (its GL context), e.g. before the world is replaced."""
+        if self._camera is not None:
+            self._camera.close()
+            self._camera = None
+
     def clear_image(self, physics) -> tuple[np.ndarray, np.ndarray]:
         """Fog-free RGB and per-pixel distance, for figures and tests."""
         self._render_camera(physics)  # make sure the renderer exists

@@ -1,0 +1,132 @@
+"""The HL env on randomised scenes (issue 16): layouts per reset, the world rebuilt, sensors see it."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+
+import paper_repro  # noqa: F401 - registers the envs
+from paper_repro import scenario as sc
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised", controller="pd")
+    yield env
+    env.close()
+
+
+def _facing(obstacle: sc.Obstacle, distance: float) -> list[float]:
+    """A start pose [x, y, z, yaw] at travel depth ``distance`` m from the obstacle's side, facing it."""
+    x, y = obstacle.position
+    reach = sc.cross_section(obstacle, sc.TRAVEL_ALTITUDE)[0]
+    radius = reach.radius if isinstance(reach, sc.Circle) else reach.half_extents[0]
+    # approach along the cube's own axis (yaw), so the face is square to the line of sight
+    angle = obstacle.yaw + math.pi
+    return [x + (radius + distance) * math.cos(angle), y + (radius + distance) * math.sin(angle),
+            sc.TRAVEL_ALTITUDE, angle + math.pi]
+
+
+def test_layout_seed_picks_the_layout_and_the_world_changes(env):
+    obs, info = env.reset(seed=1, options={"layout_seed": 5})
+    base = env.unwrapped
+    assert info["layout_seed"] == 5 and base.scenario == sc.random_layout(5)
+    assert info["goal_area"] in sc.LAYOUT_GOAL_AREAS
+    assert np.allclose(info["pose"][:2], base.scenario.start_position[:2], atol=0.05)
+    names = {base.physics.model.id2name(i, "geom") for i in range(base.physics.model.ngeom)}
+    assert {f"{o.name}/shape" for o in base.scenario.obstacles} <= names
+    goal = base.scenario.goal_area(info["goal_area"])
+    assert np.all(np.abs(info["goal"][:3] - np.asarray(goal.center)) <= np.asarray(goal.half_extents) + 1e-9)
+    env.reset(seed=1, options={"layout_seed": 6})
+    assert base.scenario == sc.random_layout(6)
+    assert {f"{o.name}/shape" for o in base.scenario.obstacles} <= {
+        base.physics.model.id2name(i, "geom") for i in range(base.physics.model.ngeom)}
+
+
+def test_same_seed_same_episode_whatever_came_before(env):
+    def run(first_layout):
+        env.reset(seed=0, options={"layout_seed": first_layout})
+        obs, info = env.reset(seed=9, options={"layout_seed": 11})
+        frames = [obs]
+        for _ in range(2):
+            obs, *_ = env.step(np.array([1.0, 0.0, 0.0, 0.1], np.float32))
+            frames.append(obs)
+        return frames
+
+    a, b = run(11), run(12)  # no rebuild before the second reset vs a rebuild
+    for x, y in zip(a, b):
+        for key in x:
+            np.testing.assert_array_equal(x[key], y[key])
+
+
+def test_without_layout_seed_a_seeded_training_layout(env):
+    seeds = set()
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        assert 0 <= info["layout_seed"] < sc.HELD_OUT_LAYOUT_SEED
+        seeds.add(info["layout_seed"])
+        _, again = env.reset(seed=seed)
+        assert again["layout_seed"] == info["layout_seed"]
+    assert len(seeds) == 4
+    few = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_2", controller="pd")
+    try:
+        assert {few.reset(seed=s)[1]["layout_seed"] for s in range(12)} == {0, 1}
+    finally:
+        few.close()
+
+
+def test_camera_and_sonar_see_the_layouts_obstacle(env):
+    seed = 5
+    layout = sc.random_layout(seed)
+    obstacle = layout.obstacles[0]
+    pose = _facing(obstacle, 4.0)
+    # another layout with nothing near that obstacle's place
+    other = next(s for s in range(20, 200) if np.min(sc.random_layout(s).clearance(
+        np.array([obstacle.position, pose[:2]]))) > 8.0)
+    seen = {}
+    for layout_seed in (seed, other):
+        obs, _ = env.reset(seed=0, options={"layout_seed": layout_seed, "start_pose": pose})
+        base = env.unwrapped
+        _, distance = base._task.clear_image(base.physics)
+        h, w = distance.shape
+        seen[layout_seed] = (float(distance[h // 2, w // 2]), obs["sonar"][..., -1])
+    centre, _ = seen[seed]
+    assert 3.5 < centre < 4.6, f"the camera's centre ray meets {centre:.2f} m, expected the obstacle at ~4 m"
+    assert not 3.5 < seen[other][0] < 4.6
+    sonar_cfg = env.unwrapped.config.sim.sonar
+    rows = slice(int((3.0 - sonar_cfg.min_range) / sonar_cfg.range_resolution),
+                 int((5.0 - sonar_cfg.min_range) / sonar_cfg.range_resolution))
+    middle = slice(sonar_cfg.n_azimuth_bins // 2 - 10, sonar_cfg.n_azimuth_bins // 2 + 10)
+    echo, empty = seen[seed][1][rows, middle].sum(), seen[other][1][rows, middle].sum()
+    assert echo > 3 * empty + 1.0, f"sonar energy at 3-5 m ahead: {echo:.2f} with the obstacle, {empty:.2f} without"
+
+
+def test_option_errors():
+    with pytest.raises(ValueError, match=r"options\['layout_seed'\] = -3 is not allowed"):
+        gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised", controller="pd").reset(
+            options={"layout_seed": -3})
+    fixed = gymnasium.make("paper_repro/HighLevel-v0", controller="pd")
+    try:
+        with pytest.raises(ValueError, match=r"options\['layout_seed'\] is only for randomised scenes"):
+            fixed.reset(options={"layout_seed": 1})
+        with pytest.raises(ValueError, match=r"unknown option\(s\) 'layout'; allowed: 'goal', 'goal_area', "
+                                             r"'start_pose', 'layout_seed'"):
+            fixed.reset(options={"layout": 1})
+    finally:
+        fixed.close()
+    with pytest.raises(ValueError, match=r"scenario 'randomised_0' is not allowed"):
+        gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_0", controller="pd")
+
+
+def test_the_capsule_family_and_held_out_layouts():
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_capsule", controller="pd")
+    try:
+        _, info = env.reset(seed=0, options={"layout_seed": sc.HELD_OUT_LAYOUT_SEED + 3, "goal_area": "behind_first"})
+        layout = env.unwrapped.scenario
+        assert layout == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED + 3, capsule=True)
+        assert "cylinder" in [o.kind for o in layout.obstacles] and not layout.goal_areas[0].seen
+    finally:
+        env.close()
