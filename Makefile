@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-randomised table-generalisation figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -110,6 +110,15 @@ table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cros
 
 train-hl-vehicle: $(VENV_STAMP) ## The HL pipeline on the other vehicle preset, for table-vehicles' HL rows (ARGS="--dynamics holoocean")
 	$(PY) -m paper_repro train-hl-vehicle $(ARGS)
+
+# Distinct training layouts for train-hl-randomised: 0 = unlimited (the shipped policy); 1 and 16 for the curve.
+LAYOUTS ?= 0
+
+train-hl-randomised: $(VENV_STAMP) ## The HL pipeline on randomised layouts, shipped beside the paper's (LAYOUTS=0|1|16; resumes)
+	$(PY) -m paper_repro train-hl-randomised --layouts $(LAYOUTS) $(ARGS)
+
+table-generalisation: $(VENV_STAMP) ## Table: both HL policies on the paper's areas, occluded areas and held-out layouts (+ the curve)
+	$(PY) -m paper_repro table-generalisation $(W) $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
 	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)

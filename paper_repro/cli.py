@@ -190,7 +190,18 @@ COMMANDS: dict[str, Command] = {
         "paper_repro.agents.high_level.pretrain:main",
         "pretrain the HL camera and sonar ResNet-10 trunks on simulator imagery (pretext task, ~20 min)",
         (option("--frames", type=positive_int, default=None, help="pretext frames (default 3000, smoke 12)"),
-         option("--epochs", type=positive_int, default=None, help="epochs (default 3, smoke 1)")),
+         option("--epochs", type=positive_int, default=None, help="epochs (default 3, smoke 1)"),
+         option("--scenes", default="training", metavar="training|randomised|randomised_N",
+                help="scenes of the frames besides open water: the paper's (default; its trunk) or randomised "
+                     "layouts (written to data/checkpoints/encoder_<scenes>/)")),
+    ),
+    "train-hl-randomised": Command(
+        "paper_repro.experiments.randomised_hl:run",
+        "the HL pipeline (demos, trunk pretraining, RLPD, ship) on randomised layouts, shipped to "
+        "data/checkpoints/hl_rlpd_randomised[_N] beside the paper's (resumes)",
+        (option("--layouts", type=non_negative_int, default=0,
+                help="distinct training layouts, seeds 0..N-1 (default 0: unlimited); 1, 16 and 0 make the curve"),
+         option("--fresh", action="store_true", help="discard these layouts' demos, trunk and run and start over")),
     ),
     "train-hl-vehicle": Command(
         "paper_repro.experiments.vehicle_hl:run",

@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_names, check_number
+from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_names, check_number, reject
 from paper_repro.config.scale import by_scale
 from paper_repro.config.simulator import NOISE_PRESETS
 
@@ -77,6 +77,11 @@ class DemoConfig:
     goals"): a goal drawn in the area's box widened by ``nearby_margin`` in x and y, outside
     the area itself and at least ``nearby_min_clearance`` from every obstacle footprint.
     A failed expert episode is not kept; the demo is re-drawn, up to ``max_attempts``.
+
+    ``scenario="randomised"`` records in the randomised layouts instead (``scenario.random_layout``,
+    checked solvable by RRT*): demo ``k`` flies in layout ``k % layouts`` (``layouts=0``: layout
+    ``k``, a new one per demo) to its areas ``scenario.LAYOUT_GOAL_AREAS[k % 2]``. Training layouts
+    only: a layout seed of the held-out range is an error.
     """
 
     n_episodes: int = 80  # the paper's 80 demonstrations
@@ -90,9 +95,19 @@ class DemoConfig:
     fog_density: float = 0.03  # the paper's training fog
     noise: str = "none"  # training is noise-free
     expert: ExpertConfig = ExpertConfig()
+    scenario: str = "training"  # or "randomised"
+    layouts: int = 0  # randomised: distinct layouts (0 = one per demo)
 
     def __post_init__(self) -> None:
+        from paper_repro.scenario import check_training_layout_seed
+
         check_number(self, "n_episodes", low=1, high=100_000, integer=True)
+        check_choice(self, "scenario", ("training", "randomised"))
+        check_number(self, "layouts", low=0, integer=True)
+        try:
+            check_training_layout_seed((self.layouts or self.n_episodes) - 1, "its largest layout seed")
+        except ValueError as error:
+            reject(self, "layouts", str(error))
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
         check_names(self, "goal_areas")
         check_number(self, "nearby_every", low=0, integer=True)

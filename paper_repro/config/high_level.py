@@ -137,6 +137,12 @@ class PretrainConfig:
     min_clearance: float = 0.8  # m from every obstacle footprint (below the tallest top)
     seed: int = 0
     trunk: TrunkConfig = RLPD_PRESETS["cpu"].trunk
+    # The scenes the frames come from besides open water: the paper's "training" scene, or randomised
+    # layouts ("randomised": any training layout, "randomised_<N>": the first N; scenario.py), a new
+    # layout every `layout_block` frames; x_range/y_range should then cover the layouts
+    # (pretrain.RANDOMISED_POSE_RANGE).
+    scenes: str = "training"
+    layout_block: int = 50
 
     def __post_init__(self) -> None:
         check_number(self, "frames", low=2, high=1_000_000, integer=True)
@@ -156,8 +162,26 @@ class PretrainConfig:
         check_number(self, "seed", low=0, high=2**31 - 1, integer=True)
         if not isinstance(self.trunk, TrunkConfig):
             reject(self, "trunk", "must be a TrunkConfig")
+        from paper_repro.scenario import randomised_scenes
+
+        try:
+            family = randomised_scenes(self.scenes)
+        except ValueError as error:
+            reject(self, "scenes", str(error))
+        if self.scenes != "training" and (family is None or family.capsule):
+            reject(self, "scenes", "allowed: 'training', 'randomised', 'randomised_<N>' (the capsule is held out)")
+        check_number(self, "layout_block", low=1, integer=True)
         if self.frames * (1 - self.validation_fraction) < self.batch_size:
             reject(self, "batch_size", f"must fit in the training frames ({self.frames} x (1 - validation_fraction))")
+
+    def hashed(self) -> dict[str, Any]:
+        """The fields that name its frames and its resume state: the scene fields, added after the
+        paper's trunk was trained, are left out at their defaults so its cache and state still match."""
+        described = dataclasses.asdict(self)
+        if self.scenes == "training":
+            described.pop("scenes")
+            described.pop("layout_block")
+        return described
 
     @classmethod
     def for_scale(cls, **overrides: Any) -> "PretrainConfig":

@@ -24,7 +24,7 @@ from paper_repro.config import DemoConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos.expert import ScriptedExpert
 from paper_repro.demos.route import NoRouteError
-from paper_repro.scenario import GoalArea, Scenario
+from paper_repro.scenario import LAYOUT_GOAL_AREAS, GoalArea, Scenario
 
 RECORDING_FILE = "recording.json"
 
@@ -147,10 +147,15 @@ def termination_reason(info: Mapping[str, Any], truncated: bool) -> str:
 
 
 def run_episode(env, policy: Any, goal: np.ndarray, seed: int, record: bool = True,
-                on_step: Callable[[dict], None] | None = None) -> tuple[EpisodeBuilder, dict[str, Any]]:
-    """Reset ``env`` to ``goal`` with ``seed``, run ``policy`` (``reset(pose, goal)``, ``act(obs, info)``)
-    to the episode's end; return the recorded steps and an outcome summary."""
-    obs, info = env.reset(seed=int(seed), options={"goal": np.asarray(goal, dtype=np.float64)[:3]})
+                on_step: Callable[[dict], None] | None = None,
+                layout_seed: int | None = None) -> tuple[EpisodeBuilder, dict[str, Any]]:
+    """Reset ``env`` to ``goal`` with ``seed`` (in layout ``layout_seed`` of a randomised env), run
+    ``policy`` (``reset(pose, goal)``, ``act(obs, info)``) to the episode's end; return the recorded
+    steps and an outcome summary."""
+    options = {"goal": np.asarray(goal, dtype=np.float64)[:3]}
+    if layout_seed is not None:
+        options["layout_seed"] = int(layout_seed)
+    obs, info = env.reset(seed=int(seed), options=options)
     builder = EpisodeBuilder()
     builder.start(obs, info)
     if hasattr(policy, "reset"):
@@ -220,7 +225,8 @@ def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
               planner=None) -> tuple[str, str, np.ndarray, int]:
     """(goal area, goal kind "area"|"nearby", goal [x, y, z], env seed) of demo ``index``'s ``attempt``."""
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, int(index), int(attempt)]))
-    area = scenario.goal_area(config.goal_areas[index % len(config.goal_areas)])
+    names = demo_areas(config)
+    area = scenario.goal_area(names[index % len(names)])
     nearby = config.nearby_every > 0 and index % config.nearby_every == config.nearby_every - 1
     if nearby:
         goal = nearby_goal(area, scenario, rng, config.nearby_margin, config.nearby_min_clearance, planner)
@@ -230,12 +236,46 @@ def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
     return area.name, "nearby" if nearby else "area", goal, env_seed
 
 
+def demo_areas(config: DemoConfig) -> tuple[str, ...]:
+    """The goal areas demos cycle through: the config's, or every layout's own in randomised scenes."""
+    return LAYOUT_GOAL_AREAS if config.scenario == "randomised" else tuple(config.goal_areas)
+
+
+def demo_layout_seed(config: DemoConfig, index: int) -> int | None:
+    """The layout demo ``index`` flies in (None: the fixed training scene)."""
+    if config.scenario != "randomised":
+        return None
+    return int(index) % config.layouts if config.layouts else int(index)
+
+
+def demo_env_config(config: DemoConfig, env_config: HighLevelEnvConfig = HighLevelEnvConfig()) -> HighLevelEnvConfig:
+    """The HL env config demos are recorded in: ``env_config`` in the config's scenes."""
+    if config.scenario != "randomised":
+        return env_config
+    return dataclasses.replace(env_config, scenario="randomised", goal_areas=LAYOUT_GOAL_AREAS)
+
+
+def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
+    """Demo ``index``'s world: the env's fixed scene, or its layout checked solvable by RRT*."""
+    layout_seed = demo_layout_seed(config, index)
+    if layout_seed is None:
+        return env.scenario, None
+    from paper_repro.planning import layouts
+
+    return layouts.solvable_layout(layout_seed).scenario, layout_seed
+
+
 def _settings(config: DemoConfig, controller: Any) -> dict[str, Any]:
     """What must match to resume into a folder: the settings and the LL controller (for a learned
-    one, its checkpoint's facts); the number of demos may grow or shrink."""
+    one, its checkpoint's facts); the number of demos may grow or shrink. The scenes' fields, added
+    after the paper's recordings, are left out at their defaults so those recordings still resume."""
     described = config_lib.describe(config)
     described.pop("n_episodes")
     described.pop("controller")  # the spec ("default"): the controller it resolves to is compared
+    defaults = DemoConfig()
+    for name in ("scenario", "layouts"):
+        if described[name] == getattr(defaults, name):
+            described.pop(name)
     return {"format": ds.FORMAT, "config": described, "ll_controller": controller_name(controller),
             "ll_controller_details": controller_details(controller)}
 
@@ -279,8 +319,11 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
 
     config = config or DemoConfig.for_scale()
     folder = Path(path) if path is not None else ds.default_demo_path()
-    env = env or make_env(config.controller, config.fog_density, config.noise)
+    env = env or make_env(config.controller, config.fog_density, config.noise, demo_env_config(config))
     check_conditions(env, config.fog_density, config.noise)
+    if (config.scenario == "randomised") != str(env.config.scenario).startswith("randomised"):
+        raise ValueError(f"DemoConfig.scenario = {config.scenario!r} but the env flies scenario "
+                         f"{env.config.scenario!r}: make it with recorder.demo_env_config(config)")
     controller = controller_name(env.controller)
     settings = _settings(config, env.controller)
     _check_settings(folder, settings, overwrite)
@@ -292,6 +335,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
         state["seconds"] = float(previous.get("seconds", 0.0))
     seconds_before = state["seconds"]
     expert = ScriptedExpert(env.scenario, config.expert)
+    fixed_scene = config.scenario != "randomised"
     started = time.perf_counter()
     done = {int(f.stem.split("_")[-1]) for f in ds.episode_files(folder)}
     todo = [k for k in range(config.n_episodes) if k not in done]
@@ -299,10 +343,16 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
     bar = tqdm(total=config.n_episodes, initial=config.n_episodes - len(todo), desc="expert demos", unit="demo",
                disable=not progress)
     for index in todo:
+        scene, layout_seed = _layout(config, index, env)
+        if not fixed_scene:
+            expert = ScriptedExpert(scene, config.expert)
         for attempt in range(config.max_attempts):
-            area, kind, goal, env_seed = demo_goal(config, env.scenario, index, attempt, expert.planner)
-            builder, outcome = run_episode(env, expert, goal, env_seed)
+            area, kind, goal, env_seed = demo_goal(config, scene, index, attempt, expert.planner)
+            builder, outcome = run_episode(env, expert, goal, env_seed, layout_seed=layout_seed)
+            if env.scenario != scene:
+                raise RuntimeError(f"demo {index}: the env flew {env.scenario.name}, not the checked {scene.name}")
             if outcome["success"]:
+                extra = {} if fixed_scene else {"layout_seed": layout_seed}
                 metadata = ds.make_metadata(
                     scenario=env.scenario.name, goal_area=area, goal=env.goal.tolist(), seed=env_seed,
                     source="expert", fog_density=config.fog_density, noise=config.noise, success=True,
@@ -310,11 +360,13 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
                     demo_seed=config.seed, ll_controller_details=controller_details(env.controller),
                     route_length=float(expert.route.length), **{k: outcome[k] for k in
                                                                   ("reason", "final_distance", "path_length")},
+                    **extra,
                 )
                 ds.write_episode(ds.episode_path(folder, index), builder.build(metadata))
                 break
             failed_attempts += 1
             state["failed_attempts"].append({"demo_index": index, "attempt": attempt, "goal_area": area,
+                                             **({} if fixed_scene else {"layout_seed": layout_seed}),
                                              "goal_kind": kind, "goal": goal.tolist(), "env_seed": env_seed,
                                              **outcome})
         else:

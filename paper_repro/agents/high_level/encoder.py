@@ -324,13 +324,16 @@ def load_serl_params(path: str | Path, config: TrunkConfig, seed: int = 0) -> di
 
 
 def resolve_trunk(config: TrunkConfig, encoder_weights: str | Path | None = None,
-                  allow_random: bool = False, seed: int = 0) -> tuple[dict, dict]:
-    """(params, description) from SERL's file, else the kit's pretrained trunk, else (if allowed) random."""
+                  allow_random: bool = False, seed: int = 0, trunk_path: str | Path | None = None) -> tuple[dict, dict]:
+    """(params, description) from SERL's file, else the kit's pretrained trunk (``trunk_path``: that
+    one only, e.g. the trunk pretrained on randomised scenes), else (if allowed) random."""
     if encoder_weights:
         return load_serl_params(encoder_weights, config, seed), {"source": "serl-imagenet",
                                                                  "path": paths.portable(encoder_weights)}
     mismatch: EncoderError | None = None
-    for candidate in (output_encoder_path(), shipped_encoder_path()):
+    if trunk_path is not None and not Path(trunk_path).exists() and not allow_random:
+        raise FileNotFoundError(f"no pretrained trunk at {trunk_path}: run `make pretrain-encoder` with its scenes")
+    for candidate in ((Path(trunk_path),) if trunk_path is not None else (output_encoder_path(), shipped_encoder_path())):
         if candidate.exists():
             try:
                 params, meta = load_trunk(candidate, config)

@@ -10,6 +10,10 @@ poses in the training scenario and in open water, fog drawn per frame,
     24 azimuth sectors across the sonar's 120 degrees (a ray fan that ignores the seafloor),
     the altitude, and the motion itself (surge, sway, yaw rate), which only the stack shows.
 
+With ``PretrainConfig.scenes="randomised"`` the scene frames come from randomised layouts
+(``scenario.random_layout``, training seeds only) instead of the paper's one scene, a new layout
+every ``layout_block`` frames, so the trunks see the imagery the randomised HL policy trains on.
+
 Both are what obstacle avoidance needs: where things are and how far, and how the vehicle is
 moving. Each trunk (with its frozen ``reduce`` projection) feeds a small MLP head that reads
 the whole reduced map, so the spatial layout must survive the projection; the heads are
@@ -41,6 +45,9 @@ SONAR_SECTORS = 24
 MAX_DEPTH = 20.0
 CAMERA_TARGETS = 2 * DEPTH_GRID * DEPTH_GRID
 SONAR_TARGETS = SONAR_SECTORS + 1 + 3
+# World x and y (m) the poses of randomised scenes are drawn from: the layouts' obstacles stand up
+# to 14 m from a start within 2 m of the origin, in every direction, and their goals up to ~22 m.
+RANDOMISED_POSE_RANGE = (-24.0, 24.0)
 
 
 # ---------------------------------------------------------------------- the imagery
@@ -49,7 +56,7 @@ SONAR_TARGETS = SONAR_SECTORS + 1 + 3
 class PretextRenderer:
     """Puts the vehicle at a pose in a scenario and renders frames with their pretext labels."""
 
-    def __init__(self, scenario_name: str, sim: SimConfig = SimConfig()):
+    def __init__(self, scenario_name, sim: SimConfig = SimConfig()):
         import mujoco
 
         from paper_repro import rendering
@@ -57,7 +64,7 @@ class PretextRenderer:
         from paper_repro.sim.task import CAMERA_NAME_IN_MODEL, make_environment
 
         rendering.configure_headless_gl()  # before MuJoCo renders (a no-op when the package already did)
-        self.scenario = get_scenario(scenario_name)
+        self.scenario = get_scenario(scenario_name) if isinstance(scenario_name, str) else scenario_name
         self.sim = sim
         self.env = make_environment(self.scenario, sim, seed=0)
         self.env.reset()
@@ -76,6 +83,12 @@ class PretextRenderer:
         self._ray_dirs = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1).reshape(-1, 3)
         self._ray_sector = np.repeat(np.arange(SONAR_SECTORS), 4 * len(elevations))
         self._rays = len(self._ray_dirs)
+
+    def close(self) -> None:
+        """Free both renderers (GL contexts) and the physics."""
+        self._seg.close()
+        self.task.close_camera()
+        self.env.close()
 
     def set_pose(self, pose: np.ndarray) -> None:
         from paper_repro import geometry
@@ -175,12 +188,17 @@ def generate(config: PretrainConfig, progress: bool = True) -> dict[str, np.ndar
     from tqdm import tqdm
 
     rng = np.random.default_rng(config.seed)
-    renderers = {name: PretextRenderer(name) for name in ("training", "open_water")}
+    renderers = {name: PretextRenderer(name) for name in ("training", "open_water")} \
+        if config.scenes == "training" else {"open_water": PretextRenderer("open_water")}
     n = config.frames
     out = {"camera": np.zeros((n, 84, 84, 3), np.uint8), "sonar": np.zeros((n, 100, 100, 3), np.uint8),
            "camera_labels": np.zeros((n, CAMERA_TARGETS), np.float32),
            "sonar_labels": np.zeros((n, SONAR_TARGETS), np.float32)}
     for i in tqdm(range(n), desc="pretext frames", unit="frame", disable=not progress):
+        if config.scenes != "training" and i % config.layout_block == 0:
+            if "training" in renderers:
+                renderers.pop("training").close()
+            renderers["training"] = PretextRenderer(block_layout(config, i // config.layout_block))
         renderer = renderers["open_water" if rng.random() < config.open_water_fraction else "training"]
         pose = sample_pose(rng, renderer.scenario, config)
         motion = rng.uniform([-0.3, -0.5, -0.4], [1.0, 0.5, 0.4])
@@ -191,11 +209,25 @@ def generate(config: PretrainConfig, progress: bool = True) -> dict[str, np.ndar
         out["sonar"][i] = np.round(np.clip(np.stack(frames, -1), 0, 1) * 255).astype(np.uint8)
         out["camera"][i], out["camera_labels"][i] = renderer.camera(rng.uniform(*config.fog_range))
         out["sonar_labels"][i] = renderer.sonar_labels(pose, motion)
+    for renderer in renderers.values():
+        renderer.close()
     return out
 
 
+def block_layout(config: PretrainConfig, block: int):
+    """The randomised layout of frame block ``block``: seed ``block % N`` for ``randomised_<N>``, else
+    a training seed drawn from ``(config.seed, block)``."""
+    from paper_repro.scenario import HELD_OUT_LAYOUT_SEED, random_layout, randomised_scenes
+
+    family = randomised_scenes(config.scenes)
+    if family.layouts:
+        return random_layout(block % family.layouts)
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, block]))
+    return random_layout(int(rng.integers(HELD_OUT_LAYOUT_SEED)))
+
+
 def dataset_path(config: PretrainConfig) -> Path:
-    key = encoder.config_hash(dataclasses.replace(config, epochs=1, batch_size=2, learning_rate=1e-3))
+    key = encoder.config_hash(dataclasses.replace(config, epochs=1, batch_size=2, learning_rate=1e-3).hashed())
     return paths.build_dir() / "pretext" / f"frames_{key}.npz"
 
 
@@ -308,7 +340,7 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
     if state_path.exists():  # resume after the last finished epoch
         with np.load(state_path, allow_pickle=False) as saved:
             meta = json.loads(str(saved["__meta__"]))
-            if meta["config_hash"] == encoder.config_hash(config):
+            if meta["config_hash"] == encoder.config_hash(config.hashed()):
                 flat = {k: saved[k] for k in saved.files if k != "__meta__"}
                 restored = encoder.unflatten(flat)
                 params = jax.tree_util.tree_map(jnp.asarray, restored["params"])
@@ -337,7 +369,7 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
         history.append(record)
         flat = encoder.flatten({"params": jax.tree_util.tree_map(np.asarray, params),
                                 "opt": {str(i): np.asarray(x) for i, x in enumerate(jax.tree_util.tree_leaves(opt_state))}})
-        meta = {"config_hash": encoder.config_hash(config), "epoch": epoch + 1, "history": history}
+        meta = {"config_hash": encoder.config_hash(config.hashed()), "epoch": epoch + 1, "history": history}
         output.parent.mkdir(parents=True, exist_ok=True)
         with atomic.replacing(state_path) as temporary, open(temporary, "wb") as handle:
             np.savez(handle, __meta__=np.array(json.dumps(meta)), **flat)
@@ -351,14 +383,30 @@ def train(config: PretrainConfig | None = None, output: str | Path | None = None
     return metrics
 
 
-def main(frames: int | None = None, epochs: int | None = None) -> None:
-    """``pretrain-encoder`` command."""
+def randomised_output_path(scenes: str) -> Path:
+    """Where the trunk pretrained on randomised ``scenes`` goes: beside the paper's, never over it
+    (``data/checkpoints/encoder_<scenes>/encoder.npz``)."""
+    return paths.checkpoints_dir() / f"encoder_{scenes}" / encoder.ENCODER_FILE
+
+
+def config_for_scenes(scenes: str = "training", **overrides: Any) -> PretrainConfig:
+    """The scale's pretraining config on ``scenes``; randomised scenes draw poses over their layouts."""
+    if scenes != "training":
+        overrides.setdefault("x_range", RANDOMISED_POSE_RANGE)
+        overrides.setdefault("y_range", RANDOMISED_POSE_RANGE)
+    return PretrainConfig.for_scale(scenes=scenes, **overrides)
+
+
+def main(frames: int | None = None, epochs: int | None = None, scenes: str = "training") -> None:
+    """``pretrain-encoder`` command (``--scenes randomised``: on randomised layouts, written beside)."""
     overrides = {k: v for k, v in (("frames", frames), ("epochs", epochs)) if v is not None}
     try:
-        metrics = train(PretrainConfig.for_scale(**overrides))
-    except encoder.EncoderError as error:
+        config = config_for_scenes(scenes, **overrides)
+        output = None if scenes == "training" else randomised_output_path(scenes)
+        metrics = train(config, output=output)
+    except (encoder.EncoderError, ValueError) as error:
         raise SystemExit(f"pretrain-encoder: {error}") from None
     final, base = metrics["final"], metrics["baseline_mean_predictor"]
-    print(f"pretrained trunk: {encoder.output_encoder_path()} ({metrics['seconds']:.0f} s); validation MSE "
+    print(f"pretrained trunk: {output or encoder.output_encoder_path()} ({metrics['seconds']:.0f} s); validation MSE "
           f"camera {final.get('camera_mse', float('nan')):.4f} (mean predictor {base['camera_mse']:.4f}), "
           f"sonar {final.get('sonar_mse', float('nan')):.4f} (mean predictor {base['sonar_mse']:.4f})")

@@ -271,13 +271,15 @@ def train(config: HLTrainConfig | None = None, **options: Any) -> dict[str, Any]
 
 def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
            demo_path: str | Path | None = None, fresh: bool = False, progress: bool = True,
-           ship: bool | None = None, allow_random_trunk: bool = False, env=None) -> dict[str, Any]:
+           ship: bool | None = None, allow_random_trunk: bool = False, env=None,
+           trunk_path: str | Path | None = None) -> dict[str, Any]:
     """The training loop of :func:`train`, under the run's lock.
 
     ``ship`` (default: at paper scale): once the run has finished, its checkpoint's best policy
     and trunk replace ``data/checkpoints/hl_rlpd/`` in one atomic swap; nothing is shipped
     while it trains. ``allow_random_trunk`` lets tests run without a
-    pretrained trunk. ``env`` replaces the training env (tests).
+    pretrained trunk. ``env`` replaces the training env (tests). ``trunk_path``: the pretrained trunk
+    to start from instead of ``make pretrain-encoder``'s (the randomised scenes' own).
     """
     ship = (not config_lib.is_smoke()) if ship is None else ship
     if config.agent.end_to_end:
@@ -290,7 +292,7 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
     _check_run(folder, config)
     started = time.perf_counter()
     started_run = (folder / "config.json").exists()  # written once trunk and demos are in place
-    trunk = _trunk(folder, config, encoder_weights, allow_random_trunk, started_run)
+    trunk = _trunk(folder, config, encoder_weights, allow_random_trunk, started_run, trunk_path)
     extractor = encoder.FeatureExtractor(config.agent.trunk, trunk.params, views=config.agent.augment_views,
                                          pad=config.agent.drq_pad, seed=config.seed)
     demos, demo_info = _demos(folder, config, extractor, demo_path, started_run, progress)
@@ -321,7 +323,7 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
 
 
 def _trunk(folder: Path, config: HLTrainConfig, encoder_weights: str | Path | None, allow_random_trunk: bool,
-           started_run: bool) -> Trunk:
+           started_run: bool, trunk_path: str | Path | None = None) -> Trunk:
     """The frozen trunk: the run's own copy once it exists, so a resume uses the same weights."""
     trunk_config, path = config.agent.trunk, folder / encoder.ENCODER_FILE
     if started_run and path.exists():
@@ -331,7 +333,8 @@ def _trunk(folder: Path, config: HLTrainConfig, encoder_weights: str | Path | No
             raise ConfigError(f"run {folder} was started with the trunk {info}; --encoder-weights {encoder_weights} "
                               "would change it: pass --fresh to start over with it")
     else:
-        params, info = encoder.resolve_trunk(trunk_config, encoder_weights, allow_random_trunk, seed=config.seed)
+        params, info = encoder.resolve_trunk(trunk_config, encoder_weights, allow_random_trunk, seed=config.seed,
+                                             trunk_path=trunk_path)
         encoder.save_trunk(path, params, trunk_config, trunk_source=info, source=info.get("source"))
         params, _ = encoder.load_trunk(path, trunk_config)  # float16 round trip, as shipped
     return Trunk(params, info, encoder.weights_digest(params), path)

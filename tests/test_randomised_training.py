@@ -1,0 +1,96 @@
+"""Training on randomised scenes (issue 16): demos on layouts, pretraining frames, the HL pipeline."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from paper_repro import config as config_lib, scenario as sc
+from paper_repro.config import ConfigError, DemoConfig, PretrainConfig
+from paper_repro.demos import dataset as ds, recorder
+
+
+def test_demo_config_scenes_and_held_out_seeds():
+    assert DemoConfig().scenario == "training" and DemoConfig().layouts == 0
+    with pytest.raises(ConfigError, match=r"DemoConfig.scenario = 'randomised_capsule' is not allowed"):
+        DemoConfig(scenario="randomised_capsule")
+    with pytest.raises(ConfigError, match=r"DemoConfig.layouts = 1000001 is not allowed: its largest layout seed = "
+                                          r"1000000 is a held-out benchmark layout; training uses layout seeds "
+                                          r"0..999999 only"):
+        DemoConfig(scenario="randomised", layouts=1_000_001)
+    cfg = DemoConfig(scenario="randomised", layouts=3, n_episodes=7)
+    assert [recorder.demo_layout_seed(cfg, k) for k in range(7)] == [0, 1, 2, 0, 1, 2, 0]
+    assert recorder.demo_layout_seed(DemoConfig(scenario="randomised"), 5) == 5
+    assert recorder.demo_layout_seed(DemoConfig(), 5) is None
+
+
+def test_the_papers_recording_settings_are_unchanged():
+    # the scene fields are left out at their defaults: recordings made before them still resume
+    settings = recorder._settings(DemoConfig(), "pd")
+    assert "scenario" not in settings["config"] and "layouts" not in settings["config"]
+    assert recorder._settings(DemoConfig(scenario="randomised", layouts=2), "pd")["config"]["layouts"] == 2
+
+
+def test_expert_demos_on_randomised_layouts(tmp_path):
+    cfg = DemoConfig(n_episodes=2, scenario="randomised", layouts=1, controller="pd", nearby_every=0)
+    summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
+    assert summary["demos"] == 2 and summary["demos_missing"] == []
+    episodes = ds.load_dataset(tmp_path / "demos")
+    layout = sc.random_layout(0)
+    for k, episode in enumerate(episodes):
+        meta = episode.metadata
+        assert meta["layout_seed"] == 0 and meta["scenario"] == layout.name and meta["success"]
+        assert meta["goal_area"] == sc.LAYOUT_GOAL_AREAS[k % 2]
+        area = layout.goal_area(meta["goal_area"])
+        assert np.all(np.abs(np.asarray(meta["goal"][:3]) - area.center) <= np.asarray(area.half_extents) + 1e-9)
+        # the expert went around: its route is longer than the straight line the obstacle blocks
+        assert meta["route_length"] > np.linalg.norm(np.subtract(meta["goal"][:2], layout.start_position[:2]))
+        assert np.allclose(episode.poses[0][:2], layout.start_position[:2], atol=0.05)
+    again = recorder.record_demos(cfg, tmp_path / "demos", progress=False)  # resumes: nothing to do
+    assert again["recorded_now"] == 0
+    with pytest.raises(ds.DatasetError, match=r"other settings \(config.layouts: 1 -> 2\)"):
+        recorder.record_demos(DemoConfig(n_episodes=2, scenario="randomised", layouts=2, controller="pd",
+                                         nearby_every=0), tmp_path / "demos", progress=False)
+
+
+def test_pretraining_on_randomised_scenes(tmp_path):
+    from paper_repro.agents.high_level import pretrain
+
+    assert PretrainConfig().hashed() == {k: v for k, v in config_lib.describe(PretrainConfig()).items()
+                                         if k not in ("scenes", "layout_block")}
+    with pytest.raises(ConfigError, match=r"PretrainConfig.scenes = 'randomised_capsule' is not allowed"):
+        PretrainConfig(scenes="randomised_capsule")
+    cfg = pretrain.config_for_scenes("randomised_2", frames=6, layout_block=3, open_water_fraction=0.0)
+    assert cfg.x_range == pretrain.RANDOMISED_POSE_RANGE
+    assert pretrain.block_layout(cfg, 0) == sc.random_layout(0) and pretrain.block_layout(cfg, 3) == sc.random_layout(1)
+    frames = pretrain.generate(cfg, progress=False)
+    assert frames["camera"].shape == (6, 84, 84, 3)
+    # obstacles are in view: some frames' obstacle-fraction labels are non-zero
+    grid = pretrain.DEPTH_GRID ** 2
+    assert np.max(frames["camera_labels"][:, grid:]) > 0.05
+    assert pretrain.dataset_path(cfg) != pretrain.dataset_path(PretrainConfig.for_scale())
+
+
+def test_train_hl_randomised_pipeline_smoke():
+    from paper_repro.envs.high_level import HighLevelEnv
+    from paper_repro.experiments import randomised_hl
+
+    with pytest.raises(ValueError, match=r"layouts = 1000001: its largest layout seed = 1000000 is a held-out"):
+        randomised_hl.scenes(1_000_001)
+    hl = randomised_hl.train_config(1)
+    assert hl.env.scenario == "randomised_1" and hl.run_name.endswith("_randomised_1")
+    demo_cfg = randomised_hl.demo_config(1)
+    demo_env = recorder.make_env("pd", demo_cfg.fog_density, demo_cfg.noise, recorder.demo_env_config(demo_cfg))
+    env = HighLevelEnv(hl.env, controller="pd")
+    try:
+        summary = randomised_hl.run(1, demo_env=demo_env, env=env, allow_random_trunk=True, progress=False)
+    finally:
+        demo_env.close()
+        env.close()
+    assert summary["env_steps"] >= hl.total_env_steps
+    shipped = randomised_hl.shipped_dir(1)
+    assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_1"
+    run_config = json.loads((randomised_hl.paths.run_dir(hl.run_name) / "config.json").read_text())
+    assert run_config["config"]["env"]["scenario"] == "randomised_1"
