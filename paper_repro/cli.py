@@ -232,6 +232,12 @@ COMMANDS: dict[str, Command] = {
         (option("--record", action="store_true", help="rerun recordings of the first episode per area"),
          workers_option()),
     ),
+    "table-generalisation": Command(
+        "paper_repro.experiments.table_generalisation:run",
+        "beyond the paper: the paper's HL policy and the randomised one on the paper's areas, occluded areas and "
+        "held-out layouts (+ the curve over training layouts)",
+        (workers_option(),),
+    ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",
         "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "

@@ -112,6 +112,27 @@ def trajectory_claims() -> list[Claim]:
     return claims
 
 
+def generalisation_claims() -> list[Claim]:
+    """Beyond the paper: each policy on the paper's unseen areas, their occluded variants and the
+    held-out layouts (the paper has numbers for the first only)."""
+    from paper_repro.experiments import table_generalisation as tg
+
+    raw = results.read_paper_scale("table_generalisation.json")
+    records = raw["records"] if raw else []
+    paper_unseen = {"behind_cube": paper_numbers.TESTS["unseen"]["Near Cube"],
+                    "behind_cylinder": paper_numbers.TESTS["unseen"]["Near Cylinder"]}
+    claims = []
+    for key in ("behind_cube", "behind_cylinder", "behind_cube_occluded", "behind_cylinder_occluded", "held_out",
+                "held_out_capsule"):
+        paper = _count(*paper_unseen[key]) if key in paper_unseen else "-"
+        for policy in ("paper", "randomised"):
+            chosen = tg.groups([r for r in records if r["policy"] == policy]).get(key, [])
+            s = tg.summary(chosen)
+            ours = _count(s["successes"], s["episodes"]) if chosen else MISSING
+            claims.append(Claim(f"{tg.row_label(key)}, {policy} policy", paper, ours, "make table-generalisation"))
+    return claims
+
+
 # Notebook stem -> the claims its closing cell shows (the quickstart shows the headline of each).
 CLAIMS: dict[str, tuple[Callable[[], list[Claim]], ...]] = {
     "00_quickstart": (low_level_claims, tests_claims, trajectory_claims),
@@ -121,6 +142,7 @@ CLAIMS: dict[str, tuple[Callable[[], list[Claim]], ...]] = {
     "04_high_level_rlpd": (tests_claims,),
     "05_rrt_star_baseline": (trajectory_claims,),
     "06_noise_and_fog": (noise_claims, fog_claims),
+    "07_generalisation": (generalisation_claims,),
 }
 
 

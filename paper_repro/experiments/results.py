@@ -30,6 +30,7 @@ SCHEMAS: dict[str, Schema | type] = {
     "ll_tracking.json": {"start": list, "commands": list, "paths": list},
     "expert_paths.json": {"route_planner": str, "controller": str, "goals": dict},
     "vehicles.json": {"default": str, "presets": dict},
+    "table_generalisation.json": {"protocol": dict, "policies": dict, "records": list},
     # One sweep trial (``experiments/sweep.py``): data/results/sweep/<kind>_seed<k>.json.
     "sweep/ll_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
     "sweep/hl_seed*.json": {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},

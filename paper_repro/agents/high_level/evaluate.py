@@ -67,9 +67,12 @@ def make_env(fog_density: float | None = None, noise: str | NoiseConfig | None =
 
 
 def run_episode(env, policy: Any, goal_area: str | None, seed: int, goal: Sequence[float] | None = None,
-                on_step: Callable[[dict, dict], None] | None = None) -> dict[str, Any]:
-    """One episode of ``policy`` (``act(obs, info)``) from a seeded reset; an outcome summary."""
+                on_step: Callable[[dict, dict], None] | None = None, layout_seed: int | None = None) -> dict[str, Any]:
+    """One episode of ``policy`` (``act(obs, info)``) from a seeded reset (in layout ``layout_seed`` of
+    a randomised env); an outcome summary."""
     options = {"goal": list(goal)} if goal is not None else {"goal_area": goal_area}
+    if layout_seed is not None:
+        options["layout_seed"] = int(layout_seed)
     obs, info = env.reset(seed=int(seed), options=options)
     if hasattr(policy, "reset"):
         policy.reset(info["pose"], info["goal"])

@@ -1,0 +1,269 @@
+"""``table-generalisation``: the paper's HL policy and the randomised one on scenes they did not train on.
+
+Beyond the paper, whose generalisation "is currently tied to the diversity of the training data".
+Both policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on randomised layouts,
+``data/checkpoints/hl_rlpd_randomised``, ``make train-hl-randomised``; a missing one is a row saying
+"not trained") fly, in the training conditions (fog 0.03, no noise):
+
+  (a) the paper's scene: its three seen and three unseen areas, and the occluded variants of
+      behind the cube and behind the cylinder (``scenario.OCCLUDED_AREAS``), 20 episodes each;
+  (b) 100 held-out layouts of cubes and cones (seeds from ``scenario.HELD_OUT_LAYOUT_SEED``);
+  (c) 100 held-out layouts that also hold the lying capsule, a shape neither policy trained on;
+
+in (b) and (c) one episode per layout, to its areas in turn (in (c) the first area is behind the
+capsule). Cells: successes with 95 % Wilson intervals, collisions, and the mean over successful
+episodes of the path flown over the RRT* path to the same goal (the paper's 1 m map). The curve:
+held-out success on (b) against the number of distinct training layouts, for every
+``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). Writes
+
+  figures/table_generalisation.md|csv|tex      the table
+  figures/generalisation_curve.png             the curve
+  data/results/table_generalisation.json       the per-episode records (paper scale only)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.config import by_scale, is_smoke
+from paper_repro.experiments import parallel, results
+from paper_repro.report import tables
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, get_scenario,
+                                  random_layout)
+
+STEM = "table_generalisation"
+CURVE = "generalisation_curve.png"
+SEED = 90_000  # reset seeds: apart from training's and the other tables'
+PAPER_SCENE_AREAS = ("near_cube", "behind_cone", "near_cylinder", "behind_cube", "far_behind_cone",
+                     "behind_cylinder") + tuple(a.name for a in OCCLUDED_AREAS)
+SETS = {  # set -> (env scenario, label)
+    "paper_scene": ("training_occluded", "(a) paper's scene"),
+    "held_out": ("randomised", "(b) held-out layouts"),
+    "held_out_capsule": ("randomised_capsule", "(c) held-out layouts + capsule"),
+}
+CURVE_LAYOUTS = (1, 16, 0)  # training layouts of the curve's policies (0: unlimited)
+UNLIMITED_X = 6.0  # log10 position of "unlimited" on the curve: 10^6 training layout seeds
+NOT_TRAINED = "not trained"
+
+
+@dataclasses.dataclass(frozen=True)
+class Episode:
+    """One benchmark episode: its set, goal area, index, reset seed and layout (None: the paper's scene)."""
+
+    set: str
+    goal_area: str
+    index: int
+    seed: int
+    layout_seed: int | None = None
+
+
+def episodes(per_area: int, layouts: int) -> dict[str, list[Episode]]:
+    """The benchmark's episodes per set: ``per_area`` to each area of the paper's scene, one to each of
+    ``layouts`` held-out layouts per layout set (their areas in turn)."""
+    out = {"paper_scene": [Episode("paper_scene", area, i, SEED + 1000 * a + i)
+                           for a, area in enumerate(PAPER_SCENE_AREAS) for i in range(per_area)]}
+    for offset, name in ((100_000, "held_out"), (200_000, "held_out_capsule")):
+        out[name] = [Episode(name, LAYOUT_GOAL_AREAS[k % len(LAYOUT_GOAL_AREAS)], k, SEED + offset + k,
+                             HELD_OUT_LAYOUT_SEED + k) for k in range(layouts)]
+    return out
+
+
+def policy_dirs() -> dict[str, Path | None]:
+    """The table's two policies: their folders (None: not trained)."""
+    from paper_repro.agents.high_level import policy as policy_lib
+    from paper_repro.experiments import randomised_hl
+
+    paper = next((d for d in (policy_lib.output_dir(), policy_lib.shipped_dir()) if (d / "policy.npz").exists()), None)
+    randomised = randomised_hl.shipped_dir(0)
+    return {"paper": paper, "randomised": randomised if (randomised / "policy.npz").exists() else None}
+
+
+def curve_dirs() -> dict[int, Path]:
+    """Every trained policy of the curve: {training layouts (0: unlimited): folder}."""
+    from paper_repro.experiments import randomised_hl
+
+    return {n: randomised_hl.shipped_dir(n) for n in CURVE_LAYOUTS
+            if (randomised_hl.shipped_dir(n) / "policy.npz").exists()}
+
+
+class Worker:
+    """One worker's HL policy and HL env on one set's scenes (built once, reused)."""
+
+    def __init__(self, policy: str, scenario: str):
+        from paper_repro.agents.high_level import evaluate, policy as policy_lib
+        from paper_repro.config import HighLevelEnvConfig
+
+        self.policy = policy_lib.load_policy(policy)
+        self.env = evaluate.make_env(env_config=HighLevelEnvConfig(scenario=scenario))
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def rrt_length(scene, goal: Sequence[float]) -> float | None:
+    """The RRT* path length from the scene's start to ``goal`` on the paper's 1 m map (None: no path)."""
+    from paper_repro.config import RRTStarConfig
+    from paper_repro.planning import rrt_star
+    from paper_repro.planning.map2d import ObstacleMap, PlanningError
+
+    config = RRTStarConfig()
+    try:
+        obstacle_map = ObstacleMap.from_scenario(scene, inflate=config.inflate, margin=config.bounds_margin)
+        return float(rrt_star.plan(obstacle_map, scene.start_position, goal, config).length)
+    except PlanningError:
+        return None
+
+
+def run_one(worker: Worker, spec: Episode) -> dict[str, Any]:
+    """One episode and its RRT* reference: a JSON-able record."""
+    from paper_repro.agents.high_level import evaluate
+
+    outcome = evaluate.run_episode(worker.env, worker.policy, spec.goal_area, spec.seed, layout_seed=spec.layout_seed)
+    scene = worker.env.scenario
+    reference = rrt_length(scene, outcome["goal"])
+    ratio = outcome["path_length"] / reference if outcome["success"] and reference else None
+    return {**dataclasses.asdict(spec), **outcome, "scene": scene.name, "rrt_length": reference,
+            "length_over_rrt": ratio}
+
+
+def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], workers: int | None = 1) -> list[dict]:
+    """``folder``'s policy on every set's episodes (``workers`` processes; the same records for any)."""
+    records: list[dict] = []
+    for name, chosen in specs.items():
+        if chosen:
+            records += parallel.run_episodes(run_one, list(chosen), Worker, (str(folder), SETS[name][0]),
+                                             workers=workers, desc=f"generalisation {name}",
+                                             name=lambda s: f"{s.set} {s.goal_area} #{s.index} (seed {s.seed})")
+    return records
+
+
+def summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Successes, episodes, collisions and the mean path over RRT* of a group of records."""
+    ratios = [r["length_over_rrt"] for r in records if r.get("length_over_rrt") is not None]
+    return {"successes": sum(bool(r["success"]) for r in records), "episodes": len(records),
+            "collisions": sum(bool(r["collision"]) for r in records),
+            "length_over_rrt": float(np.mean(ratios)) if ratios else None}
+
+
+def groups(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
+    """Records by row: each area of the paper's scene, then each layout set."""
+    out: dict[str, list[Mapping[str, Any]]] = {}
+    for r in records:
+        out.setdefault(r["goal_area"] if r["set"] == "paper_scene" else r["set"], []).append(r)
+    return out
+
+
+def row_label(key: str) -> str:
+    if key in SETS:
+        return SETS[key][1]
+    area = get_scenario("training_occluded").goal_area(key)
+    kind = "occluded" if area in OCCLUDED_AREAS else "seen" if area.seen else "unseen"
+    return f"(a) {key} ({kind})"
+
+
+def rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
+    """Table rows: set/area, policy, successes (95 % CI), collisions, path / RRT*."""
+    from paper_repro.experiments.table_tests import cell
+
+    keys = list(PAPER_SCENE_AREAS) + ["held_out", "held_out_capsule"]
+    out = []
+    for key in keys:
+        for policy, records in by_policy.items():
+            if records is None:
+                out.append([row_label(key), policy, NOT_TRAINED, None, None])
+                continue
+            chosen = groups(records).get(key, [])
+            if not chosen:
+                continue
+            s = summary(chosen)
+            out.append([row_label(key), policy, cell(s["successes"], s["episodes"]), s["collisions"],
+                        None if s["length_over_rrt"] is None else round(s["length_over_rrt"], 3)])
+    return out
+
+
+def curve_points(curve: Mapping[int, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
+    """{layouts, x (log10), successes, episodes, rate, Wilson interval} per curve policy, sorted by x."""
+    from paper_repro.report.stats import wilson_interval
+
+    points = []
+    for n, records in curve.items():
+        s = summary([r for r in records if r["set"] == "held_out"])
+        if not s["episodes"]:
+            continue
+        low, high = wilson_interval(s["successes"], s["episodes"])
+        points.append({"layouts": n, "x": UNLIMITED_X if n == 0 else math.log10(n), "successes": s["successes"],
+                       "episodes": s["episodes"], "rate": s["successes"] / s["episodes"], "low": low, "high": high})
+    return sorted(points, key=lambda p: p["x"])
+
+
+def curve_image(points: Sequence[Mapping[str, Any]]) -> np.ndarray:
+    """Held-out success (with its 95 % interval) against log10 of the training layouts (OpenCV)."""
+    from paper_repro.report import plots
+
+    if not points:
+        image = plots.canvas(640, 360)
+        plots.put_text(image, "no hl_rlpd_randomised_<N> policy trained yet: make train-hl-randomised LAYOUTS=N",
+                       (20, 180))
+        return image
+    xs = [p["x"] for p in points]
+    series = [plots.Series(xs, [p["rate"] for p in points], "held-out success"),
+              plots.Series(xs, [p["low"] for p in points], "95 % interval", color=(150, 150, 150), markers=False,
+                           dashed=True),
+              plots.Series(xs, [p["high"] for p in points], "", color=(150, 150, 150), markers=False, dashed=True)]
+    return plots.line_plot(series, title="Held-out layouts (b): success vs training layouts",
+                           xlabel=f"log10 training layouts (unlimited at {UNLIMITED_X:g})", ylabel="success rate",
+                           xlim=(-0.3, UNLIMITED_X + 0.3), ylim=(0.0, 1.05))
+
+
+def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None) -> dict[str, Any]:
+    """Evaluate both policies (and the curve's), write the table and the curve (and, at paper scale,
+    the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's)."""
+    from paper_repro.report.images import save_png
+
+    parallel.check_workers(workers)
+    per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
+    n_layouts = by_scale(smoke=2, paper=100) if layouts is None else layouts
+    for name, value in (("episodes_per_area", per_area), ("layouts", n_layouts)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} = {value!r} is not allowed: use a positive integer")
+    specs = episodes(per_area, n_layouts)
+    for spec in specs["held_out"] + specs["held_out_capsule"]:
+        random_layout(spec.layout_seed, capsule=spec.set == "held_out_capsule")  # every layout drawable, up front
+    dirs = policy_dirs()
+    by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers)
+                 for name, folder in dirs.items()}
+    curve: dict[int, list[dict]] = {}
+    for n, folder in curve_dirs().items():
+        if n == 0 and by_policy["randomised"] is not None:
+            curve[n] = by_policy["randomised"]
+        else:
+            curve[n] = evaluate_policy(folder, {"held_out": specs["held_out"]}, workers)
+    points = curve_points(curve)
+    notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
+             f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
+             "each; training conditions (fog 0.03, no noise).",
+             "Cells: successes/episodes (95 % Wilson interval); collisions; path flown / RRT* path to the same goal "
+             "(paper's 1 m map), mean over successful episodes (a flight ends within 1.9 m of its goal and RRT* keeps "
+             "1 m from every footprint, so a ratio below 1 happens).",
+             f"Policies: paper = {dirs['paper'] and paths.portable(dirs['paper'])}; randomised = "
+             f"{dirs['randomised'] and paths.portable(dirs['randomised'])} ('{NOT_TRAINED}': make train-hl-randomised)."]
+    written = tables.write_table(STEM, ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
+                                 rows(by_policy),
+                                 caption="HL generalisation: the paper's policy and the randomised one", notes=notes)
+    figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
+    raw = {"protocol": {"seed": SEED, "episodes_per_area": per_area, "layouts": n_layouts,
+                        "held_out_seed": HELD_OUT_LAYOUT_SEED, "areas": PAPER_SCENE_AREAS, "fog_density": 0.03,
+                        "noise": "none"},
+           "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
+           "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
+           "curve": points}
+    results_path = None if is_smoke() else results.write(f"{STEM}.json", raw, default=str)
+    print(tables.to_markdown(["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
+                             rows(by_policy)))
+    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curve": points}
