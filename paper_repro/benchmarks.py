@@ -51,6 +51,7 @@ BENCHMARKS: dict[str, str] = {
     "sim-hl-env": "paper_repro.envs.benchmarks:high_level_env_rate",
     "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
     "rrt-star-5000": "paper_repro.planning.benchmarks:rrt_star_plan_time",
+    "randomised-layouts": "paper_repro.planning.benchmarks:layout_figures",
     "waypoint-follower": "paper_repro.planning.benchmarks:follower_rate",
 }
 

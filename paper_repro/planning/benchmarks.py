@@ -42,3 +42,48 @@ def follower_rate() -> list[Row]:
             simulated += follower.run(path, seed=seed).duration
         elapsed = time.perf_counter() - began
     return [Row("PD waypoint follower (10 Hz, real-time factor)", simulated / elapsed, "x real time")]
+
+
+def layout_figures() -> list[Row]:
+    """Randomised layouts (issue 16): draw time, how many raw draws pass the rules and RRT*, and the
+    HL env's reset with and without a layout change (the world rebuilt)."""
+    from paper_repro.config import HighLevelEnvConfig
+    from paper_repro.envs.high_level import HighLevelEnv
+    from paper_repro.planning import layouts
+
+    n = config.by_scale(smoke=10, paper=100)
+    began = time.perf_counter()
+    for seed in range(n):
+        scenario.random_layout(seed)
+    draw_s = (time.perf_counter() - began) / n
+    raw = [scenario.draw_layout(np.random.default_rng(np.random.SeedSequence([seed, 0, 0])), seed, False)
+           for seed in range(5 * n)]
+    valid = [layout for layout in raw if layout is not None]
+    began = time.perf_counter()
+    solved = 0
+    for layout in valid[:n]:
+        try:
+            layouts.rrt_lengths(layout)
+            solved += 1
+        except layouts.PlanningError:
+            pass
+    check_s = (time.perf_counter() - began) / max(1, len(valid[:n]))
+    env = HighLevelEnv(config=HighLevelEnvConfig(scenario="randomised"), controller="pd")
+    try:
+        env.reset(seed=0, options={"layout_seed": 0})
+        began = time.perf_counter()
+        for seed in range(1, n + 1):
+            env.reset(seed=seed, options={"layout_seed": seed})
+        change_s = (time.perf_counter() - began) / n
+        began = time.perf_counter()
+        for seed in range(n):
+            env.reset(seed=seed, options={"layout_seed": n})
+        same_s = (time.perf_counter() - began) / n
+    finally:
+        env.close()
+    return [Row("layout draw (random_layout)", 1000 * draw_s, "ms"),
+            Row("raw draws passing the layout rules", 100 * len(valid) / len(raw), "%"),
+            Row("rule-passing layouts RRT* solves", 100 * solved / max(1, len(valid[:n])), "%", 100),
+            Row("RRT* check per layout (2 goal areas)", check_s, "s"),
+            Row("HL reset with a layout change (world rebuilt)", 1000 * change_s, "ms"),
+            Row("HL reset in the same layout", 1000 * same_s, "ms")]
