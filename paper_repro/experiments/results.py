@@ -28,6 +28,7 @@ DEMO_PATHS = "demo_paths.json"
 LL_TRACKING = "ll_tracking.json"
 EXPERT_PATHS = "expert_paths.json"
 VEHICLES = "vehicles.json"
+TABLE_GENERALISATION = "table_generalisation.json"
 SWEEP_TRIAL = "sweep/{kind}_seed{seed}.json"  # one sweep trial (``experiments/sweep.py``)
 
 
@@ -51,6 +52,7 @@ SCHEMAS: dict[str, Schema | type] = {
     LL_TRACKING: {"start": list, "commands": list, "paths": list},
     EXPERT_PATHS: {"route_planner": str, "controller": str, "goals": dict},
     VEHICLES: {"default": str, "presets": dict},
+    TABLE_GENERALISATION: {"protocol": dict, "policies": dict, "records": list},
     sweep_trial("ll", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
     sweep_trial("hl", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
 }
