@@ -168,6 +168,10 @@ class PretrainConfig:
         return cls(**overrides)
 
 
+HL_TRAIN_MODES = ("sequential", "actor_learner")
+CONCURRENT_FIELDS = ("mode", "param_push_interval", "actor_lead_limit")  # HLTrainConfig's actor/learner fields
+
+
 @dataclasses.dataclass(frozen=True)
 class HLTrainConfig:
     """``make train-hl``: RLPD from the demos in the training scenario (fog 0.03, no noise).
@@ -179,6 +183,14 @@ class HLTrainConfig:
     ``checkpoint_every`` env steps. Training stops at ``total_env_steps``, at
     ``max_wall_clock_s`` (the issue's 2 hours), or after ``stop_after_target_evals``
     consecutive evaluations at ``success_target`` or better (0 = never stop early).
+
+    ``mode``: ``"sequential"`` (the above: stepping and updating take turns in one process) or
+    ``"actor_learner"`` (SERL's split, ``agents/high_level/actor_learner.py``: an actor process
+    steps the env while this process updates, at most one ``update`` per env step; the actor
+    receives the learner's policy every ``param_push_interval`` updates and waits when it is
+    more than ``actor_lead_limit`` env steps ahead of the updates, 0 = never, as SERL's actor).
+    The three fields enter a run's hash only in ``actor_learner`` mode, so sequential runs
+    started before they existed still resume.
     """
 
     agent: RLPDConfig = RLPD_PRESETS["cpu"]
@@ -203,6 +215,9 @@ class HLTrainConfig:
     record_eval: bool = False  # rerun .rrd of the first evaluation episode per area, each evaluation
     demo_batch: int = 32  # frames per trunk call when caching demo features
     run_name: str = "hl_rlpd"
+    mode: str = "sequential"
+    param_push_interval: int = 10  # updates between policy pushes to the actor (SERL's steps_per_update)
+    actor_lead_limit: int = 1000  # env steps the actor may be ahead of the updates (0: no limit)
 
     def __post_init__(self) -> None:
         if not isinstance(self.agent, RLPDConfig):
@@ -225,6 +240,9 @@ class HLTrainConfig:
         check_number(self, "demo_batch", low=1, high=4096, integer=True)
         if not is_run_name(self.run_name):
             reject(self, "run_name", "must be a plain folder name (or plain folders joined by '/')")
+        check_choice(self, "mode", HL_TRAIN_MODES)
+        check_number(self, "param_push_interval", low=1, integer=True)
+        check_number(self, "actor_lead_limit", low=0, integer=True)
 
     @classmethod
     def for_scale(cls, **overrides: Any) -> "HLTrainConfig":

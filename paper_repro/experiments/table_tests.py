@@ -150,9 +150,9 @@ class HLWorker:
 def hl_episode(worker: HLWorker, spec: HLEpisode) -> Any:
     """One episode from a seeded reset: the same record ``evaluate.evaluate`` makes."""
     from paper_repro.agents.high_level import evaluate
-    from paper_repro.agents.high_level.train import _Recorder
+    from paper_repro.agents.high_level.acting import Recorder
 
-    recorder = _Recorder(spec.recording, TRAINING) if spec.recording else None
+    recorder = Recorder(spec.recording, TRAINING) if spec.recording else None
     outcome = evaluate.run_episode(worker.env, worker.policy, spec.goal_area, spec.seed,
                                    on_step=recorder.log_step if recorder is not None else None)
     if recorder is not None:

@@ -31,22 +31,25 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import os
 import shutil
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import jax
 import numpy as np
 
 from paper_repro import atomic, manifest, paths, runlock
 from paper_repro import config as config_lib
-from paper_repro.agents.high_level import buffers, checkpoint, encoder
+from paper_repro.agents.high_level import acting, buffers, checkpoint, encoder
 from paper_repro.agents.high_level import evaluate as evaluation
 from paper_repro.agents.high_level import policy as policy_lib
+from paper_repro.agents.high_level.acting import acting_batch, features_of
 from paper_repro.agents.high_level.checkpoint import CHECKPOINT_DIR, RESUME_FIX, load_checkpoint
 from paper_repro.agents.high_level.rlpd import RLPDAgent
 from paper_repro.config import ConfigError, HLTrainConfig
+from paper_repro.config.high_level import CONCURRENT_FIELDS
 from paper_repro.validate import read_json
 
 PROGRESS_FIELDS = ("env_steps", "wall_clock_s", "updates", "episodes", "eval_success_rate", "eval_successes",
@@ -103,35 +106,6 @@ def load_demos(demo_path: str | Path | None) -> tuple[list, dict]:
         raise DemoError(str(error)) from None
 
 
-def features_of(extractor: encoder.FeatureExtractor, obs: dict) -> dict:
-    """One observation's trunk features (camera, sonar) beside its state vector, as the buffers store them."""
-    feats = extractor({"camera": obs["camera"][None], "sonar": obs["sonar"][None]})
-    return {"camera": feats["camera"][0], "sonar": feats["sonar"][0], "state": np.asarray(obs["state"], np.float32)}
-
-
-def acting_batch(features: dict) -> dict:
-    """A batch of one for the agent to act on: the first augmentation view of each image feature."""
-    return {"camera": features["camera"][None, 0], "sonar": features["sonar"][None, 0], "state": features["state"][None]}
-
-
-class _Recorder:
-    """Adapts report.recording.EpisodeRecording to evaluate()'s ``log_step(obs, info)``."""
-
-    def __init__(self, name: str, scenario):
-        from paper_repro.report.recording import EpisodeRecording
-
-        self.recording = EpisodeRecording(name, scenario)
-        self.t = 0.0
-
-    def log_step(self, obs: dict, info: dict) -> None:
-        self.recording.log_step(self.t, info["pose"], camera=obs["camera"], sonar=obs["sonar"], goal=info["goal"],
-                                scalars={"distance": info["distance"]})
-        self.t += 0.5
-
-    def close(self):
-        return self.recording.close()
-
-
 def _read_progress(path: Path, up_to_steps: int) -> list[dict]:
     if not path.exists():
         return []
@@ -160,9 +134,15 @@ def read_progress(path: str | Path) -> list[dict[str, float]]:
 RESUMABLE_FIELDS = ("total_env_steps", "max_wall_clock_s", "stop_after_target_evals", "record_eval")
 
 
+def _unhashed(config: HLTrainConfig) -> tuple[str, ...]:
+    """The fields a resume may change: the budget, and the actor/learner fields of a sequential run
+    (which they do not touch, and which runs started before they existed lack)."""
+    return RESUMABLE_FIELDS + (CONCURRENT_FIELDS if config.mode == "sequential" else ())
+
+
 def run_hash(config: HLTrainConfig) -> str:
     """The hash a resumed run must match: the config without its budget fields."""
-    return encoder.config_hash({k: v for k, v in config_lib.describe(config).items() if k not in RESUMABLE_FIELDS})
+    return encoder.config_hash({k: v for k, v in config_lib.describe(config).items() if k not in _unhashed(config)})
 
 
 def _check_run(run: Path, config: HLTrainConfig) -> None:
@@ -172,7 +152,7 @@ def _check_run(run: Path, config: HLTrainConfig) -> None:
     saved = read_json(meta_path, {"config": dict, "config_hash": str}, fix=RESUME_FIX)
     if saved.get("config_hash") != run_hash(config):
         old, new = saved.get("config", {}), _json(config_lib.describe(config))
-        old, new = ({k: v for k, v in d.items() if k not in RESUMABLE_FIELDS} for d in (old, new))
+        old, new = ({k: v for k, v in d.items() if k not in _unhashed(config)} for d in (old, new))
         diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
         raise ConfigError(f"run {run} was started with another configuration (fields {', '.join(diff)} differ); "
                           "resume with the same settings, pass --fresh to start over, or use another run name")
@@ -280,6 +260,9 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
     pretrained trunk. ``env`` replaces the training env (tests).
     """
     ship = (not config_lib.is_smoke()) if ship is None else ship
+    if config.mode == "actor_learner" and env is not None:
+        raise ConfigError("train(env=...) replaces the training env of mode='sequential'; mode='actor_learner' "
+                          "builds its env in the actor process from HLTrainConfig.env and controller")
     if config.agent.end_to_end:
         raise ConfigError("HLTrainConfig.agent.end_to_end=True is the GPU path (images in every update); the "
                           "training loop here caches trunk features: use end_to_end=False")
@@ -298,11 +281,14 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
         _write_json(folder / "config.json", {"config": _json(config_lib.describe(config)),
                                              "config_hash": run_hash(config), "trunk": trunk.info,
                                              "demos": demo_info})
-    own_env = env is None
-    env = env or evaluation.make_env(controller=config.controller, env_config=config.env)
+    concurrent = config.mode == "actor_learner"
+    own_env = env is None and not concurrent  # the actor process makes its own env
+    env = evaluation.make_env(controller=config.controller, env_config=config.env) if own_env else env
     run = _start(config, folder, trunk, extractor, demos, demo_info, env, started, progress)
     reason = _stop_reason(run)  # a finished run given a bigger budget continues
     try:
+        if concurrent and reason is None:
+            reason = _learn_concurrently(run)
         while reason is None:
             _episode(run)
             reason = _evaluate_and_save(run)
@@ -441,17 +427,92 @@ def _episode(run: Run) -> None:
                         best=f"{max(counters.best_success, 0):.2f}")
 
 
-def _evaluate_and_save(run: Run) -> str | None:
-    """At an episode end: evaluate and checkpoint when due; returns why the run stops (None: go on)."""
+def _learn_concurrently(run: Run) -> str:
+    """``mode="actor_learner"``: update while the actor process steps; returns why the run stopped.
+
+    Messages are handled in the order the actor sent them, so at an episode end the online
+    buffer holds exactly the transitions up to it: evaluations (the actor's) are recorded and
+    checkpoints saved there, as the sequential trainer does. Between messages the learner
+    updates while the UTD bound allows (``actor_learner.allowed_updates``) and otherwise waits
+    for the next message, pushing its policy first if the actor has not seen the latest."""
+    from paper_repro.agents.high_level import actor_learner as al
+
     config, counters = run.config, run.counters
+    batch_rows = config.agent.utd * config.agent.batch_size
+    start = al.ActorStart(config, str(run.trunk.path), run.extractor.rng.bit_generator.state, jax.device_get(run.agent),
+                          counters.updates, counters.env_steps, counters.episodes, counters.evaluations,
+                          counters.next_eval, os.getpid())
+    pushed, info = counters.updates, None
+    with al.ActorProcess(start) as actor:
+        while True:
+            may_update = (len(run.online) >= config.learning_starts
+                          and counters.updates < al.allowed_updates(config, counters.env_steps))
+            if not may_update and pushed != counters.updates:
+                actor.push(counters.updates, run.agent)  # before waiting: the actor may be waiting for it
+                pushed = counters.updates
+            message = actor.receive(wait=not may_update)
+            if message is not None and message[0] == "step":
+                run.online.add(*message[1:])
+                counters.env_steps += 1
+                run.bar.update(1)
+            elif message is not None:  # an episode end
+                if info is not None:
+                    run.last_info = {k: float(v) for k, v in info.items()}
+                reason = _episode_end(run, actor, message[1])
+                if reason is not None:
+                    return reason
+            else:
+                run.agent, info = run.agent.update(buffers.symmetric_batch(run.demos, run.online, run.rng,
+                                                                           batch_rows))
+                counters.updates += 1
+                if counters.updates % 50 == 1:
+                    run.last_info = {k: float(v) for k, v in info.items()}
+                if counters.updates - pushed >= config.param_push_interval:
+                    actor.push(counters.updates, run.agent)
+                    pushed = counters.updates
+
+
+def _episode_end(run: Run, actor, end) -> str | None:
+    """The actor's episode end (``actor_learner.EpisodeEnd``): counters, its evaluation, a checkpoint when due."""
+    counters = run.counters
+    if end.env_steps != counters.env_steps or end.episodes != counters.episodes + 1:
+        raise RuntimeError(f"the actor ended episode {end.episodes} at env step {end.env_steps}; the learner has "
+                           f"{counters.episodes} episodes and {counters.env_steps} steps (a lost message)")
+    counters.episodes = end.episodes
+    counters.recent_returns = (counters.recent_returns + [end.episode_return])[-20:]
+    counters.recent_successes = (counters.recent_successes + [end.success])[-20:]
+    run.extractor.rng.bit_generator.state = end.extractor_rng  # the actor's, for the checkpoint
+    run.bar.set_postfix(updates=counters.updates, ep_return=f"{end.episode_return:.1f}",
+                        best=f"{max(counters.best_success, 0):.2f}")
+
+    from paper_repro.agents.high_level.actor_learner import with_policy
+
+    evaluations = [end.evaluation] if end.evaluation is not None else []
+    if bool(evaluations) != (counters.env_steps >= counters.next_eval):
+        raise RuntimeError(f"the actor's evaluations ({counters.evaluations} + {len(evaluations)}) disagree with the "
+                           f"learner's schedule (next at {counters.next_eval} env steps, now {counters.env_steps})")
+
+    def evaluate(run: Run) -> None:  # the actor's evaluation when due (the same rule), else a final one
+        done = evaluations.pop() if evaluations else actor.final_evaluation(run.agent)
+        _record_evaluation(run, done.records, with_policy(run.agent, done.policy))
+
+    return _evaluate_and_save(run, evaluate)
+
+
+def _evaluate_and_save(run: Run, evaluate: Callable[[Run], None] | None = None) -> str | None:
+    """At an episode end: evaluate and checkpoint when due; returns why the run stops (None: go on).
+
+    ``evaluate`` (default :func:`_evaluate`) evaluates the policy and records it."""
+    config, counters = run.config, run.counters
+    evaluate = evaluate or _evaluate
     if counters.env_steps >= counters.next_eval:
         counters.next_eval = (counters.env_steps // config.eval_every + 1) * config.eval_every
-        _evaluate(run)
+        evaluate(run)
     reason = _stop_reason(run)
     if reason is not None or counters.env_steps >= counters.next_checkpoint:
         counters.next_checkpoint = (counters.env_steps // config.checkpoint_every + 1) * config.checkpoint_every
         if reason is not None and counters.evaluations == 0:
-            _evaluate(run)
+            evaluate(run)
         counters.done, counters.stop_reason = reason is not None, reason
         _save_checkpoint(run)
     return reason
@@ -461,12 +522,15 @@ def _evaluate(run: Run) -> None:
     """Evaluate the deterministic policy on the seen areas; append a progress row; track the best."""
     config, counters = run.config, run.counters
     pol = policy_lib.HLPolicy(config.agent, run.extractor, checkpoint.policy_arrays(run.agent))
-    record = None
-    if config.record_eval:
-        index = counters.evaluations
-        record = lambda area, i: _Recorder(f"hl_train_eval{index:03d}_{area}", run.env.scenario) if i == 0 else None  # noqa: E731
+    record = acting.evaluation_recorder(run.env.scenario, counters.evaluations) if config.record_eval else None
     records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
                                   env=run.env, env_config=config.env, record=record, progress=False)
+    _record_evaluation(run, records, run.agent)
+
+
+def _record_evaluation(run: Run, records: list, evaluated: RLPDAgent) -> None:
+    """An evaluation's progress row and the best-so-far bookkeeping (``evaluated``: the agent whose policy ran)."""
+    config, counters = run.config, run.counters
     counters.evaluations += 1
     rate = evaluation.success_rate(records)
     row = _progress_row(run, records, rate)
@@ -474,7 +538,7 @@ def _evaluate(run: Run) -> None:
     _write_progress(run.folder / PROGRESS_FILE, run.rows)
     if rate >= counters.best_success:  # kept for the next checkpoint, never shipped from here
         counters.best_success, counters.best_env_steps = rate, counters.env_steps
-        run.best_agent = run.agent
+        run.best_agent = evaluated
     if rate >= config.success_target:
         counters.target_streak += 1
         if counters.first_target is None:
@@ -532,7 +596,7 @@ def _finish(run: Run, reason: str | None, shipped: bool) -> dict[str, Any]:
         "best_eval_success_rate": counters.best_success, "best_env_steps": counters.best_env_steps,
         "first_target": counters.first_target, "success_target": run.config.success_target,
         "evaluations": counters.evaluations, "trunk": run.trunk.info, "demos": run.demo_info,
-        "shipped": str(policy_lib.output_dir()) if shipped else None,
+        "shipped": str(policy_lib.output_dir()) if shipped else None, "mode": run.config.mode,
     }
     _write_json(run.folder / "summary.json", summary)
     return summary
