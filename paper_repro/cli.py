@@ -208,7 +208,13 @@ COMMANDS: dict[str, Command] = {
          option("--demos", default=None, metavar="expert|human|mixed|PATH",
                 help="demos to learn from: the expert's (default), people's (make teleop), both, or a folder"),
          option("--record", action="store_true", help="rerun recordings of evaluation episodes (build/recordings/)"),
-         option("--max-minutes", type=positive_float, default=None, help="wall-clock budget (default 120)")),
+         option("--max-minutes", type=positive_float, default=None, help="wall-clock budget (default 120)"),
+         option("--mode", choices=config.HL_TRAIN_MODES, default=None,
+                help="sequential (default): env steps and updates take turns; actor_learner: SERL's split, an "
+                     "actor process steps the env while the learner updates"),
+         option("--run-name", default=None, help="run folder under data/runs (default hl_rlpd)"),
+         option("--no-ship", action="store_true",
+                help="leave data/checkpoints/hl_rlpd alone when the run finishes (ship it later with ship-hl)")),
     ),
     "ship-hl": Command(
         "paper_repro.agents.high_level.ship:main",

@@ -24,6 +24,12 @@ this transition's next observation and the next transition's observation; then, 
 ``learning_starts`` online transitions exist, one ``agent.update`` on a symmetric batch
 (half demos, half online, interleaved). Evaluations and checkpoints happen at episode ends,
 so a resumed run starts a fresh episode and loses nothing it saved.
+
+That is ``HLTrainConfig.mode = "sequential"`` (the default; the same seed gives the same run).
+``"actor_learner"`` splits the loop as SERL does (``actor_learner.py``: why processes, the UTD
+bound, what is seeded): an actor process acts, steps, computes features and evaluates, and this
+process (``_learn_concurrently``) stores its transitions, updates at most once per env step,
+and records evaluations and checkpoints at the same episode ends, in the same files.
 """
 
 from __future__ import annotations
@@ -152,7 +158,9 @@ def _check_run(run: Path, config: HLTrainConfig) -> None:
     saved = read_json(meta_path, {"config": dict, "config_hash": str}, fix=RESUME_FIX)
     if saved.get("config_hash") != run_hash(config):
         old, new = saved.get("config", {}), _json(config_lib.describe(config))
-        old, new = ({k: v for k, v in d.items() if k not in _unhashed(config)} for d in (old, new))
+        both_sequential = old.get("mode", "sequential") == config.mode == "sequential"
+        unhashed = RESUMABLE_FIELDS + (CONCURRENT_FIELDS if both_sequential else ())
+        old, new = ({k: v for k, v in d.items() if k not in unhashed} for d in (old, new))
         diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
         raise ConfigError(f"run {run} was started with another configuration (fields {', '.join(diff)} differ); "
                           "resume with the same settings, pass --fresh to start over, or use another run name")
@@ -603,20 +611,22 @@ def _finish(run: Run, reason: str | None, shipped: bool) -> dict[str, Any]:
 
 
 def main(fresh: bool = False, encoder_weights: str | None = None, demos: str | None = None,
-         record: bool = False, max_minutes: float | None = None) -> None:
+         record: bool = False, max_minutes: float | None = None, mode: str | None = None,
+         run_name: str | None = None, no_ship: bool = False) -> None:
     """``train-hl`` command."""
     overrides: dict[str, Any] = {"record_eval": record}
     if max_minutes is not None:
         overrides["max_wall_clock_s"] = 60.0 * max_minutes
+    overrides.update({k: v for k, v in (("mode", mode), ("run_name", run_name)) if v is not None})
     try:
         summary = train(HLTrainConfig.for_scale(**overrides), encoder_weights=encoder_weights, demo_path=demos,
-                        fresh=fresh)
+                        fresh=fresh, ship=False if no_ship else None)
     except (DemoError, FileNotFoundError, encoder.EncoderError, checkpoint.CheckpointError,
             buffers.BufferError) as error:
         raise SystemExit(f"train-hl: {error}") from None
     first = summary["first_target"]
     reached = (f"reached {summary['success_target']:.0%} at {first['env_steps']} env steps, "
                f"{first['wall_clock_s'] / 60:.1f} min" if first else f"did not reach {summary['success_target']:.0%}")
-    print(f"HL training stopped ({summary['stop_reason']}) after {summary['env_steps']} env steps, "
+    print(f"HL training ({summary['mode']}) stopped ({summary['stop_reason']}) after {summary['env_steps']} env steps, "
           f"{summary['updates']} updates, {summary['wall_clock_s'] / 60:.1f} min; best evaluation success "
           f"{summary['best_eval_success_rate']:.2f}; {reached}. Run: {summary['run']}")
