@@ -89,6 +89,7 @@ def test_a_bad_scale_stops_every_command_before_any_write(tmp_path, command):
     (["demos", "--n", "-3"], "must be at least 1"),
     (["demos", "--seed", "x"], "is not a whole number"),
     (["train-hl", "--max-minutes", "nan"], "finite number > 0"),
+    (["train-hl", "--mode", "async"], "invalid choice: 'async' (choose from 'sequential', 'actor_learner')"),
 ])
 def test_bad_options_are_usage_errors_before_any_write(tmp_path, args, message):
     result = kit(*args, PAPER_REPRO_ROOT=str(tmp_path))

@@ -158,3 +158,19 @@ def test_an_env_passed_to_the_actor_learner_mode_is_refused_before_any_work(tmp_
 def test_the_utd_bound_counts_one_update_per_env_step_from_learning_starts():
     config = HLTrainConfig(learning_starts=500)
     assert [actor_learner.allowed_updates(config, n) for n in (0, 499, 500, 501, 16_000)] == [0, 0, 1, 2, 15_501]
+
+
+def test_train_hl_passes_mode_run_name_and_no_ship_to_the_trainer(monkeypatch, capsys):
+    seen = {}
+
+    def train(config, **options):
+        seen.update(config=config, **options)
+        return {"first_target": None, "success_target": 0.95, "mode": config.mode, "stop_reason": "total_env_steps",
+                "env_steps": 0, "updates": 0, "wall_clock_s": 0.0, "best_eval_success_rate": 0.0, "run": "x"}
+
+    monkeypatch.setattr(train_lib, "train", train)
+    train_lib.main(mode="actor_learner", run_name="hl_rlpd_actor_learner", no_ship=True)
+    assert seen["config"].mode == "actor_learner" and seen["config"].run_name == "hl_rlpd_actor_learner"
+    assert seen["ship"] is False and "(actor_learner)" in capsys.readouterr().out
+    train_lib.main()
+    assert seen["config"].mode == "sequential" and seen["ship"] is None  # the default: ship at paper scale
