@@ -2,13 +2,15 @@
 process steps the env while the trainer's process updates, so the two costs overlap on two cores.
 
 Processes, not threads, because threads did not overlap here. Measured on this 2-core machine
-(cpu preset, batch 256, utd 4, the HL env with both trunks in the loop and the learned LL
-controller; 30 s windows, load average 9-11 from a background sweep, so the ratios matter, not
-the figures): the actor alone 22.4 env steps/s, the learner alone 12.2 updates/s, the two taking
+(``mode_bench.concurrency``: cpu preset, batch 256, utd 4, the HL env with both trunks in the
+loop and the learned LL controller; 30 s windows, load average 9-11 from a background sweep, so
+the ratios matter, not the figures): the actor alone 22.4 env steps/s, the learner alone 12.2 updates/s, the two taking
 turns (the sequential trainer) 8.0 steps/s with as many updates; an actor thread beside a
 learner thread 5.3 steps/s and 3.9 updates/s, worse than taking turns (JAX releases the GIL only
 while a compiled call runs, the env's Python between MuJoCo calls holds it, and both threads
 share one XLA thread pool); an actor process beside the learner 20.7 steps/s and 9.8 updates/s.
+Again at load 17 (20 s windows): alone 15.8 and 10.0, taking turns 5.9, threads 5.9 + 5.6,
+processes 7.7 + 8.6: with seven other busy processes on the two cores the gain shrinks.
 What a process costs: its own start (imports, env, compiling the trunk: seconds) and pickling
 each transition's features into a queue (small beside an env step).
 
