@@ -33,7 +33,7 @@ from paper_repro.config.environments import (START_VELOCITY_LIMITS, START_VELOCI
 from paper_repro.config.planning import FollowerConfig, PotentialFieldConfig, RRTStarConfig, TrajectoryTableConfig
 from paper_repro.config.low_level import LowLevelTrainConfig
 from paper_repro.config.demos import DemoConfig, ExpertConfig, ExpertEvalConfig, check_conditions
-from paper_repro.config.high_level import HL_TRAIN_MODES, RLPD_PRESETS, HLTrainConfig, PretrainConfig, RLPDConfig, TrunkConfig
+from paper_repro.config.high_level import CONCURRENT_FIELDS, HL_TRAIN_MODES, RLPD_PRESETS, HLTrainConfig, PretrainConfig, RLPDConfig, TrunkConfig
 from paper_repro.config.serialize import describe, from_dict
 
 __all__ = [
@@ -45,6 +45,6 @@ __all__ = [
     "FollowerConfig", "PotentialFieldConfig", "RRTStarConfig", "TrajectoryTableConfig",
     "LowLevelTrainConfig",
     "DemoConfig", "ExpertConfig", "ExpertEvalConfig", "check_conditions",
-    "HL_TRAIN_MODES", "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
+    "CONCURRENT_FIELDS", "HL_TRAIN_MODES", "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
     "describe", "from_dict",
 ]

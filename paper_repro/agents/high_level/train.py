@@ -54,8 +54,7 @@ from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.acting import acting_batch, features_of
 from paper_repro.agents.high_level.checkpoint import CHECKPOINT_DIR, RESUME_FIX, load_checkpoint
 from paper_repro.agents.high_level.rlpd import RLPDAgent
-from paper_repro.config import ConfigError, HLTrainConfig
-from paper_repro.config.high_level import CONCURRENT_FIELDS
+from paper_repro.config import CONCURRENT_FIELDS, ConfigError, HLTrainConfig
 from paper_repro.validate import read_json
 
 PROGRESS_FIELDS = ("env_steps", "wall_clock_s", "updates", "episodes", "eval_success_rate", "eval_successes",
