@@ -37,7 +37,9 @@ from paper_repro.config.planning import (FollowerConfig, LearnedRunConfig, Poten
                                          TrajectoryTableConfig)
 from paper_repro.config.low_level import LowLevelTrainConfig
 from paper_repro.config.demos import DemoConfig, ExpertConfig, ExpertEvalConfig, ExpertPathsConfig, check_conditions
-from paper_repro.config.high_level import RLPD_PRESETS, HLTrainConfig, PretrainConfig, RLPDConfig, TrunkConfig
+from paper_repro.config.high_level import (CONCURRENT_FIELDS, HL_TRAIN_MODES, RLPD_PRESETS, HLTrainConfig, PretrainConfig,
+                                           RLPDConfig,
+                                           TrunkConfig)
 from paper_repro.config.protocols import (AREA_ORDER, CROSS_CURRENTS, CURRENTS_PROTOCOL, FOG_PROTOCOL, NOISE_PROTOCOL,
                                           SUCCESS_TABLE_SEED, TESTS_PROTOCOL, SuccessTableProtocol)
 from paper_repro.config.serialize import describe, from_dict
@@ -52,7 +54,7 @@ __all__ = [
     "FollowerConfig", "LearnedRunConfig", "PotentialFieldConfig", "RRTStarConfig", "TrajectoryTableConfig",
     "LowLevelTrainConfig",
     "DemoConfig", "ExpertConfig", "ExpertEvalConfig", "ExpertPathsConfig", "check_conditions",
-    "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
+    "CONCURRENT_FIELDS", "HL_TRAIN_MODES", "RLPD_PRESETS", "HLTrainConfig", "PretrainConfig", "RLPDConfig", "TrunkConfig",
     "AREA_ORDER", "CROSS_CURRENTS", "CURRENTS_PROTOCOL", "FOG_PROTOCOL", "NOISE_PROTOCOL", "SUCCESS_TABLE_SEED",
     "TESTS_PROTOCOL", "SuccessTableProtocol",
     "describe", "from_dict",
