@@ -1,7 +1,14 @@
 """``bench``: a registry of benchmarks and the runner that prints their figures.
 
-A benchmark is a function with no arguments that returns a list of :class:`Row`. Its module is
-imported only when it runs. Benchmarks report figures; tests never assert times.
+A benchmark is a function with no arguments that returns a list of :class:`Row` (one figure
+each) and :class:`Curve` (how a cost grows with the work: measured points, drawn as a PNG). Its
+module is imported only when it runs. Benchmarks report figures; tests never assert times.
+
+Rows go to ``build/benchmarks.json``; curves to ``bench_scaling.json`` and one
+``bench_<name>.png`` each under this scale's figures folder (``figures/`` at paper scale,
+``build/<scale>/figures/`` otherwise), merged by name with the curves already there, so
+``bench NAME`` redraws one curve. Every record carries the load average at start and end:
+the figures mean little on a busy machine.
 
 To add one, add one line to ``BENCHMARKS`` (name -> "module:function"), for example::
 
@@ -29,6 +36,33 @@ class Row(NamedTuple):
     target: float | None = None
 
 
+class Curve(NamedTuple):
+    """How one cost grows with the work: ``series`` of (label, x values, y values), measured.
+
+    ``note`` says how the points were measured and which (if any) are extrapolated.
+    """
+
+    name: str  # file stem: bench_<name>.png
+    title: str
+    xlabel: str
+    ylabel: str
+    series: tuple[tuple[str, tuple[float, ...], tuple[float, ...]], ...]
+    note: str = ""
+
+    def as_record(self) -> dict:
+        return {"title": self.title, "xlabel": self.xlabel, "ylabel": self.ylabel, "note": self.note,
+                "series": [{"label": label, "x": [float(v) for v in x], "y": [float(v) for v in y]}
+                           for label, x, y in self.series]}
+
+
+def load_average() -> list[float] | None:
+    """The 1, 5 and 15 minute load averages (None where ``/proc/loadavg`` does not exist)."""
+    try:
+        return [float(v) for v in open("/proc/loadavg").read().split()[:3]]
+    except OSError:
+        return None
+
+
 def rate(function, count: int, warmup: int = 3) -> float:
     """Calls per second of ``function()`` over ``count`` calls, after ``warmup`` calls not timed."""
     for _ in range(warmup):
@@ -52,6 +86,11 @@ BENCHMARKS: dict[str, str] = {
     "sim-sensors": "paper_repro.sim.benchmarks:sensor_rates",
     "rrt-star-5000": "paper_repro.planning.benchmarks:rrt_star_plan_time",
     "waypoint-follower": "paper_repro.planning.benchmarks:follower_rate",
+    # scaling curves (Curve): figures/bench_<name>.png and figures/bench_scaling.json
+    "scaling-sonar-rays": "paper_repro.sim.benchmarks:sonar_rays_curve",
+    "scaling-env-workers": "paper_repro.experiments.benchmarks:env_workers_curve",
+    "scaling-hl-updates": "paper_repro.agents.high_level.benchmarks:update_curves",
+    "scaling-reproduce": "paper_repro.experiments.benchmarks:reproduce_curve",
 }
 
 
@@ -88,21 +127,26 @@ def render_throughput() -> list[Row]:
     return [Row(f"render 84x84 RGB ({backend})", frames / elapsed, "frames/s")]
 
 
-def run(names: Sequence[str] | None = None) -> tuple[list[Row], dict[str, str]]:
-    """Run the chosen benchmarks (default: all); return the rows and {name: error} failures."""
+def run(names: Sequence[str] | None = None) -> tuple[list[Row], list[Curve], dict[str, str]]:
+    """Run the chosen benchmarks (default: all); return the rows, the curves and {name: error} failures."""
     unknown = [name for name in names or () if name not in BENCHMARKS]
     if unknown:
         raise SystemExit(f"unknown benchmark(s): {', '.join(unknown)}; "
                          f"known: {', '.join(BENCHMARKS)}")
     rows: list[Row] = []
+    curves: list[Curve] = []
     failures: dict[str, str] = {}
     for name in names or list(BENCHMARKS):
         try:
             function = targets.resolve(BENCHMARKS[name])
-            rows.extend(Row(*row) for row in function())
+            for item in function():
+                if isinstance(item, Curve):
+                    curves.append(item)
+                else:
+                    rows.append(Row(*item))
         except Exception:  # noqa: BLE001 - one broken benchmark must not hide the others
             failures[name] = traceback.format_exc()
-    return rows, failures
+    return rows, curves, failures
 
 
 def format_table(rows: Sequence[Row]) -> str:
@@ -119,22 +163,57 @@ def format_table(rows: Sequence[Row]) -> str:
     return "\n".join(lines)
 
 
+def format_curves(curves: Sequence[Curve]) -> str:
+    """Each curve's points as text lines (``label: x -> y, ...``) under its title."""
+    lines = []
+    for curve in curves:
+        lines.append(f"{curve.title} ({curve.ylabel} against {curve.xlabel})")
+        for label, xs, ys in curve.series:
+            lines.append(f"  {label}: " + ", ".join(f"{x:g} -> {y:.4g}" for x, y in zip(xs, ys)))
+    return "\n".join(lines)
+
+
+def write_curves(curves: Sequence[Curve], machine: dict) -> list:
+    """Merge ``curves`` into this scale's ``bench_scaling.json`` and draw one PNG each; the paths."""
+    import json
+
+    path = paths.bench_scaling_path()
+    try:
+        previous = json.loads(path.read_text()).get("curves", {}) if path.exists() else {}
+    except (OSError, ValueError):
+        previous = {}  # an unreadable file is replaced, not merged
+    record = dict(machine, curves=previous | {curve.name: curve.as_record() for curve in curves})
+    draw = targets.resolve("paper_repro.report.curves:save_curve")  # report sits above this base module
+    written = [draw(curve, paths.figures_dir() / f"bench_{curve.name}.png") for curve in curves]
+    atomic.write_json(path, record, indent=2)
+    return [path, *written]
+
+
 def main(names: Sequence[str] | None = None) -> None:
-    """``bench`` command: print the table, write ``build/benchmarks.json``."""
-    rows, failures = run(names)
+    """``bench`` command: print the table, write ``build/benchmarks.json`` and the scaling curves."""
+    config.scale()  # a bad PAPER_REPRO_SCALE fails before any work
+    load_before = load_average()
+    rows, curves, failures = run(names)
     print(format_table(rows))
-    record = {
+    if curves:
+        print(format_curves(curves))
+    machine = {
         "when": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "machine": platform.platform(),
         "processor": platform.processor() or platform.machine(),
         "cpus": os.cpu_count(),
         "scale": config.scale(),
-        "rows": [row._asdict() for row in rows],
-        "failures": failures,
+        "loadavg_start": load_before,
+        "loadavg_end": load_average(),
     }
+    record = dict(machine, rows=[row._asdict() for row in rows],
+                  curves={curve.name: curve.as_record() for curve in curves}, failures=failures)
     path = paths.benchmarks_path()
     atomic.write_json(path, record, indent=2)
     print(f"wrote {path}")
+    if curves:
+        for written in write_curves(curves, machine):
+            print(f"wrote {written}")
     for name, error in failures.items():
         print(f"\nfailed: {name}\n{error}")
     if failures:

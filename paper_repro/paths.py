@@ -17,6 +17,7 @@ Layout under the root (paper scale; ``build/<scale>/`` repeats data/ and figures
   build/notebooks/    executed notebooks with outputs (ignored)
   build/recordings/   rerun .rrd episode recordings (ignored)
   build/benchmarks.json  the last `make bench` figures (ignored)
+  figures/bench_*.png, figures/bench_scaling.json  `make bench`'s scaling curves
 """
 
 from __future__ import annotations
@@ -147,6 +148,11 @@ def notebook_outputs_dir() -> Path:
 def benchmarks_path() -> Path:
     """The JSON file ``make bench`` writes its figures to."""
     return build_dir() / "benchmarks.json"
+
+
+def bench_scaling_path() -> Path:
+    """The measured points of ``make bench``'s scaling curves, beside their PNGs (this scale's figures)."""
+    return figures_dir() / "bench_scaling.json"
 
 
 def notebooks_dir() -> Path:

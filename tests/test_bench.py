@@ -28,8 +28,8 @@ def test_runner_prints_a_table_and_writes_json(tmp_path, monkeypatch, capsys):
 
 def test_a_broken_benchmark_is_reported_not_hidden(monkeypatch):
     monkeypatch.setitem(benchmarks.BENCHMARKS, "broken", "paper_repro.config:no_such_function")
-    rows, failures = benchmarks.run(["broken", "render-84x84"])
-    assert list(failures) == ["broken"] and len(rows) == 1
+    rows, curves, failures = benchmarks.run(["broken", "render-84x84"])
+    assert list(failures) == ["broken"] and len(rows) == 1 and curves == []
 
 
 def test_table_is_aligned():
@@ -38,3 +38,44 @@ def test_table_is_aligned():
     lines = table.splitlines()
     assert len(lines) == 4
     assert len({line.index("x/s") if "x/s" in line else None for line in lines} - {None}) == 1
+
+
+def test_scaling_curves_are_written_as_json_and_png(tmp_path, monkeypatch):
+    import cv2
+
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    monkeypatch.setenv("PAPER_REPRO_SCALE", "smoke")
+    benchmarks.main(["scaling-sonar-rays"])
+    figures = tmp_path / "build" / "smoke" / "figures"
+    record = json.loads((figures / "bench_scaling.json").read_text())
+    assert {"when", "cpus", "scale", "loadavg_start", "loadavg_end", "curves"} <= set(record)
+    curve = record["curves"]["sonar_rays"]
+    assert {"title", "xlabel", "ylabel", "note", "series"} <= set(curve)
+    (series,) = curve["series"]
+    assert len(series["x"]) == len(series["y"]) >= 2 and series["x"] == sorted(series["x"])
+    assert all(y > 0 for y in series["y"])
+    image = cv2.imread(str(figures / "bench_sonar_rays.png"))
+    assert image is not None and image.shape[1] == 640 and image.shape[0] > 380
+    assert not (tmp_path / "figures").exists()  # a smoke run never writes the paper-scale figures
+
+
+def test_scaling_curves_merge_by_name(tmp_path, monkeypatch):
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    monkeypatch.setenv("PAPER_REPRO_SCALE", "smoke")
+    first = benchmarks.Curve("a", "A", "x", "y", (("s", (1, 2), (3.0, 4.0)),), "measured")
+    second = benchmarks.Curve("b", "B", "x", "y", (("s", (1,), (5.0,)),))
+    benchmarks.write_curves([first], {"scale": "smoke"})
+    benchmarks.write_curves([second, first._replace(series=(("s", (1, 2), (6.0, 7.0)),))], {"scale": "smoke"})
+    record = json.loads(paths.bench_scaling_path().read_text())
+    assert set(record["curves"]) == {"a", "b"} and record["curves"]["a"]["series"][0]["y"] == [6.0, 7.0]
+    assert (paths.figures_dir() / "bench_b.png").exists()
+
+
+def test_env_workers_curve_has_one_point_per_worker_count():
+    from paper_repro.experiments import benchmarks as experiment_benchmarks
+
+    assert experiment_benchmarks.worker_counts(2) == (1, 2, 4)
+    assert experiment_benchmarks.worker_counts(1) == (1, 2)
+    (curve,) = experiment_benchmarks.env_workers_curve()
+    (label, workers, rates), = curve.series
+    assert len(workers) == len(rates) >= 1 and all(r > 0 for r in rates)

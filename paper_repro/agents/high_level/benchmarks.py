@@ -7,6 +7,8 @@ the compiled FLOPs of one critic step, so the two presets compare by arithmetic 
 ``env_step_rate``: HL env steps per second with the frozen trunk in the loop (both trunks,
 ``augment_views`` views per frame) and the learned LL controller when shipped, without and
 with one RLPD update per env step (the training loop's pace).
+``update_curves``: critic steps/s of the CPU preset against batch size and against the number of
+critics in the RLPD ensemble (everything else the preset's).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import time
 import jax
 import numpy as np
 
-from paper_repro.benchmarks import Row
+from paper_repro.benchmarks import Curve, Row
 from paper_repro.config import RLPDConfig, by_scale
 
 
@@ -74,6 +76,24 @@ def update_rate() -> list[Row]:
         rows.append(Row(label, rate, "steps/s", 200.0 if name == "cpu" else None))
         rows.append(Row(f"HL critic step cost, {name} preset", gflop, "GFLOP"))
     return rows
+
+
+def update_curves() -> list[Curve]:
+    """Critic steps/s (and rows/s) of the CPU preset against batch size and against ensemble size."""
+    base = RLPDConfig.preset("cpu", batch_size=by_scale(smoke=8, paper=256))
+    batches = by_scale(smoke=(8, 16), paper=(64, 128, 256, 512))
+    critics = by_scale(smoke=(2, 4), paper=(2, 5, 10, 20))
+    calls = by_scale(smoke=1, paper=15)
+    by_batch = [measure_updates(dataclasses.replace(base, batch_size=b), calls) for b in batches]
+    by_critics = [measure_updates(dataclasses.replace(base, num_critics=n), calls) for n in critics]
+    note = (f"Measured: {calls} jitted update() calls per point after a compiling one, cached features, utd "
+            f"{base.utd} (critic steps per call; the actor step's cost is spread over them).")
+    return [Curve("hl_updates_batch", "HL critic steps/s against batch size (cpu preset)", "batch size (rows per critic step)",
+                  "critic steps/s", (("critic steps/s", batches, tuple(by_batch)),),
+                  f"{note} {base.num_critics} critics."),
+            Curve("hl_updates_critics", "HL critic steps/s against critics in the ensemble (cpu preset)",
+                  "critics (RLPD ensemble; target subset 2)", "critic steps/s",
+                  ((f"batch {base.batch_size}", critics, tuple(by_critics)),), note)]
 
 
 def env_step_rate() -> list[Row]:
