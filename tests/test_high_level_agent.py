@@ -158,6 +158,51 @@ def test_utd_loop_counts_critic_and_actor_steps(agent):
         agent.update(random_batch(TINY.batch_size))
 
 
+def test_fused_updates_equal_sequential_updates(agent):
+    batches = [random_batch(TINY.utd * TINY.batch_size, seed=s) for s in range(3)]
+    sequential, infos = agent, []
+    for batch in batches:
+        sequential, info = sequential.update(batch)
+        infos.append(info)
+    stacked = jax.tree_util.tree_map(lambda *rows: np.stack(rows), *batches)
+    fused, fused_info = agent.update_many(stacked)
+    assert int(fused.steps) == int(sequential.steps) == 3
+    for x, y in zip(jax.tree_util.tree_leaves(fused), jax.tree_util.tree_leaves(sequential)):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(np.asarray(fused_info["critic_loss"]), [float(i["critic_loss"]) for i in infos],
+                               rtol=1e-5)
+    with pytest.raises(ValueError, match="k, utd \\* batch_size"):
+        agent.update_many(batches[0])
+
+
+UNROLLED_PROBE = """
+import sys, jax, numpy as np
+if sys.argv[1] == "unrolled":
+    from paper_repro.agents.high_level import cpu_prng
+    assert cpu_prng.use_unrolled_threefry()
+    assert "while" not in jax.jit(lambda k: jax.random.bits(k, (64,))).lower(jax.random.PRNGKey(0)).compile().as_text()
+key = jax.random.PRNGKey(7)
+a, b = jax.random.split(key)
+out = [jax.random.bits(a, (1000,), np.uint32), jax.random.normal(b, (5, 7)), jax.random.permutation(a, 10),
+       jax.jit(lambda k: jax.random.bits(jax.random.fold_in(k, 3), (257,), np.uint32))(b)]
+np.savez(sys.argv[2], *[np.asarray(x) for x in out])
+"""
+
+
+def test_unrolled_threefry_draws_the_same_bits(tmp_path):
+    import subprocess
+    import sys
+
+    files = {}
+    for mode in ("rolled", "unrolled"):
+        files[mode] = tmp_path / f"{mode}.npz"
+        subprocess.run([sys.executable, "-c", UNROLLED_PROBE, mode, str(files[mode])], check=True)
+    rolled, unrolled = np.load(files["rolled"]), np.load(files["unrolled"])
+    assert len(rolled.files) == 4
+    for name in rolled.files:
+        np.testing.assert_array_equal(rolled[name], unrolled[name])
+
+
 def test_end_to_end_path_shifts_images_and_updates():
     cfg = dataclasses.replace(TINY, end_to_end=True, utd=1, batch_size=2)
     trunk = encoder.init_trunk_params(TINY_TRUNK)

@@ -32,12 +32,13 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from paper_repro.agents.high_level import augment
+from paper_repro.agents.high_level import augment, cpu_prng
 from paper_repro.agents.high_level.networks import (Actor, Encoder, QEnsemble, ResNetTrunk,
                                                     tanh_gaussian_sample)
 from paper_repro.config import RLPDConfig
 
 IMAGE_KEYS = ("camera", "sonar")
+cpu_prng.use_unrolled_threefry()  # same bits; the update's wall clock on a shared CPU (cpu_prng.py)
 
 
 class Modules(NamedTuple):
@@ -156,6 +157,18 @@ class RLPDAgent(struct.PyTreeNode):
             raise ValueError(f"update batch has {rows} rows; expected utd * batch_size = "
                              f"{self.config.utd} * {self.config.batch_size} = {expected}")
         return _update(self, batch)
+
+    def update_many(self, batches: dict) -> tuple["RLPDAgent", dict]:
+        """``k`` consecutive :meth:`update` calls in one compiled call (``lax.scan``), as SERL fuses
+        its UTD steps: the same numbers as ``k`` calls in a row (up to float reassociation), one
+        dispatch instead of ``k``. Every array of ``batches`` has a leading axis ``k`` over an
+        update's batch; the infos come back stacked (leading axis ``k``)."""
+        shape = np.shape(batches["rewards"])
+        expected = self.config.utd * self.config.batch_size
+        if len(shape) != 2 or shape[1] != expected:
+            raise ValueError(f"update_many batches have rewards of shape {shape}; expected (k, utd * batch_size) "
+                             f"= (k, {expected})")
+        return _update_many(self, batches)
 
     def target_values(self, batch: dict, key: jax.Array) -> tuple[jax.Array, jax.Array]:
         """The TD target of one minibatch and the critic indices it used (for tests)."""
@@ -317,3 +330,8 @@ def _update(agent: RLPDAgent, batch: dict) -> tuple[RLPDAgent, dict]:
     agent, actor_info = _actor_temperature_step(agent, last)
     info = {k: jnp.mean(v) for k, v in critic_info.items()} | actor_info
     return agent.replace(steps=agent.steps + 1), info
+
+
+@jax.jit
+def _update_many(agent: RLPDAgent, batches: dict) -> tuple[RLPDAgent, dict]:
+    return jax.lax.scan(_update, agent, batches)
