@@ -85,6 +85,33 @@ def test_interrupted_run_resumes_with_model_and_replay_buffer_intact(root):
     assert [row["env_steps"] for row in ll_train.read_progress(run / "progress.csv")] == [200, 400]
 
 
+def test_two_env_processes_keep_the_updates_per_step_and_resume(root):
+    config = ll_train.default_config(**TINY, n_envs=2)
+    assert config.sb3_schedule() == (1, 1)  # one gradient step per 2 transitions, as with one env
+    interrupted = ll_train.train(config, run_name="two_envs", callback=lambda model: model.num_timesteps < 250)
+    assert interrupted.interrupted
+    state = json.loads((interrupted.run_dir / "checkpoints" / "state.json").read_text())
+    assert state["num_timesteps"] == 200  # both envs' first episodes, checkpointed between episodes
+    seen = []
+    resumed = ll_train.train(config, run_name="two_envs", resume=True,
+                             callback=lambda model: seen.append((model.num_timesteps, model._n_updates)) or True)
+    assert seen[0][0] == 202 and resumed.num_timesteps == 400 and resumed.replay_buffer_size == 400
+    steps, updates = seen[-1]
+    # UTD 0.5 after learning_starts, as configured (the callback runs before its own step's update)
+    assert updates == (steps - config.learning_starts) // 2 - 1
+    assert [row["env_steps"] for row in ll_train.read_progress(resumed.run_dir / "progress.csv")] == [200, 400]
+
+
+def test_schedule_keeps_updates_per_transition():
+    for n_envs, train_freq, gradient_steps, expected in ((1, 2, 1, (2, 1)), (2, 2, 1, (1, 1)), (4, 2, 1, (1, 2)),
+                                                        (2, 4, 3, (2, 3))):
+        config = LowLevelTrainConfig(n_envs=n_envs, train_freq=train_freq, gradient_steps=gradient_steps)
+        freq, steps = config.sb3_schedule()
+        assert (freq, steps) == expected and steps / (freq * n_envs) == gradient_steps / train_freq
+    with pytest.raises(ConfigError, match="n_envs"):
+        LowLevelTrainConfig(n_envs=3, train_freq=2)
+
+
 def test_resume_without_a_checkpoint_says_so(root):
     with pytest.raises(SystemExit, match="nothing to resume"):
         ll_train.train(ll_train.default_config(**TINY), run_name="never_started", resume=True)

@@ -48,6 +48,9 @@ class LowLevelTrainConfig:
     checkpoint_interval: int = 5_000  # env steps between resumable checkpoints
     stop_after_perfect_evals: int = 3  # stop after this many consecutive all-success evals; 0 = never
     torch_threads: int = 1  # learner threads; 1 is fastest for small nets on 2 shared cores
+    # Env processes stepped together (SB3 SubprocVecEnv; 1: in this process). train_freq and gradient_steps
+    # keep counting transitions, so the updates per env step are the same for any n_envs (sb3_schedule).
+    n_envs: int = 2
     success_distance_m: float = 0.20  # evaluation: the paper's 20 cm
     success_yaw_deg: float = 11.0  # evaluation: the paper's 11 degrees
     # Training episodes as the HL uses the LL (agents/low_level/train.py says why): 70 % of the runs start
@@ -57,6 +60,13 @@ class LowLevelTrainConfig:
                                                subgoal_probability=0.5, repeat_probability=0.5,
                                                hold_probability=0.25)
     tracking_validation_commands: int = 6  # random re-issued commands checked at every evaluation
+
+    def sb3_schedule(self) -> tuple[int, int]:
+        """SB3's (train_freq in vectorised steps, gradient_steps) for ``n_envs`` envs: one vectorised
+        step is ``n_envs`` transitions, so ``gradient_steps / train_freq`` per transition is kept."""
+        if self.train_freq % self.n_envs == 0:
+            return self.train_freq // self.n_envs, self.gradient_steps
+        return 1, self.gradient_steps * self.n_envs // self.train_freq
 
     def for_dynamics(self, dynamics: str) -> "LowLevelTrainConfig":
         """The same training on another vehicle preset, with that preset's start-velocity limits."""
@@ -96,6 +106,10 @@ class LowLevelTrainConfig:
         check_number(self, "tracking_validation_commands", low=0, high=100, integer=True)
         check_number(self, "stop_after_perfect_evals", low=0, integer=True)
         check_number(self, "torch_threads", low=1, high=256, integer=True)
+        check_number(self, "n_envs", low=1, high=64, integer=True)
+        if self.n_envs > 1 and self.train_freq % self.n_envs and self.n_envs % self.train_freq:
+            reject(self, "n_envs", f"must divide train_freq={self.train_freq} or be a multiple of it, so that "
+                                   "each learner phase follows a whole number of vectorised steps")
         check_number(self, "success_distance_m", low=0.0, low_open=True)
         check_number(self, "success_yaw_deg", low=0.0, low_open=True, high=180.0)
         if not isinstance(self.env, LowLevelEnvConfig):

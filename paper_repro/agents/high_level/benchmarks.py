@@ -46,8 +46,9 @@ def critic_step_gflop(config: RLPDConfig) -> float:
     return float(cost.get("flops", float("nan"))) / 1e9
 
 
-def measure_updates(config: RLPDConfig, calls: int) -> float:
-    """Critic steps per second of jitted ``update`` calls (after one compiling call)."""
+def measure_updates(config: RLPDConfig, calls: int, fused: int = 1) -> float:
+    """Critic steps per second of jitted ``update`` calls (after one compiling call); ``fused`` > 1:
+    of ``update_many`` calls of that many updates each."""
     from paper_repro.agents.high_level import encoder, rlpd
 
     shapes = encoder.feature_shapes(config.trunk)
@@ -55,13 +56,16 @@ def measure_updates(config: RLPDConfig, calls: int) -> float:
     example = {k: v[0] for k, v in _batch(config, shapes, 1)["observations"].items()}
     agent = rlpd.RLPDAgent.create(config, example)
     batch = jax.device_put(_batch(config, shapes, rows))
-    agent, info = agent.update(batch)
+    if fused > 1:
+        batch = jax.tree_util.tree_map(lambda x: jax.numpy.stack([x] * fused), batch)
+    step = rlpd.RLPDAgent.update if fused == 1 else rlpd.RLPDAgent.update_many
+    agent, info = step(agent, batch)
     jax.block_until_ready(info)
     start = time.perf_counter()
     for _ in range(calls):
-        agent, info = agent.update(batch)
+        agent, info = step(agent, batch)
     jax.block_until_ready(info)
-    return calls * config.utd / (time.perf_counter() - start)
+    return calls * fused * config.utd / (time.perf_counter() - start)
 
 
 def update_rate() -> list[Row]:
@@ -74,6 +78,10 @@ def update_rate() -> list[Row]:
                  f"{list(config.critic_hidden)}, heads {config.image_bottleneck}, trunk channels "
                  f"{config.trunk.reduce_channels or 512}, utd {config.utd})")
         rows.append(Row(label, rate, "steps/s", 200.0 if name == "cpu" else None))
+        if name == "cpu":
+            fused = measure_updates(config, max(1, calls // 4), fused=4)
+            rows.append(Row("HL critic steps/s, cpu preset, 4 updates fused per call (update_many)", fused,
+                            "steps/s", 200.0))
         rows.append(Row(f"HL critic step cost, {name} preset", gflop, "GFLOP"))
     return rows
 

@@ -39,6 +39,12 @@ unless noted; env steps at the first evaluation, every 2.5k, where all 20 protoc
   zoo's SAC+HER settings for FetchReach (1000 random steps = ten whole episodes, more than the one
   HER needs). ``tau=0.05``: faster target tracking than SB3's 0.005, usual for HER; not tuned.
 * ``torch_threads=1``: two threads made a gradient step 10-20 times slower on the shared cores.
+* ``n_envs=2``: the two cores step two envs at once (``SubprocVecEnv``) and the policy acts on both
+  observations in one forward pass, so the env and acting time per transition halves; the learner,
+  in this process, keeps the configured updates per transition (``LowLevelTrainConfig.sb3_schedule``:
+  ``train_freq`` counts transitions, not vectorised steps). Episodes are all 100 steps, so the envs'
+  episodes end together and checkpoints still fall between episodes. More envs than cores would
+  only time-share the cores. A run resumes with the ``n_envs`` it was started with (its config.json).
 * Episodes as the HL uses the LL (``LowLevelTrainConfig.env``): half the runs start with a random
   velocity and heading, half re-anchor the goal every 5 steps (the same subgoal re-issued or a new
   one); trained only from rest on held goals, the policy reached every goal of the 20-goal test but
@@ -112,7 +118,7 @@ def default_config(dynamics: str | None = None, **overrides: Any) -> LowLevelTra
         smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
                                   learning_starts=150, eval_interval=200, eval_episodes=2,
                                   checkpoint_interval=200, stop_after_perfect_evals=0,
-                                  tracking_validation_commands=1),
+                                  tracking_validation_commands=1, n_envs=1),
         paper=LowLevelTrainConfig(),
     )
     if dynamics is not None:
@@ -134,7 +140,7 @@ class TrainResult:
 
     run_dir: Path
     num_timesteps: int
-    replay_buffer_size: int
+    replay_buffer_size: int  # transitions (all envs)
     first_perfect_step: int | None  # first evaluation with every protocol goal reached
     best: dict[str, Any]
     stopped_early: bool
@@ -147,6 +153,27 @@ def _make_env(config: LowLevelTrainConfig, from_rest: bool = False):
     from paper_repro.envs.low_level import LowLevelEnv
 
     return LowLevelEnv(config.env.from_rest() if from_rest else config.env)
+
+
+class _EnvFactory:
+    """Builds one training env in a worker process (a picklable callable for ``SubprocVecEnv``)."""
+
+    def __init__(self, config: LowLevelTrainConfig):
+        self.config = config
+
+    def __call__(self):
+        from stable_baselines3.common.monitor import Monitor
+
+        return Monitor(_make_env(self.config))
+
+
+def _make_training_env(config: LowLevelTrainConfig):
+    """The env SB3 trains on: the env itself (SB3 wraps it) for one, else ``n_envs`` worker processes."""
+    if config.n_envs == 1:
+        return _make_env(config)
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    return SubprocVecEnv([_EnvFactory(config)] * config.n_envs, start_method="spawn")
 
 
 def _make_callback(model, config, run, state, eval_env, validator, progress_bar, extra):
@@ -177,12 +204,15 @@ def _make_callback(model, config, run, state, eval_env, validator, progress_bar,
             return now
 
         def _on_step(self) -> bool:
-            progress_bar.update(1)
+            dones = self.locals["dones"]
+            progress_bar.update(len(dones))
             if extra is not None and not extra(model):
                 raise KeyboardInterrupt("stopped by the caller's callback")
-            self.episode_end = bool(self.locals["dones"][0])
-            if self.episode_end:
-                self.recent.append(bool(self.locals["infos"][0].get("is_success", False)))
+            # Every episode is max_episode_steps long, so the envs' episodes end on the same step.
+            self.episode_end = bool(np.all(dones))
+            for done, info in zip(dones, self.locals["infos"]):
+                if done:
+                    self.recent.append(bool(info.get("is_success", False)))
             if self.episode_end and model.num_timesteps >= state["next_eval"]:
                 self.evaluate()
             return not self.stop
@@ -381,7 +411,9 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
         shutil.rmtree(run / "best", ignore_errors=True)
         resume = False
     if resume:
-        saved = from_dict(LowLevelTrainConfig, json.loads((run / "config.json").read_text()))
+        saved_dict = json.loads((run / "config.json").read_text())
+        saved_dict.setdefault("n_envs", 1)  # runs from before n_envs stepped one env (their buffers say so)
+        saved = from_dict(LowLevelTrainConfig, saved_dict)
         if saved.seed != config.seed:
             raise SystemExit(f"train-ll: run {run_name} was trained with seed {saved.seed}, not {config.seed}")
         config = dataclasses.replace(saved, total_steps=config.total_steps)  # only the budget may change
@@ -408,7 +440,7 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
     torch.manual_seed(seed)
     torch.set_num_threads(config.torch_threads)
 
-    env = _make_env(config)
+    env = _make_training_env(config)
     eval_env = _make_env(config, from_rest=True)
     from paper_repro.agents.low_level.tracking import TrackingValidator
 
@@ -420,11 +452,12 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
         model.load_replay_buffer(buffer_file)  # HER: the buffer gets the env from the model
         model.set_random_seed(seed)
     else:
+        train_freq, gradient_steps = config.sb3_schedule()
         model = ActionL2SAC(
             "MultiInputPolicy", env, action_l2=config.action_l2, seed=config.seed, device="cpu", verbose=0,
             learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
-            gamma=config.gamma, tau=config.tau, train_freq=(config.train_freq, "step"),
-            gradient_steps=config.gradient_steps, learning_starts=config.learning_starts,
+            gamma=config.gamma, tau=config.tau, train_freq=(train_freq, "step"),
+            gradient_steps=gradient_steps, learning_starts=config.learning_starts,
             ent_coef=config.ent_coef, target_entropy=config.target_entropy,
             policy_kwargs=dict(net_arch=list(config.net_arch)),
             replay_buffer_class=HerReplayBuffer,
@@ -464,7 +497,7 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
     eval_env.close()
     validator.close()
     return TrainResult(run_dir=run, num_timesteps=int(model.num_timesteps),
-                       replay_buffer_size=int(model.replay_buffer.size()),
+                       replay_buffer_size=int(model.replay_buffer.size()) * model.replay_buffer.n_envs,
                        first_perfect_step=state["first_perfect_step"], best=state["best"] or {},
                        stopped_early=bool(state["stopped_early"]), export_dir=export_dir, interrupted=interrupted)
 
