@@ -92,8 +92,16 @@ def update_curves() -> list[Curve]:
     batches = by_scale(smoke=(8, 16), paper=(64, 128, 256, 512))
     critics = by_scale(smoke=(2, 4), paper=(2, 5, 10, 20))
     calls = by_scale(smoke=1, paper=15)
-    by_batch = [measure_updates(dataclasses.replace(base, batch_size=b), calls) for b in batches]
-    by_critics = [measure_updates(dataclasses.replace(base, num_critics=n), calls) for n in critics]
+    measured: dict[tuple[int, int], float] = {}  # (batch, critics) -> rate: the shared point is measured once
+
+    def point(batch: int, num_critics: int) -> float:
+        if (batch, num_critics) not in measured:
+            config = dataclasses.replace(base, batch_size=batch, num_critics=num_critics)
+            measured[batch, num_critics] = measure_updates(config, calls)
+        return measured[batch, num_critics]
+
+    by_batch = [point(b, base.num_critics) for b in batches]
+    by_critics = [point(base.batch_size, n) for n in critics]
     note = (f"Measured: {calls} jitted update() calls per point after a compiling one, cached features, utd "
             f"{base.utd} (critic steps per call; the actor step's cost is spread over them).")
     return [Curve("hl_updates_batch", "HL critic steps/s against batch size (cpu preset)", "batch size (rows per critic step)",
