@@ -108,7 +108,8 @@ COMMANDS: dict[str, Command] = {
     ),
     "bench": Command(
         "paper_repro.benchmarks:main",
-        "run the benchmarks, print their figures, write build/benchmarks.json",
+        "run the benchmarks, print their figures, write build/benchmarks.json and the scaling curves "
+        "(figures/bench_*.png, bench_scaling.json)",
         (option("names", nargs="*", metavar="NAME",
                 help="benchmarks to run (default: all); see paper_repro/benchmarks.py"),),
     ),

@@ -50,7 +50,8 @@ class LowLevelTrainConfig:
     torch_threads: int = 1  # learner threads; 1 is fastest for small nets on 2 shared cores
     # Env processes stepped together (SB3 SubprocVecEnv; 1: in this process). train_freq and gradient_steps
     # keep counting transitions, so the updates per env step are the same for any n_envs (sb3_schedule).
-    n_envs: int = 2
+    # 1: the learner sets the pace (agents/low_level/train.py), and 2 was no faster on the shared cores.
+    n_envs: int = 1
     success_distance_m: float = 0.20  # evaluation: the paper's 20 cm
     success_yaw_deg: float = 11.0  # evaluation: the paper's 11 degrees
     # Training episodes as the HL uses the LL (agents/low_level/train.py says why): 70 % of the runs start

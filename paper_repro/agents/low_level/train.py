@@ -39,12 +39,16 @@ unless noted; env steps at the first evaluation, every 2.5k, where all 20 protoc
   zoo's SAC+HER settings for FetchReach (1000 random steps = ten whole episodes, more than the one
   HER needs). ``tau=0.05``: faster target tracking than SB3's 0.005, usual for HER; not tuned.
 * ``torch_threads=1``: two threads made a gradient step 10-20 times slower on the shared cores.
-* ``n_envs=2``: the two cores step two envs at once (``SubprocVecEnv``) and the policy acts on both
-  observations in one forward pass, so the env and acting time per transition halves; the learner,
-  in this process, keeps the configured updates per transition (``LowLevelTrainConfig.sb3_schedule``:
-  ``train_freq`` counts transitions, not vectorised steps). Episodes are all 100 steps, so the envs'
-  episodes end together and checkpoints still fall between episodes. More envs than cores would
-  only time-share the cores. A run resumes with the ``n_envs`` it was started with (its config.json).
+* ``n_envs=1``: ``n_envs=2`` steps two envs in worker processes (``SubprocVecEnv``) and acts on
+  both observations in one forward pass, with the configured updates per transition
+  (``LowLevelTrainConfig.sb3_schedule``: ``train_freq`` counts transitions, not vectorised steps).
+  It halves only the env and acting time per transition, and the learner (an SB3 gradient step
+  with HER sampling every 2 transitions) is most of a training step: 3k steps from scratch ran at
+  24.9 train-only steps/s with two envs against 28.8 with one, back to back on the 2 shared cores
+  (load average 17 and 14). Episodes are all 100 steps, so the envs' episodes end together and
+  checkpoints still fall between episodes; a run resumes with the ``n_envs`` of its config.json.
+  The env processes are spawned (as ``experiments.parallel``'s workers), so a script that calls
+  :func:`train` with ``n_envs > 1`` needs the ``if __name__ == "__main__":`` guard.
 * Episodes as the HL uses the LL (``LowLevelTrainConfig.env``): half the runs start with a random
   velocity and heading, half re-anchor the goal every 5 steps (the same subgoal re-issued or a new
   one); trained only from rest on held goals, the policy reached every goal of the 20-goal test but
@@ -118,7 +122,7 @@ def default_config(dynamics: str | None = None, **overrides: Any) -> LowLevelTra
         smoke=LowLevelTrainConfig(total_steps=400, net_arch=(32, 32), batch_size=32, buffer_size=2_000,
                                   learning_starts=150, eval_interval=200, eval_episodes=2,
                                   checkpoint_interval=200, stop_after_perfect_evals=0,
-                                  tracking_validation_commands=1, n_envs=1),
+                                  tracking_validation_commands=1),
         paper=LowLevelTrainConfig(),
     )
     if dynamics is not None:
