@@ -1,13 +1,13 @@
 """Threefry on the CPU without XLA while-loops: the same random bits, fewer, larger kernels.
 
 JAX lowers its threefry2x32 hash on the CPU as a rolled loop (5 iterations of 4 rounds, to keep
-compile times short) and everywhere else unrolled. In an RLPD update the rolled loops are a
-third of the ~12,000 kernels XLA's CPU runtime launches per call (the dropout masks of every
-encoder pass, the critic subset, the actions' noise): each iteration is a few tiny kernels, a
-loop-carried copy and a hand-off between threads, which costs little CPU time but much wall
-clock when the two cores are shared (measured in ``agents/high_level/benchmarks.py``). The
-unrolled lowering is JAX's own, for other platforms: the bits are identical (tested), so the
-agent's numbers do not change.
+compile times short) and everywhere else unrolled. In an RLPD update of the cpu preset the
+rolled loops (the dropout masks of every encoder pass, the critic subset, the actions' noise)
+made most of what XLA's CPU runtime runs per call: 12,300 traced kernel events, 4,700 unrolled.
+Each loop iteration is a few tiny kernels, a loop-carried copy and a hand-off between threads,
+which costs little CPU time but much wall clock when the two cores are shared (``make bench
+ARGS=hl-rlpd-updates``). The unrolled lowering is JAX's own, for other platforms: the bits are
+identical (tested), so the agent's numbers do not change.
 
 It uses a private JAX hook (``jax._src``); where that is missing (another JAX version) nothing
 changes and :func:`use_unrolled_threefry` returns False.
