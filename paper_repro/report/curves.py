@@ -15,8 +15,10 @@ from paper_repro.report import plots
 
 
 def curve_image(curve: Curve, size: tuple[int, int] = (640, 380)) -> np.ndarray:
-    """One line plot of the curve's series (y from 0, so a flat curve reads as flat), its note below."""
-    series = [plots.Series(x, y, label) for label, x, y in curve.series]
+    """One line plot of the curve's series (y from 0, so a flat curve reads as flat), its note below;
+    a series whose label says "extrapolated" is drawn dashed, without markers (no measured points)."""
+    series = [plots.Series(x, y, label, markers="extrapolated" not in label, dashed="extrapolated" in label)
+              for label, x, y in curve.series]
     top = max((max(y) for _, _, y in curve.series if len(y)), default=1.0)
     _, _, first = curve.series[0]
     falling = len(first) > 1 and first[-1] < first[0]  # the legend goes where the first series is not
