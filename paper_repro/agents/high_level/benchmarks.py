@@ -7,6 +7,8 @@ the compiled FLOPs of one critic step, so the two presets compare by arithmetic 
 ``env_step_rate``: HL env steps per second with the frozen trunk in the loop (both trunks,
 ``augment_views`` views per frame) and the learned LL controller when shipped, without and
 with one RLPD update per env step (the training loop's pace).
+``update_curves``: critic steps/s of the CPU preset against batch size and against the number of
+critics in the RLPD ensemble (everything else the preset's).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import time
 import jax
 import numpy as np
 
-from paper_repro.benchmarks import Row
+from paper_repro.benchmarks import Curve, Row
 from paper_repro.config import RLPDConfig, by_scale
 
 
@@ -44,8 +46,9 @@ def critic_step_gflop(config: RLPDConfig) -> float:
     return float(cost.get("flops", float("nan"))) / 1e9
 
 
-def measure_updates(config: RLPDConfig, calls: int) -> float:
-    """Critic steps per second of jitted ``update`` calls (after one compiling call)."""
+def measure_updates(config: RLPDConfig, calls: int, fused: int = 1) -> float:
+    """Critic steps per second of jitted ``update`` calls (after one compiling call); ``fused`` > 1:
+    of ``update_many`` calls of that many updates each."""
     from paper_repro.agents.high_level import encoder, rlpd
 
     shapes = encoder.feature_shapes(config.trunk)
@@ -53,13 +56,16 @@ def measure_updates(config: RLPDConfig, calls: int) -> float:
     example = {k: v[0] for k, v in _batch(config, shapes, 1)["observations"].items()}
     agent = rlpd.RLPDAgent.create(config, example)
     batch = jax.device_put(_batch(config, shapes, rows))
-    agent, info = agent.update(batch)
+    if fused > 1:
+        batch = jax.tree_util.tree_map(lambda x: jax.numpy.stack([x] * fused), batch)
+    step = rlpd.RLPDAgent.update if fused == 1 else rlpd.RLPDAgent.update_many
+    agent, info = step(agent, batch)
     jax.block_until_ready(info)
     start = time.perf_counter()
     for _ in range(calls):
-        agent, info = agent.update(batch)
+        agent, info = step(agent, batch)
     jax.block_until_ready(info)
-    return calls * config.utd / (time.perf_counter() - start)
+    return calls * fused * config.utd / (time.perf_counter() - start)
 
 
 def update_rate() -> list[Row]:
@@ -72,8 +78,38 @@ def update_rate() -> list[Row]:
                  f"{list(config.critic_hidden)}, heads {config.image_bottleneck}, trunk channels "
                  f"{config.trunk.reduce_channels or 512}, utd {config.utd})")
         rows.append(Row(label, rate, "steps/s", 200.0 if name == "cpu" else None))
+        if name == "cpu":
+            fused = measure_updates(config, max(1, calls // 4), fused=4)
+            rows.append(Row("HL critic steps/s, cpu preset, 4 updates fused per call (update_many)", fused,
+                            "steps/s", 200.0))
         rows.append(Row(f"HL critic step cost, {name} preset", gflop, "GFLOP"))
     return rows
+
+
+def update_curves() -> list[Curve]:
+    """Critic steps/s (and rows/s) of the CPU preset against batch size and against ensemble size."""
+    base = RLPDConfig.preset("cpu", batch_size=by_scale(smoke=8, paper=256))
+    batches = by_scale(smoke=(8, 16), paper=(64, 128, 256, 512))
+    critics = by_scale(smoke=(2, 4), paper=(2, 5, 10, 20))
+    calls = by_scale(smoke=1, paper=15)
+    measured: dict[tuple[int, int], float] = {}  # (batch, critics) -> rate: the shared point is measured once
+
+    def point(batch: int, num_critics: int) -> float:
+        if (batch, num_critics) not in measured:
+            config = dataclasses.replace(base, batch_size=batch, num_critics=num_critics)
+            measured[batch, num_critics] = measure_updates(config, calls)
+        return measured[batch, num_critics]
+
+    by_batch = [point(b, base.num_critics) for b in batches]
+    by_critics = [point(base.batch_size, n) for n in critics]
+    note = (f"Measured: {calls} jitted update() calls per point after a compiling one, cached features, utd "
+            f"{base.utd} (critic steps per call; the actor step's cost is spread over them).")
+    return [Curve("hl_updates_batch", "HL critic steps/s against batch size (cpu preset)", "batch size (rows per critic step)",
+                  "critic steps/s", (("critic steps/s", batches, tuple(by_batch)),),
+                  f"{note} {base.num_critics} critics."),
+            Curve("hl_updates_critics", "HL critic steps/s against critics in the ensemble (cpu preset)",
+                  "critics (RLPD ensemble; target subset 2)", "critic steps/s",
+                  ((f"batch {base.batch_size}", critics, tuple(by_critics)),), note)]
 
 
 def env_step_rate() -> list[Row]:
