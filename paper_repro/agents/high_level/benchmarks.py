@@ -113,7 +113,7 @@ def update_curves() -> list[Curve]:
 
 
 def env_step_rate() -> list[Row]:
-    from paper_repro.agents.high_level import acting, buffers, encoder, train
+    from paper_repro.agents.high_level import acting, buffers, encoder
     from paper_repro.agents.high_level import policy as policy_lib
     from paper_repro.agents.high_level.rlpd import RLPDAgent
     from paper_repro.agents.high_level.evaluate import make_env
