@@ -400,6 +400,15 @@ def write_demos(folder, episodes: int = 2, steps: int = 3) -> None:
     dataset.save_dataset(folder, made)
 
 
+def tiny_train_config(**overrides) -> HLTrainConfig:
+    """A training run of a few env steps on the tiny agent, with an evaluation and a checkpoint."""
+    env_config = dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=3)
+    return HLTrainConfig(**{"agent": dataclasses.replace(TINY, utd=2, batch_size=4), "env": env_config,
+                            "controller": "pd", "total_env_steps": 6, "learning_starts": 2, "buffer_capacity": 100,
+                            "eval_every": 3, "eval_episodes_per_area": 1, "checkpoint_every": 3, "demo_batch": 4,
+                            **overrides})
+
+
 def test_empty_demo_set_is_refused(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(train_lib.DemoError, match="empty"):
@@ -413,11 +422,8 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
     from paper_repro.envs.high_level import HighLevelEnv
 
     write_demos(tmp_path / "demos")
-    env_config = dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=3)
-    config = HLTrainConfig(agent=dataclasses.replace(TINY, utd=2, batch_size=4), env=env_config, controller="pd",
-                           total_env_steps=6, learning_starts=2, buffer_capacity=100, eval_every=3,
-                           eval_episodes_per_area=1, checkpoint_every=3, demo_batch=4, run_name="hl_test")
-    env = HighLevelEnv(env_config, controller="pd")
+    config = tiny_train_config(run_name="hl_test")
+    env = HighLevelEnv(config.env, controller="pd")
     first = train_lib.train(config, demo_path=tmp_path / "demos", fresh=True, progress=False,
                             allow_random_trunk=True, env=env)
     run = Path(first["run"])
@@ -466,6 +472,32 @@ def test_tiny_training_run_writes_progress_checkpoint_and_resumes(tmp_path):
     with pytest.raises(checkpoint.CheckpointError, match="trunk weights"):
         policy_lib.load_policy(tmp_path / "copy")
     env.close()
+
+
+def test_the_same_seed_trains_the_same_parameters_bit_for_bit(tmp_path):
+    """Same seed, same machine: two fresh runs end with identical agents and identical progress rows
+    (wall clock aside); another seed gives other parameters, so the comparison can fail."""
+    from paper_repro.envs.high_level import HighLevelEnv
+
+    write_demos(tmp_path / "demos")
+
+    def trained(seed: int, run_name: str):
+        config = tiny_train_config(seed=seed, run_name=run_name)
+        env = HighLevelEnv(config.env, controller="pd")
+        run = Path(train_lib.train(config, demo_path=tmp_path / "demos", fresh=True, progress=False,
+                                   allow_random_trunk=True, env=env)["run"])
+        env.close()
+        _, arrays = checkpoint.load_policy_arrays(run / "checkpoint" / "policy.npz")
+        with open(run / "progress.csv") as handle:
+            rows = [{k: v for k, v in row.items() if k != "wall_clock_s"} for row in csv.DictReader(handle)]
+        return jax.tree_util.tree_leaves(arrays), rows
+
+    first, first_rows = trained(3, "hl_repeat_a")
+    again, again_rows = trained(3, "hl_repeat_b")
+    other, _ = trained(4, "hl_repeat_c")
+    assert len(first) == len(again) and all(np.array_equal(a, b) for a, b in zip(first, again))
+    assert first_rows == again_rows and first_rows
+    assert not all(np.array_equal(a, b) for a, b in zip(first, other))
 
 
 def test_success_table_and_trajectory_figure_from_records(tmp_path, monkeypatch):
