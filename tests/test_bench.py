@@ -79,3 +79,14 @@ def test_env_workers_curve_has_one_point_per_worker_count():
     (curve,) = experiment_benchmarks.env_workers_curve()
     (label, workers, rates), = curve.series
     assert len(workers) == len(rates) >= 1 and all(r > 0 for r in rates)
+
+
+def test_reproduce_curve_times_the_success_table_evaluation_and_marks_its_extrapolation():
+    from paper_repro.benchmarks import Curve, Row
+    from paper_repro.experiments import benchmarks as experiment_benchmarks
+
+    curve, row = experiment_benchmarks.reproduce_curve()
+    assert isinstance(curve, Curve) and isinstance(row, Row)
+    (measured, counts, seconds), (fit, line_x, line_y) = curve.series
+    assert measured == "measured" and counts == (1, 2) and all(s > 0 for s in seconds)
+    assert "extrapolated" in fit and line_x == tuple(range(1, 21)) and row.value == line_y[-1]

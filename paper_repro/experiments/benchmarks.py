@@ -69,17 +69,17 @@ def env_workers_curve() -> list[Curve]:
 def reproduce_curve() -> list[Row | Curve]:
     """``table-tests``' evaluation (the shipped HL policy, every area) timed at a few episode counts,
     and a straight line through them extrapolated to the paper's 20 episodes per area."""
-    from paper_repro.experiments import table_tests
+    from paper_repro.experiments import success_tables
 
-    areas = config.by_scale(smoke=table_tests.SEEN[:1], paper=table_tests.SEEN + table_tests.UNSEEN)
+    areas = config.by_scale(smoke=success_tables.SEEN[:1], paper=success_tables.SEEN + success_tables.UNSEEN)
     counts = config.by_scale(smoke=(1, 2), paper=(1, 2, 3))
     workers = config.by_scale(smoke=1, paper=parallel.default_workers())
     paper_count = 20
-    table_tests.evaluate_episodes({areas[0]: 1}, workers=workers)  # pool and worker setup, not timed
+    success_tables.evaluate_episodes({areas[0]: 1}, workers=workers)  # pool and worker setup, not timed
     seconds = []
     for count in counts:
         start = time.perf_counter()
-        table_tests.evaluate_episodes({area: count for area in areas}, workers=workers)
+        success_tables.evaluate_episodes({area: count for area in areas}, workers=workers)
         seconds.append(time.perf_counter() - start)
     slope, intercept = np.polyfit(np.asarray(counts, float), np.asarray(seconds, float), 1)
     line_x = tuple(range(1, paper_count + 1))
