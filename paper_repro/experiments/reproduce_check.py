@@ -8,7 +8,8 @@ What reproduces how (also in the README):
   picks its kernels per CPU, so floating-point sums differ in the last bits; over hundreds of
   steps that can move a vehicle across a success radius (a success count changes by one
   episode) or a path length in its later digits. ``OPENBLAS_CORETYPE=Haswell`` selects the
-  kernels that made the shipped numbers.
+  OpenBLAS kernels that made the shipped numbers, but XLA and Mesa's llvmpipe pick code per CPU
+  too, so on some machines only this check's tolerances hold.
 
 The tolerances of this check, per cell of the committed table:
 
