@@ -31,6 +31,8 @@ def temporary_sibling(path: str | Path, *, directory: bool = False) -> Iterator[
         handle, name = tempfile.mkstemp(prefix=prefix, suffix=path.suffix, dir=path.parent)
         os.close(handle)
         temporary = Path(name)
+    # mkstemp/mkdtemp make owner-only entries; the renamed output gets what open() would give it.
+    os.chmod(temporary, (0o777 if directory else 0o666) & ~_umask())
     try:
         yield temporary
     finally:
@@ -38,6 +40,12 @@ def temporary_sibling(path: str | Path, *, directory: bool = False) -> Iterator[
             shutil.rmtree(temporary, ignore_errors=True)
         elif temporary.exists():
             temporary.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _fsync(path: Path) -> None:

@@ -51,6 +51,19 @@ def test_a_sigkill_during_a_write_never_leaves_a_truncated_file(tmp_path):
     assert json.loads(target.read_text())["records"][:10] == list(range(10))
 
 
+def test_atomic_outputs_get_the_permissions_a_plain_write_would(tmp_path):
+    """Not mkstemp's owner-only 0600: a table or a checkpoint folder is readable as the umask allows."""
+    previous = os.umask(0o022)
+    try:
+        assert (atomic.write_text(tmp_path / "t.md", "x\n").stat().st_mode & 0o777) == 0o644
+        with atomic.temporary_sibling(tmp_path / "checkpoint", directory=True) as folder:  # a checkpoint's build
+            assert (atomic.replace_dir(folder, tmp_path / "checkpoint").stat().st_mode & 0o777) == 0o755
+        os.umask(0o077)
+        assert (atomic.write_text(tmp_path / "private.md", "x\n").stat().st_mode & 0o777) == 0o600
+    finally:
+        os.umask(previous)
+
+
 def test_png_writes_are_atomic_and_refuse_other_suffixes(tmp_path):
     import numpy as np
 
