@@ -73,3 +73,77 @@ def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
 def test_bad_workers():
     with pytest.raises(ValueError, match=r"workers = 0 is not allowed"):
         tg.run(workers=0)
+
+
+# A smoke benchmark whose episodes are stand-ins (a record made from the spec, no env) that kills
+# itself with SIGKILL when the ``nth`` episode starts: what is checkpointed must survive it.
+KILLED_RUN = """
+import os, signal, sys
+from paper_repro.experiments import table_generalisation as tg
+
+calls = []
+KILL_AT = 0  # the episode (1-based) that kills the run; 0: none
+
+
+class NoWorker:
+    def __init__(self, policy, scenario):
+        pass
+
+
+def stand_in(worker, spec):
+    calls.append(spec)
+    if len(calls) == KILL_AT:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {**tg.dataclasses.asdict(spec), "success": spec.seed % 3 != 0, "collision": False, "path_length": 1.5,
+            "rrt_length": 1.0, "length_over_rrt": 1.5, "scene": "stand-in"}
+
+
+if __name__ == "__main__":
+    KILL_AT = int(sys.argv[1])
+    tg.Worker, tg.run_one = NoWorker, stand_in
+    tg.run(workers=1, episodes_per_area=1, layouts=2)
+"""
+
+
+def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_records(tmp_path, monkeypatch):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from paper_repro import paths
+
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+    script = tmp_path / "killed_benchmark.py"
+    script.write_text(KILLED_RUN)
+    killed = subprocess.run([sys.executable, str(script), "4"], capture_output=True, text=True, env=dict(os.environ),
+                            timeout=600)
+    assert killed.returncode == -9, killed.stdout + killed.stderr
+    store = tg.Checkpoint({})  # its path; the protocol is checked below through a resume
+    saved = json.loads(store.path.read_text())
+    assert [len(done) for done in saved["records"].values()] == [3]  # three episodes finished before the kill
+
+    namespace: dict = {}
+    exec(compile(KILLED_RUN.replace('if __name__ == "__main__":', "if False:"), "stand_in", "exec"), namespace)
+    monkeypatch.setattr(tg, "Worker", namespace["NoWorker"])
+    monkeypatch.setattr(tg, "run_one", namespace["stand_in"])
+    resumed = tg.run(workers=1, episodes_per_area=1, layouts=2)
+    n_episodes = len(tg.PAPER_SCENE_AREAS) + 2 + 2
+    paper_runs = n_episodes if resumed["raw"]["policies"]["paper"] else 0
+    assert len(namespace["calls"]) == paper_runs - 3  # only the episodes the kill left undone
+    assert not store.path.exists()  # removed once the table is written
+
+    namespace["calls"].clear()
+    fresh = tg.run(workers=1, episodes_per_area=1, layouts=2)
+    assert len(namespace["calls"]) == paper_runs
+    assert json.dumps(resumed["raw"]["records"]) == json.dumps(fresh["raw"]["records"])
+    assert resumed["table"]["md"].read_text() == fresh["table"]["md"].read_text()
+
+
+def test_a_checkpoint_of_another_protocol_is_not_resumed(tmp_path):
+    path = tmp_path / "checkpoint.json"
+    first = tg.Checkpoint({"layouts": 2}, path)
+    first.done("abc")["held_out/behind_first/0"] = {"success": True}
+    first.save()
+    assert tg.Checkpoint({"layouts": 2}, path).records == {"abc": {"held_out/behind_first/0": {"success": True}}}
+    assert tg.Checkpoint({"layouts": 3}, path).records == {}

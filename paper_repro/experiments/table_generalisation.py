@@ -14,7 +14,9 @@ in (b) and (c) one episode per layout, to its areas in turn (in (c) the first ar
 capsule). Cells: successes with 95 % Wilson intervals, collisions, and the mean over successful
 episodes of the path flown over the RRT* path to the same goal (the paper's 1 m map). The curve:
 held-out success on (b) against the number of distinct training layouts, for every
-``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). Writes
+``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About an
+hour at paper scale on two cores, so every finished episode is checkpointed in ``build/`` (keyed by
+the protocol and each policy's files) and a killed run resumes where it stopped. Writes
 
   figures/table_generalisation.md|csv|tex      the table
   figures/generalisation_curve.png             the curve
@@ -24,14 +26,16 @@ held-out success on (b) against the number of distinct training layouts, for eve
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from paper_repro import paths
-from paper_repro.config import by_scale, is_smoke
+from paper_repro import atomic, paths
+from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import parallel, results
 from paper_repro.report import tables
 from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, get_scenario,
@@ -132,15 +136,66 @@ def run_one(worker: Worker, spec: Episode) -> dict[str, Any]:
             "length_over_rrt": ratio}
 
 
-def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], workers: int | None = 1) -> list[dict]:
-    """``folder``'s policy on every set's episodes (``workers`` processes; the same records for any)."""
-    records: list[dict] = []
+def policy_key(folder: Path) -> str:
+    """A short hash of a policy folder's files (its manifest when it has one), so a checkpoint's
+    records are reused only for the same weights."""
+    from paper_repro.manifest import MANIFEST, sha256
+
+    folder = Path(folder)
+    files = [folder / MANIFEST] if (folder / MANIFEST).exists() else sorted(p for p in folder.rglob("*") if p.is_file())
+    return hashlib.sha256("".join(sha256(f) for f in files).encode()).hexdigest()[:16]
+
+
+def episode_key(spec: Episode) -> str:
+    return f"{spec.set}/{spec.goal_area}/{spec.index}"
+
+
+class Checkpoint:
+    """Finished episodes per policy in ``build/``, saved after each one and resumed only by the same
+    protocol (``fingerprint``); removed once the table is written."""
+
+    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None):
+        self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.json"
+        self.fingerprint = hashlib.sha256(json.dumps(protocol, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        self.records: dict[str, dict[str, dict]] = {}
+        if self.path.exists():
+            try:
+                saved = json.loads(self.path.read_text())
+            except json.JSONDecodeError:
+                saved = {}
+            if saved.get("fingerprint") == self.fingerprint:
+                self.records = saved.get("records", {})
+
+    def done(self, policy: str) -> dict[str, dict]:
+        return self.records.setdefault(policy, {})
+
+    def save(self) -> None:
+        atomic.write_json(self.path, {"fingerprint": self.fingerprint, "records": self.records})
+
+    def remove(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+
+def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], workers: int | None = 1,
+                    store: Checkpoint | None = None) -> list[dict]:
+    """``folder``'s policy on every set's episodes (``workers`` processes; the same records for any),
+    in spec order; with ``store``, episodes it holds are reused and each new one is saved to it."""
+    done = store.done(policy_key(folder)) if store else {}
+    if done:
+        print(f"table-generalisation: resuming {len(done)} episodes of {paths.portable(folder)} from {store.path}")
     for name, chosen in specs.items():
-        if chosen:
-            records += parallel.run_episodes(run_one, list(chosen), Worker, (str(folder), SETS[name][0]),
-                                             workers=workers, desc=f"generalisation {name}",
-                                             name=lambda s: f"{s.set} {s.goal_area} #{s.index} (seed {s.seed})")
-    return records
+        todo = [spec for spec in chosen if episode_key(spec) not in done]
+
+        def keep(index: int, record: dict, todo=todo) -> None:
+            done[episode_key(todo[index])] = record
+            if store:
+                store.save()
+
+        if todo:
+            parallel.run_episodes(run_one, todo, Worker, (str(folder), SETS[name][0]), workers=workers,
+                                  desc=f"generalisation {name}", on_result=keep,
+                                  name=lambda s: f"{s.set} {s.goal_area} #{s.index} (seed {s.seed})")
+    return [done[episode_key(spec)] for chosen in specs.values() for spec in chosen]
 
 
 def summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -235,15 +290,19 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     specs = episodes(per_area, n_layouts)
     for spec in specs["held_out"] + specs["held_out_capsule"]:
         random_layout(spec.layout_seed, capsule=spec.set == "held_out_capsule")  # every layout drawable, up front
+    protocol = {"seed": SEED, "episodes_per_area": per_area, "layouts": n_layouts,
+                "held_out_seed": HELD_OUT_LAYOUT_SEED, "areas": PAPER_SCENE_AREAS, "fog_density": 0.03,
+                "noise": "none"}
+    store = Checkpoint(protocol)
     dirs = policy_dirs()
-    by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers)
+    by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers, store)
                  for name, folder in dirs.items()}
     curve: dict[int, list[dict]] = {}
     for n, folder in curve_dirs().items():
         if n == 0 and by_policy["randomised"] is not None:
             curve[n] = by_policy["randomised"]
         else:
-            curve[n] = evaluate_policy(folder, {"held_out": specs["held_out"]}, workers)
+            curve[n] = evaluate_policy(folder, {"held_out": specs["held_out"]}, workers, store)
     points = curve_points(curve)
     notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
              f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
@@ -257,13 +316,12 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
                                  rows(by_policy),
                                  caption="HL generalisation: the paper's policy and the randomised one", notes=notes)
     figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
-    raw = {"protocol": {"seed": SEED, "episodes_per_area": per_area, "layouts": n_layouts,
-                        "held_out_seed": HELD_OUT_LAYOUT_SEED, "areas": PAPER_SCENE_AREAS, "fog_density": 0.03,
-                        "noise": "none"},
+    raw = {"protocol": protocol,
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
            "curve": points}
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
+    store.remove()
     print(tables.to_markdown(["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
                              rows(by_policy)))
     return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curve": points}
