@@ -137,7 +137,7 @@ def test_train_ll_command_runs_and_ships_to_out(root):
 
 
 def test_learned_controller_matches_sb3_and_stays_in_bounds(tiny_run, root):
-    controller = learned.load_controller(root / "export")
+    controller = learned.load_controller(root / "export", mirror=False)  # the actor as trained: SB3's action
     model = learned.load_sb3_model(root / "export" / "model.zip")
     from paper_repro.envs.low_level import LowLevelEnv
 
@@ -150,7 +150,7 @@ def test_learned_controller_matches_sb3_and_stays_in_bounds(tiny_run, root):
         np.testing.assert_allclose(action, model.predict(obs, deterministic=True)[0], atol=1e-5)
         obs, *_ = env.step(action)
     env.close()
-    via_zip = learned.load_controller(root / "export" / "model.zip")  # an SB3 zip loads too
+    via_zip = learned.load_controller(root / "export" / "model.zip", mirror=False)  # an SB3 zip loads too
     np.testing.assert_allclose(via_zip.act(obs), controller.act(obs), atol=1e-6)
 
 

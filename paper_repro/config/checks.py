@@ -35,7 +35,9 @@ def check_number(obj: Any, name: str, *, low: float | None = None, high: float |
         reject(obj, name, rule)
 
 
-LL_CONTROLLERS = ("default", "learned", "pd")  # "default": the learned SAC+HER policy when shipped, else PD
+# "default": the learned SAC+HER policy (mirror-symmetrised) when shipped, else PD; "learned_as_trained": its actor
+# without the symmetrisation (control/learned.py says why it is there).
+LL_CONTROLLERS = ("default", "learned", "learned_as_trained", "pd")
 DYNAMICS_PRESETS = ("fossen", "holoocean")  # sim/vehicle.DYNAMICS; config stays free of sim imports
 
 

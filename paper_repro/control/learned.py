@@ -3,11 +3,22 @@
 The shipped checkpoint (``data/checkpoints/ll_sac_her/``) holds the actor's weights in a small
 NumPy file, ``policy.npz``, exported from the Stable-Baselines3 model that trained them
 (``paper_repro.agents.low_level.export``). Inference is a plain NumPy MLP: the deterministic SAC
-action ``tanh(mu(obs))``. This keeps the module light (``paper_repro.control`` is imported by the
-envs, so neither torch nor SB3 is imported here) and a call takes microseconds, where SB3's
-``predict`` spends most of its time in per-call conversions; the HL env calls ``act`` five times
-per HL step. An SB3 ``.zip`` model can be loaded too; SB3 is then imported inside
+action ``tanh(mu(obs))``, made mirror-symmetric (below). This keeps the module light
+(``paper_repro.control`` is imported by the envs, so neither torch nor SB3 is imported here) and
+a call takes microseconds, where SB3's ``predict`` spends most of its time in per-call
+conversions; the HL env calls ``act`` five times per HL step. An SB3 ``.zip`` model can be loaded too; SB3 is then imported inside
 :func:`load_controller`, and only to copy the actor's weights out.
+
+**Mirror symmetry.** The vehicle, its thrusters and open water are symmetric about the body's x-z
+plane, so the ideal LL controller is too: reflect the goal in that plane and the ideal thrust is
+the reflected thrust. A trained actor is only nearly so, and under the HL's use (the subgoal
+re-issued every 0.5 s from the current pose) a small bias in its yaw or sway command accumulates:
+a straight subgoal drifts by degrees per second. The deployed policy is therefore the actor made
+equivariant by symmetrisation (as in Abdolhosseini et al. 2019, "On learning symmetric
+locomotion"): ``tanh((mu(s) + M_a mu(M_s s)) / 2)``, where ``M_s`` and ``M_a`` flip the signs
+the reflection flips (:data:`OBSERVATION_MIRROR`, :data:`ACTION_MIRROR`). It is exactly
+equivariant for any weights, keeps a symmetric command exactly straight, and costs one more row
+in the same matrix products. ``mirror=False`` gives the actor as trained.
 """
 
 from __future__ import annotations
@@ -27,6 +38,15 @@ POLICY_FILE = "policy.npz"
 FORMAT = "paper_repro.ll_policy.v1"
 # SB3's MultiInputPolicy flattens the Dict observation in the Dict space's (sorted) key order.
 OBSERVATION_KEYS = ("achieved_goal", "desired_goal", "observation")
+# Reflection in the body's x-z plane: y, roll and yaw change sign, and so do the lateral velocity v and
+# the roll and yaw rates p, r (angular velocity is a pseudovector); x, z, pitch, u, w, q do not.
+_POSE_TWIST_MIRROR = (1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1)  # x y z roll pitch yaw u v w p q r
+OBSERVATION_MIRROR = {  # per key of envs.common.ll_observation (its layout)
+    "achieved_goal": _POSE_TWIST_MIRROR,  # the pose and twist relative to the anchor
+    "desired_goal": _POSE_TWIST_MIRROR,  # the goal pose, zero twist
+    "observation": _POSE_TWIST_MIRROR + (1, -1, 1),  # pose, twist, linear acceleration
+}
+ACTION_MIRROR = (1, -1, 1, -1)  # Tx Ty Tz Tpsi: sway thrust and yaw torque change sign
 HOW_TO_GET_ONE = ("train one with `make train-ll` (python -m paper_repro train-ll), "
                   "or restore data/checkpoints/ll_sac_her/ from the repository")
 
@@ -57,11 +77,18 @@ def shipped_checkpoint_exists(dynamics: str | None = None) -> bool:
     return (shipped_checkpoint_dir(dynamics) / POLICY_FILE).is_file()
 
 
+def mirror_vector() -> np.ndarray:
+    """The reflection's signs on the flattened observation (SB3's key order)."""
+    return np.concatenate([OBSERVATION_MIRROR[key] for key in OBSERVATION_KEYS]).astype(np.float32)
+
+
 class LearnedController:
-    """A deterministic SAC actor as a NumPy MLP: ReLU hidden layers, then ``tanh`` of the mean head."""
+    """A deterministic SAC actor as a NumPy MLP: ReLU hidden layers, then ``tanh`` of the mean head,
+    mirror-symmetrised unless ``mirror=False`` (the module's docstring says why)."""
 
     def __init__(self, hidden: Sequence[tuple[np.ndarray, np.ndarray]], head: tuple[np.ndarray, np.ndarray],
-                 metadata: Mapping[str, Any] | None = None):
+                 metadata: Mapping[str, Any] | None = None, mirror: bool = True):
+        self.mirror = bool(mirror)
         self.hidden = [(np.asarray(w, np.float32), np.asarray(b, np.float32)) for w, b in hidden]
         self.head = (np.asarray(head[0], np.float32), np.asarray(head[1], np.float32))
         self.metadata = dict(metadata or {})
@@ -74,9 +101,14 @@ class LearnedController:
         if self.head[0].shape[0] != 4:
             raise CheckpointError(f"the policy outputs {self.head[0].shape[0]} numbers, not the 4 of "
                                   f"[Tx, Ty, Tz, Tpsi]; {HOW_TO_GET_ONE}")
+        if self.mirror and self.input_size != sum(len(v) for v in OBSERVATION_MIRROR.values()):
+            raise CheckpointError(f"the policy reads {self.input_size} numbers, not the LL observation's "
+                                  f"{sum(len(v) for v in OBSERVATION_MIRROR.values())}; it cannot be mirrored")
         # Transposed, contiguous copies: one observation is then a chain of vector @ matrix products.
         self._layers = [(np.ascontiguousarray(w.T), b) for w, b in self.hidden]
         self._head = (np.ascontiguousarray(self.head[0].T), self.head[1])
+        self._mirror_in = mirror_vector() if self.mirror else None
+        self._mirror_out = np.asarray(ACTION_MIRROR, np.float32)
 
     def flatten(self, observation: Mapping[str, Any]) -> np.ndarray:
         """The policy's input: the Dict observation's parts concatenated in SB3's key order."""
@@ -89,23 +121,28 @@ class LearnedController:
             raise ValueError(f"LL observation has {flat.size} numbers; the policy expects {self.input_size}")
         return flat
 
-    def act_batch(self, inputs: np.ndarray) -> np.ndarray:
-        """Actions for a batch of flattened observations, shape (n, input_size) -> (n, 4)."""
-        x = np.asarray(inputs, np.float32)
-        for w, b in self.hidden:
-            x = np.maximum(x @ w.T + b, 0.0)
-        return np.tanh(x @ self.head[0].T + self.head[1])
-
-    def act(self, observation: Mapping[str, Any]) -> np.ndarray:
-        """Deterministic action [Tx, Ty, Tz, Tpsi] in [-1, 1]^4 (float64, shape (4,))."""
-        x = self.flatten(observation)
+    def _mean(self, x: np.ndarray) -> np.ndarray:
+        """The actor's pre-tanh mean for a batch of flattened observations."""
         for w, b in self._layers:
             x = x @ w
             x += b
             np.maximum(x, 0.0, out=x)
         y = x @ self._head[0]
         y += self._head[1]
-        return np.tanh(y).astype(np.float64)
+        return y
+
+    def act_batch(self, inputs: np.ndarray) -> np.ndarray:
+        """Actions for a batch of flattened observations, shape (n, input_size) -> (n, 4)."""
+        x = np.asarray(inputs, np.float32)
+        if not self.mirror:
+            return np.tanh(self._mean(x))
+        n = len(x)
+        y = self._mean(np.concatenate([x, x * self._mirror_in]))
+        return np.tanh(0.5 * (y[:n] + y[n:] * self._mirror_out))
+
+    def act(self, observation: Mapping[str, Any]) -> np.ndarray:
+        """Deterministic action [Tx, Ty, Tz, Tpsi] in [-1, 1]^4 (float64, shape (4,))."""
+        return self.act_batch(self.flatten(observation)[None])[0].astype(np.float64)
 
 
 def save_policy(path: Path, hidden: Sequence[tuple[np.ndarray, np.ndarray]],
@@ -158,7 +195,7 @@ def actor_layers(model) -> tuple[list[tuple[np.ndarray, np.ndarray]], tuple[np.n
     return hidden, (as_numpy(actor.mu.weight), as_numpy(actor.mu.bias))
 
 
-def _load_npz(path: Path) -> LearnedController:
+def _load_npz(path: Path, mirror: bool = True) -> LearnedController:
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["metadata"]))
@@ -173,7 +210,7 @@ def _load_npz(path: Path) -> LearnedController:
         raise CheckpointError(f"the low-level policy file {path} is corrupt or unreadable "
                               f"({type(error).__name__}: {error}); {HOW_TO_GET_ONE}") from error
     _finite(path, hidden, head)
-    return LearnedController(hidden, head, meta)
+    return LearnedController(hidden, head, meta, mirror=mirror)
 
 
 def load_sb3_model(path: str | Path):
@@ -186,7 +223,7 @@ def load_sb3_model(path: str | Path):
         "replay_buffer_class": DictReplayBuffer, "replay_buffer_kwargs": {}, "buffer_size": 1})
 
 
-def _load_sb3_zip(path: Path) -> LearnedController:
+def _load_sb3_zip(path: Path, mirror: bool = True) -> LearnedController:
     """Copy the actor out of an SB3 SAC model zip (imports SB3 and torch)."""
     try:
         model = load_sb3_model(path)
@@ -195,17 +232,20 @@ def _load_sb3_zip(path: Path) -> LearnedController:
                               f"{error}); {HOW_TO_GET_ONE}") from error
     hidden, head = actor_layers(model)
     _finite(path, hidden, head)
-    return LearnedController(hidden, head, {"source": str(path), "num_timesteps": int(model.num_timesteps)})
+    return LearnedController(hidden, head, {"source": str(path), "num_timesteps": int(model.num_timesteps)},
+                             mirror=mirror)
 
 
-def load_controller(path: str | Path | None = None, dynamics: str | None = None) -> LearnedController:
+def load_controller(path: str | Path | None = None, dynamics: str | None = None,
+                    mirror: bool = True) -> LearnedController:
     """Load the low-level policy: the shipped one for ``dynamics`` by default, else a checkpoint
-    folder, a ``policy.npz`` file or an SB3 ``model.zip``. Missing or corrupt: :class:`CheckpointError`."""
+    folder, a ``policy.npz`` file or an SB3 ``model.zip``; mirror-symmetrised unless ``mirror=False``.
+    Missing or corrupt: :class:`CheckpointError`."""
     path = Path(path) if path is not None else shipped_checkpoint_dir(dynamics)
     if path.is_dir():
         path = path / POLICY_FILE
     if not path.is_file():
         raise CheckpointError(f"no low-level policy at {path}; {HOW_TO_GET_ONE}")
     if path.suffix == ".zip" and zipfile.is_zipfile(path) and "policy.pth" in zipfile.ZipFile(path).namelist():
-        return _load_sb3_zip(path)
-    return _load_npz(path)
+        return _load_sb3_zip(path, mirror)
+    return _load_npz(path, mirror)

@@ -3,7 +3,8 @@
 The paper's 20-goal test (``table_ll``) starts every goal from rest. The HL policy re-issues a
 body-frame subgoal every 0.5 s from wherever the vehicle is; this table measures that use
 through ``paper_repro/HighLevel-v0`` (protocol: ``agents/low_level/tracking.py``), for the
-shipped learned LL and the PD controller on the same commands:
+shipped learned LL (as deployed, mirror-symmetrised; and its actor as trained, for comparison) and the
+PD controller on the same commands:
 
   figures/table_ll_tracking.md|csv|tex        re-issued commands: heading, progress, drift, straightness
   figures/table_ll_tracking_paths.md|csv|tex  carrot subgoals along RRT* paths to the trajectory goals
@@ -28,7 +29,8 @@ STEM = "table_ll_tracking"
 PATHS_STEM = "table_ll_tracking_paths"
 RESULTS_NAME = results.LL_TRACKING
 FIGURE_NAME = "ll_tracking.png"
-CONTROLLERS = {"learned": "learned SAC+HER", "pd": "PD"}
+CONTROLLERS = {"learned": "learned SAC+HER (mirror-symmetrised)", "learned_as_trained": "learned SAC+HER, as trained",
+               "pd": "PD"}
 
 
 def rrt_star_paths() -> dict[str, np.ndarray]:
@@ -70,7 +72,8 @@ class TrackingWorker:
             else:  # that preset's shipped LL policy
                 from paper_repro.control import learned
 
-                chosen = learned.load_controller(dynamics=dynamics) if controller == "learned" else controller
+                chosen = (learned.load_controller(dynamics=dynamics, mirror=controller == "learned")
+                          if controller.startswith("learned") else controller)
                 self.envs[controller, dynamics] = tracking.make_env(chosen, dynamics=dynamics)
         return self.envs[controller, dynamics]
 
@@ -163,7 +166,7 @@ def figure(records: dict[str, Any]) -> np.ndarray:
         image = plots.canvas(300, 300)
         ax = plots.Axes(image, (0, 0, 300, 300), (-1.0, 8.0), (-4.5, 4.5), title=cmd.name, xlabel="x (m)",
                         ylabel="y (m)", equal=True)
-        for controller, colour in (("pd", plots.GREY), ("learned", plots.BLUE)):
+        for controller, colour in (("pd", plots.GREY), ("learned_as_trained", plots.PALETTE[6]), ("learned", plots.BLUE)):
             r = runs.get((cmd.name, controller))
             if r is not None:
                 xy = np.asarray(r["poses"])[:, :2] - start
@@ -172,8 +175,8 @@ def figure(records: dict[str, Any]) -> np.ndarray:
         panels.append(image)
     rows = [plots.stack(panels[i:i + 3], vertical=False) for i in range(0, len(panels), 3)]
     body = plots.stack(rows)
-    legend = plots.legend_band([("learned LL", plots.BLUE), ("PD", plots.GREY), ("start", plots.BLACK)],
-                               body.shape[1], kinds=["line", "line", "s"])
+    legend = plots.legend_band([("learned LL, mirror-symmetrised", plots.BLUE), ("learned LL, as trained", plots.PALETTE[6]),
+                                ("PD", plots.GREY), ("start", plots.BLACK)], body.shape[1], kinds=["line", "line", "line", "s"])
     return plots.titled(plots.stack([body, legend]), "Subgoals re-issued every 0.5 s for 8 s (HighLevel-v0)")
 
 
