@@ -276,6 +276,12 @@ def curve_image(points: Sequence[Mapping[str, Any]]) -> np.ndarray:
                            xlim=(-0.3, UNLIMITED_X + 0.3), ylim=(0.0, 1.05))
 
 
+def protocol_of(per_area: int, layouts: int) -> dict[str, Any]:
+    """What the records depend on besides the policy (the checkpoint's key, the results' header)."""
+    return {"seed": SEED, "episodes_per_area": per_area, "layouts": layouts, "held_out_seed": HELD_OUT_LAYOUT_SEED,
+            "areas": PAPER_SCENE_AREAS, "fog_density": 0.03, "noise": "none"}
+
+
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None) -> dict[str, Any]:
     """Evaluate both policies (and the curve's), write the table and the curve (and, at paper scale,
     the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's)."""
@@ -290,9 +296,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     specs = episodes(per_area, n_layouts)
     for spec in specs["held_out"] + specs["held_out_capsule"]:
         random_layout(spec.layout_seed, capsule=spec.set == "held_out_capsule")  # every layout drawable, up front
-    protocol = {"seed": SEED, "episodes_per_area": per_area, "layouts": n_layouts,
-                "held_out_seed": HELD_OUT_LAYOUT_SEED, "areas": PAPER_SCENE_AREAS, "fog_density": 0.03,
-                "noise": "none"}
+    protocol = protocol_of(per_area, n_layouts)
     store = Checkpoint(protocol)
     dirs = policy_dirs()
     by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers, store)
