@@ -128,14 +128,15 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     monkeypatch.setattr(tg, "Worker", namespace["NoWorker"])
     monkeypatch.setattr(tg, "run_one", namespace["stand_in"])
     resumed = tg.run(workers=1, episodes_per_area=1, layouts=2)
-    n_episodes = len(tg.PAPER_SCENE_AREAS) + 2 + 2
-    paper_runs = n_episodes if resumed["raw"]["policies"]["paper"] else 0
-    assert len(namespace["calls"]) == paper_runs - 3  # only the episodes the kill left undone
+    # every episode of every shipped policy: the table's (all sets) and the curve's others (held-out only)
+    table_policies = [p for p in resumed["raw"]["policies"].values() if p]
+    every = len(table_policies) * (len(tg.PAPER_SCENE_AREAS) + 2 + 2) + 2 * len(set(tg.curve_dirs()) - {0})
+    assert len(namespace["calls"]) == every - 3  # only the episodes the kill left undone
     assert not store.path.exists()  # removed once the table is written
 
     namespace["calls"].clear()
     fresh = tg.run(workers=1, episodes_per_area=1, layouts=2)
-    assert len(namespace["calls"]) == paper_runs
+    assert len(namespace["calls"]) == every
     assert json.dumps(resumed["raw"]["records"]) == json.dumps(fresh["raw"]["records"])
     assert resumed["table"]["md"].read_text() == fresh["table"]["md"].read_text()
 
