@@ -119,9 +119,8 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     killed = subprocess.run([sys.executable, str(script), "4"], capture_output=True, text=True, env=dict(os.environ),
                             timeout=600)
     assert killed.returncode == -9, killed.stdout + killed.stderr
-    store = tg.Checkpoint({})  # its path; the protocol is checked below through a resume
-    saved = json.loads(store.path.read_text())
-    assert [len(done) for done in saved["records"].values()] == [3]  # three episodes finished before the kill
+    store = tg.Checkpoint(tg.protocol_of(1, 2))
+    assert [len(done) for done in store.records.values()] == [3]  # three episodes finished before the kill
 
     namespace: dict = {}
     exec(compile(KILLED_RUN.replace('if __name__ == "__main__":', "if False:"), "stand_in", "exec"), namespace)
@@ -141,10 +140,15 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     assert resumed["table"]["md"].read_text() == fresh["table"]["md"].read_text()
 
 
-def test_a_checkpoint_of_another_protocol_is_not_resumed(tmp_path):
-    path = tmp_path / "checkpoint.json"
+def test_a_checkpoint_skips_a_cut_line_and_is_not_resumed_by_another_protocol(tmp_path):
+    path = tmp_path / "checkpoint.jsonl"
     first = tg.Checkpoint({"layouts": 2}, path)
-    first.done("abc")["held_out/behind_first/0"] = {"success": True}
-    first.save()
-    assert tg.Checkpoint({"layouts": 2}, path).records == {"abc": {"held_out/behind_first/0": {"success": True}}}
+    first.add("abc", "held_out/behind_first/0", {"success": True})
+    with open(path, "a") as handle:
+        handle.write('{"policy": "abc", "episode": "held_out/behind_second/1", "rec')  # a kill mid-write
+    resumed = tg.Checkpoint({"layouts": 2}, path)
+    assert resumed.records == {"abc": {"held_out/behind_first/0": {"success": True}}}
+    resumed.add("abc", "held_out/behind_second/1", {"success": False})  # after the cut line, not glued to it
+    assert len(tg.Checkpoint({"layouts": 2}, path).records["abc"]) == 2
     assert tg.Checkpoint({"layouts": 3}, path).records == {}
+    assert tg.Checkpoint({"layouts": 2}, path).records == {}  # the other protocol started it over

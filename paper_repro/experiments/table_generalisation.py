@@ -29,6 +29,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -151,45 +152,66 @@ def episode_key(spec: Episode) -> str:
 
 
 class Checkpoint:
-    """Finished episodes per policy in ``build/``, saved after each one and resumed only by the same
-    protocol (``fingerprint``); removed once the table is written."""
+    """Finished episodes per policy in ``build/``, one JSON line appended as each ends (a kill loses at
+    most the line being written, which a resume skips), resumed only by the same protocol (the first
+    line's ``fingerprint``); removed once the table is written."""
 
     def __init__(self, protocol: Mapping[str, Any], path: Path | None = None):
-        self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.json"
+        self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl"
         self.fingerprint = hashlib.sha256(json.dumps(protocol, sort_keys=True, default=str).encode()).hexdigest()[:16]
         self.records: dict[str, dict[str, dict]] = {}
-        if self.path.exists():
-            try:
-                saved = json.loads(self.path.read_text())
-            except json.JSONDecodeError:
-                saved = {}
-            if saved.get("fingerprint") == self.fingerprint:
-                self.records = saved.get("records", {})
+        text = self.path.read_text() if self.path.exists() else ""
+        lines = text.splitlines()
+        if lines and _parsed(lines[0]).get("fingerprint") == self.fingerprint:
+            for line in lines[1:]:
+                entry = _parsed(line)
+                if "record" in entry:
+                    self.done(entry["policy"])[entry["episode"]] = entry["record"]
+            if not text.endswith("\n"):  # end the cut line, so the next record starts a line of its own
+                with open(self.path, "a") as handle:
+                    handle.write("\n")
+        else:  # none yet, or another protocol's: start over
+            atomic.write_json(self.path, {"fingerprint": self.fingerprint})
 
     def done(self, policy: str) -> dict[str, dict]:
+        """The finished episodes of one policy (by ``policy_key``): {episode key: record}."""
         return self.records.setdefault(policy, {})
 
-    def save(self) -> None:
-        atomic.write_json(self.path, {"fingerprint": self.fingerprint, "records": self.records})
+    def add(self, policy: str, episode: str, record: dict) -> None:
+        self.done(policy)[episode] = record
+        with open(self.path, "a") as handle:
+            handle.write(json.dumps({"policy": policy, "episode": episode, "record": record}) + "\n")
+            handle.flush()
+            os.fsync(handle.fileno())
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)
+
+
+def _parsed(line: str) -> dict:
+    try:
+        value = json.loads(line)
+    except json.JSONDecodeError:  # the line a kill cut short
+        return {}
+    return value if isinstance(value, dict) else {}
 
 
 def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], workers: int | None = 1,
                     store: Checkpoint | None = None) -> list[dict]:
     """``folder``'s policy on every set's episodes (``workers`` processes; the same records for any),
     in spec order; with ``store``, episodes it holds are reused and each new one is saved to it."""
-    done = store.done(policy_key(folder)) if store else {}
+    key = policy_key(folder)
+    done = store.done(key) if store else {}
     if done:
         print(f"table-generalisation: resuming {len(done)} episodes of {paths.portable(folder)} from {store.path}")
     for name, chosen in specs.items():
         todo = [spec for spec in chosen if episode_key(spec) not in done]
 
         def keep(index: int, record: dict, todo=todo) -> None:
-            done[episode_key(todo[index])] = record
             if store:
-                store.save()
+                store.add(key, episode_key(todo[index]), record)
+            else:
+                done[episode_key(todo[index])] = record
 
         if todo:
             parallel.run_episodes(run_one, todo, Worker, (str(folder), SETS[name][0]), workers=workers,
