@@ -76,6 +76,7 @@ def rate(function, count: int, warmup: int = 3) -> float:
 BENCHMARKS: dict[str, str] = {
     "render-84x84": "paper_repro.benchmarks:render_throughput",
     "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
+    "hl-rlpd-update-profile": "paper_repro.agents.high_level.benchmarks:update_profile",
     "hl-env-steps": "paper_repro.agents.high_level.benchmarks:env_step_rate",
     "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
     "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",

@@ -60,3 +60,18 @@ def test_the_penalty_pulls_the_action_to_zero_where_the_critic_is_flat():
 def test_a_bad_penalty_is_refused_by_name():
     with pytest.raises(ValueError, match="action_l2 = -1"):
         ActionL2SAC("MlpPolicy", "Pendulum-v1", action_l2=-1, device="cpu")
+
+
+def test_the_policy_mode_is_switched_only_when_it_changes():
+    model = ActionL2SAC("MlpPolicy", "Pendulum-v1", action_l2=0.0, device="cpu")
+    model.policy.set_training_mode(False)
+    assert not model.policy.actor.training and not model.policy.critic.training
+    calls = []
+    original = model.policy.actor.set_training_mode
+    model.policy.actor.set_training_mode = lambda mode: (calls.append(mode), original(mode))
+    for mode in (False, True, True, True, False, False):
+        model.policy.set_training_mode(mode)
+    assert calls == [True, False]  # the repeats cost nothing
+    assert not model.policy.actor.training and not model.policy.critic.training
+    model.policy.set_training_mode(True)
+    assert model.policy.actor.training and model.policy.critic.training and model.policy.training

@@ -90,3 +90,18 @@ def test_reproduce_curve_times_the_success_table_evaluation_and_marks_its_extrap
     (measured, counts, seconds), (fit, line_x, line_y) = curve.series
     assert measured == "measured" and counts == (1, 2) and all(s > 0 for s in seconds)
     assert "extrapolated" in fit and line_x == tuple(range(1, 21)) and row.value == line_y[-1]
+
+
+def test_the_critic_step_profile_names_every_piece(monkeypatch):
+    import math
+
+    from paper_repro.agents.high_level import benchmarks as hl_benchmarks
+
+    monkeypatch.setenv("PAPER_REPRO_SCALE", "smoke")
+    rows = hl_benchmarks.update_profile()
+    pieces = [r for r in rows if r.unit == "ms"]
+    assert [r.name.split(": ", 1)[1] for r in pieces] == [
+        "encoder forward (heads + proprio)", "target: actor on s' + 2 target critics",
+        "target + critic loss and gradient", "Adam + Polyak update", "whole critic step"]
+    assert all(math.isfinite(r.value) and r.value > 0 for r in rows)
+    assert {r.unit for r in rows} == {"ms", "GFLOP/s"}

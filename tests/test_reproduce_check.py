@@ -23,6 +23,10 @@ def root(tmp_path, monkeypatch):
     ("19/20 (76-99 %)", "18/20 (66-97 %)", "within"),  # 90 % lies in 19/20's interval (76-99 %)
     ("19/20 (76-99 %)", "14/20 (48-85 %)", "outside"),
     ("19/20", "19/22", "outside"),  # another episode count is another protocol
+    ("1/20", "0/20", "within"),  # one episode at the edge: 1/20 (5 %) lies in 0/20's interval (0-16 %)
+    ("0/20", "1/20", "within"),
+    ("0/20", "5/20", "outside"),  # 25 %: outside 0/20's 0-16 %, and 0 % outside 5/20's 11-47 %
+    ("20/20", "16/20", "outside"),  # 80 %: below 20/20's 84-100 %, and 100 % above 16/20's 58-92 %
     ("16.599", "16.61", "within"),
     ("16.599", "16.9", "outside"),
     ("0", "0.0", "within"),

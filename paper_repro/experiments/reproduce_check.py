@@ -13,8 +13,10 @@ What reproduces how (also in the README):
 
 The tolerances of this check, per cell of the committed table:
 
-* a success count ``k/n``: the rerun's rate must lie in the committed count's 95 % Wilson
-  interval, with the same ``n``;
+* a success count ``k/n``: with the same ``n``, the rerun's rate must lie in the committed
+  count's 95 % Wilson interval, or the committed rate in the rerun's (either way round: at the
+  edge, 1/20's interval starts at 0.9 % and would call a rerun's 0/20 a change, while 1/20 lies
+  well inside 0/20's 0-16 %);
 * a number: within 1 % of the committed one (relative; exactly equal when it is 0);
 * any other text: identical.
 
@@ -70,8 +72,10 @@ def judge(committed: str, rerun: str) -> tuple[str, str]:
     if old and new:
         (k, n), (k2, n2) = (int(g) for g in old.groups()), (int(g) for g in new.groups())
         low, high = wilson_interval(k, n)
-        ok = n2 == n and low <= k2 / n2 <= high
-        return ("within" if ok else "outside"), f"{k2}/{n2} vs 95 % interval {100 * low:.0f}-{100 * high:.0f} % of {k}/{n}"
+        low2, high2 = wilson_interval(k2, n2)
+        ok = n2 == n and (low <= k2 / n2 <= high or low2 <= k / n <= high2)
+        return ("within" if ok else "outside"), (f"{k2}/{n2} (95 % interval {100 * low2:.0f}-{100 * high2:.0f} %) vs "
+                                                 f"{k}/{n} ({100 * low:.0f}-{100 * high:.0f} %)")
     a, b = _number(committed), _number(rerun)
     if a is not None and b is not None:
         scale = max(abs(a), abs(b))

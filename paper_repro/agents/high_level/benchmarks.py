@@ -6,7 +6,10 @@ and temperature step; the actor step's cost is included, spread over the critic 
 the compiled FLOPs of one critic step, so the two presets compare by arithmetic too.
 ``env_step_rate``: HL env steps per second with the frozen trunk in the loop (both trunks,
 ``augment_views`` views per frame) and the learned LL controller when shipped, without and
-with one RLPD update per env step (the training loop's pace).
+with one RLPD update per env step (the training loop's pace), and with the shipped policy acting
+(one unshifted view per frame, what every evaluation runs).
+``update_profile``: one critic step cut into its jitted pieces, with the machine's matrix-product
+rate beside it (issue 15: where the time goes, with the agent unchanged).
 ``update_curves``: critic steps/s of the CPU preset against batch size and against the number of
 critics in the RLPD ensemble (everything else the preset's).
 """
@@ -17,7 +20,9 @@ import dataclasses
 import time
 
 import jax
+import jax.numpy as jnp
 import numpy as np
+import optax
 
 from paper_repro.benchmarks import Curve, Row
 from paper_repro.config import RLPDConfig, by_scale
@@ -83,6 +88,81 @@ def update_rate() -> list[Row]:
             rows.append(Row("HL critic steps/s, cpu preset, 4 updates fused per call (update_many)", fused,
                             "steps/s", 200.0))
         rows.append(Row(f"HL critic step cost, {name} preset", gflop, "GFLOP"))
+    return rows
+
+
+def _timed(function, *args, calls: int) -> float:
+    """Milliseconds per call of a jitted ``function(*args)``, after one compiling call."""
+    jax.block_until_ready(function(*args))
+    start = time.perf_counter()
+    for _ in range(calls):
+        out = function(*args)
+    jax.block_until_ready(out)
+    return 1e3 * (time.perf_counter() - start) / calls
+
+
+def matmul_gflops(size: int = 1024, calls: int = 20) -> float:
+    """This machine's float32 matrix-product rate through XLA (GFLOP/s): the ceiling a dense update
+    could reach here, to read the critic step's rate against."""
+    a = jax.device_put(np.random.default_rng(0).standard_normal((size, size)).astype(np.float32))
+    ms = _timed(jax.jit(lambda x: x @ x), a, calls=calls)
+    return 2.0 * size ** 3 / (ms * 1e6)
+
+
+def update_profile() -> list[Row]:
+    """Where one critic step of the cpu preset (batch 256) spends its time, piece by piece.
+
+    Each piece is its own jitted function on the same minibatch: the shared encoder forward
+    (image heads + proprio layer), the target (actor on s' + the 2-critic target subset), the
+    critic loss with its gradient (encoder + 10 critics, forward and backward), and Adam with the
+    Polyak update. Separate calls do not fuse across pieces, so their sum exceeds the whole step;
+    the shares say where the arithmetic is. Read beside ``matmul_gflops``: a step at a large share
+    of the machine's matrix-product rate has no headroom left without changing the agent.
+    """
+    from paper_repro.agents.high_level import encoder, rlpd
+
+    config = dataclasses.replace(RLPDConfig.preset("cpu"), utd=1)
+    calls = by_scale(smoke=1, paper=40)
+    shapes = encoder.feature_shapes(config.trunk)
+    example = {k: v[0] for k, v in _batch(config, shapes, 1)["observations"].items()}
+    agent = rlpd.RLPDAgent.create(config, example)
+    batch = jax.device_put(_batch(config, shapes, config.batch_size))
+    key = jax.random.PRNGKey(0)
+
+    def loss_and_grad(agent, minibatch, key):
+        target, _ = rlpd._target_values(agent, minibatch, key)
+
+        def loss_fn(params):
+            encoding = rlpd.encode(agent, params["encoder"], minibatch["observations"], key)
+            qs = agent.modules.ensemble.apply({"params": params["ensemble"]}, encoding, minibatch["actions"])
+            return jnp.mean((qs - target[None]) ** 2)
+
+        return jax.grad(loss_fn)(agent.critic.params)
+
+    grads = jax.jit(loss_and_grad)(agent, batch, key)
+
+    def optimiser(agent, grads):
+        updates, _ = rlpd._adam(config.critic_lr).update(grads, agent.critic.opt_state, agent.critic.params)
+        params = optax.apply_updates(agent.critic.params, updates)
+        return optax.incremental_update(params, agent.target_critic, config.tau)
+
+    pieces = {
+        "encoder forward (heads + proprio)": (jax.jit(lambda a, o, k: rlpd.encode(a, a.critic.params["encoder"], o, k)),
+                                              (agent, batch["observations"], key)),
+        "target: actor on s' + 2 target critics": (jax.jit(rlpd._target_values), (agent, batch, key)),
+        "target + critic loss and gradient": (jax.jit(loss_and_grad), (agent, batch, key)),
+        "Adam + Polyak update": (jax.jit(optimiser), (agent, grads)),
+        "whole critic step": (jax.jit(rlpd.critic_step), (agent, batch)),
+    }
+    gflop = critic_step_gflop(config)
+    rows = []
+    for name, (function, args) in pieces.items():
+        rows.append(Row(f"HL critic step profile (cpu preset, batch {config.batch_size}): {name}",
+                        _timed(function, *args, calls=calls), "ms"))
+    step_ms = rows[-1].value
+    peak = matmul_gflops(calls=by_scale(smoke=2, paper=20))
+    rows += [Row("HL critic step: achieved arithmetic rate (compiled FLOPs / time)", gflop / (step_ms * 1e-3), "GFLOP/s"),
+             Row("this machine: float32 1024x1024 matrix product through XLA", peak, "GFLOP/s")]
     return rows
 
 
@@ -154,7 +234,31 @@ def env_step_rate() -> list[Row]:
         jax.block_until_ready(agent.critic.params)
         rates[with_updates] = steps / (time.perf_counter() - start)
     controller = type(env.controller).__name__
+    deployed = _deployed_policy_rate(env, steps)
     env.close()
     trunk = f"trunk {info['source']}, {config.augment_views} views"
-    return [Row(f"HL env steps/s, encoder in the loop ({trunk}, LL {controller})", rates[False], "steps/s"),
+    rows = [Row(f"HL env steps/s, encoder in the loop ({trunk}, LL {controller})", rates[False], "steps/s", 40.0),
             Row(f"HL env steps/s in training (+1 update of utd {config.utd} per step)", rates[True], "steps/s")]
+    if deployed is not None:
+        rows.append(Row(f"HL env steps/s, the shipped policy acting (1 view, LL {controller})", deployed, "steps/s", 40.0))
+    return rows
+
+
+def _deployed_policy_rate(env, steps: int) -> float | None:
+    """HL env steps/s with the shipped policy choosing every action (None when none is shipped)."""
+    from paper_repro.agents.high_level.policy import load_policy
+
+    try:
+        policy = load_policy()
+    except FileNotFoundError:
+        return None
+    obs, _ = env.reset(seed=0)
+    count, start = 0, None
+    while count < steps + 3:
+        if count == 3:  # the first steps compile
+            start = time.perf_counter()
+        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+        count += 1
+        if terminated or truncated:
+            obs, _ = env.reset(seed=count)
+    return steps / (time.perf_counter() - start)

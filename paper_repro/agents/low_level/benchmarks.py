@@ -1,7 +1,7 @@
 """Benchmarks of the low-level policy (``make bench ARGS="ll-sac-training ll-controller"``).
 
 ``training_rate``: env steps per second while SB3 SAC+HER learns with the shipping config
-(one gradient step per env step after ``learning_starts``); the learner, not the env, sets it.
+(the training run's model and env: ``train.make_model``); the learner, not the env, sets it.
 ``controller_rate``: ``act()`` calls per second of the shipped NumPy controller, beside SB3's
 ``predict`` on the same weights (the HL env makes 5 such calls per HL step).
 """
@@ -18,29 +18,46 @@ from paper_repro.config import by_scale
 
 def training_rate() -> list[Row]:
     import torch
-    from stable_baselines3 import SAC, HerReplayBuffer
 
-    from paper_repro.agents.low_level.train import default_config
-    from paper_repro.envs.low_level import LowLevelEnv
+    from paper_repro.agents.low_level.train import _make_training_env, default_config, make_model
 
     config = default_config()
     torch.set_num_threads(config.torch_threads)
     steps = by_scale(smoke=100, paper=1_000)
-    env = LowLevelEnv(config.env)
-    model = SAC("MultiInputPolicy", env, seed=0, device="cpu", learning_rate=config.learning_rate,
-                batch_size=config.batch_size, buffer_size=config.learning_starts + steps + 1, gamma=config.gamma,
-                tau=config.tau, train_freq=(config.train_freq, "step"), gradient_steps=config.gradient_steps,
-                learning_starts=config.learning_starts, policy_kwargs=dict(net_arch=list(config.net_arch)),
-                replay_buffer_class=HerReplayBuffer,
-                replay_buffer_kwargs=dict(n_sampled_goal=config.n_sampled_goal, goal_selection_strategy="future"))
+    env = _make_training_env(config)
+    model = make_model(config, env, buffer_size=config.learning_starts + 2 * steps)  # the training run's model
     model.learn(config.learning_starts + config.env.max_episode_steps)  # random steps, then one learning episode
+    spent = _time_calls(model, "train", _time_calls(env, "step"))  # the learner's phases, the env's steps
     start = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
-    rate = steps / (time.perf_counter() - start)
+    elapsed = time.perf_counter() - start
     env.close()
     arch = "x".join(str(n) for n in config.net_arch)
+    learner, stepping = spent["train"], spent["step"]
+    per_step = lambda seconds: 1e3 * seconds / steps  # noqa: E731
     return [Row(f"LL env steps/s in SAC+HER training (net {arch}, batch {config.batch_size}, "
-                f"{config.gradient_steps} grad step / {config.train_freq} env step)", rate, "steps/s")]
+                f"{config.gradient_steps} grad step / {config.train_freq} env step)", steps / elapsed, "steps/s"),
+            Row("LL training, per env step: the learner (SB3 gradient steps with HER sampling)", per_step(learner), "ms"),
+            Row("LL training, per env step: the env's step (physics, observation)", per_step(stepping), "ms"),
+            Row("LL training, per env step: the rest (acting, buffer, callbacks)",
+                per_step(elapsed - learner - stepping), "ms")]
+
+
+def _time_calls(owner, method: str, spent: dict | None = None) -> dict:
+    """Wrap ``owner.method`` so that ``spent[method]`` adds up the seconds its calls take."""
+    spent = {} if spent is None else spent
+    spent[method] = 0.0
+    original = getattr(owner, method)
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent[method] += time.perf_counter() - start
+
+    setattr(owner, method, timed)
+    return spent
 
 
 def controller_rate() -> list[Row]:

@@ -171,6 +171,25 @@ def _make_training_env(config: LowLevelTrainConfig):
     return SubprocVecEnv([_EnvFactory(config)] * config.n_envs, start_method="spawn")
 
 
+def make_model(config: LowLevelTrainConfig, env, buffer_size: int | None = None):
+    """A fresh SB3 SAC + HER model of ``config`` on ``env`` (training and ``make bench`` build the same)."""
+    from stable_baselines3 import HerReplayBuffer
+
+    from paper_repro.agents.low_level.action_l2 import ActionL2SAC
+
+    train_freq, gradient_steps = config.sb3_schedule()
+    return ActionL2SAC(
+        "MultiInputPolicy", env, action_l2=config.action_l2, seed=config.seed, device="cpu", verbose=0,
+        learning_rate=config.learning_rate, buffer_size=buffer_size or config.buffer_size,
+        batch_size=config.batch_size, gamma=config.gamma, tau=config.tau, train_freq=(train_freq, "step"),
+        gradient_steps=gradient_steps, learning_starts=config.learning_starts,
+        ent_coef=config.ent_coef, target_entropy=config.target_entropy,
+        policy_kwargs=dict(net_arch=list(config.net_arch)),
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs=dict(n_sampled_goal=config.n_sampled_goal, goal_selection_strategy="future"),
+    )
+
+
 def _make_callback(model, config, run, state, eval_env, validator, progress_bar, extra):
     """The SB3 callback: progress bar, evaluations (at episode ends), checkpoints (between episodes)."""
     from stable_baselines3.common.callbacks import BaseCallback
@@ -384,7 +403,6 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
     ``fresh=True`` deletes an existing run of the same name first (notebooks rerun this way).
     """
     import torch
-    from stable_baselines3 import HerReplayBuffer
 
     from paper_repro.agents.low_level.action_l2 import ActionL2SAC
     from tqdm import tqdm
@@ -447,17 +465,7 @@ def _train(config: LowLevelTrainConfig | None = None, *, run_name: str | None = 
         model.load_replay_buffer(buffer_file)  # HER: the buffer gets the env from the model
         model.set_random_seed(seed)
     else:
-        train_freq, gradient_steps = config.sb3_schedule()
-        model = ActionL2SAC(
-            "MultiInputPolicy", env, action_l2=config.action_l2, seed=config.seed, device="cpu", verbose=0,
-            learning_rate=config.learning_rate, buffer_size=config.buffer_size, batch_size=config.batch_size,
-            gamma=config.gamma, tau=config.tau, train_freq=(train_freq, "step"),
-            gradient_steps=gradient_steps, learning_starts=config.learning_starts,
-            ent_coef=config.ent_coef, target_entropy=config.target_entropy,
-            policy_kwargs=dict(net_arch=list(config.net_arch)),
-            replay_buffer_class=HerReplayBuffer,
-            replay_buffer_kwargs=dict(n_sampled_goal=config.n_sampled_goal, goal_selection_strategy="future"),
-        )
+        model = make_model(config, env)
     start = int(model.num_timesteps)
     remaining = config.total_steps - start
     interrupted = False
