@@ -315,16 +315,18 @@ SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED)}
 def get_scenario(name: str) -> Scenario:
     """Look a scenario up by name with a clear error for unknown names.
 
-    A randomised family's name (``randomised``, ``randomised_<N>``, ``randomised_capsule``) gives its
-    first layout, the representative whose goal-area names every layout of the family shares."""
+    A randomised family's name (``randomised``, ``randomised_<N>``, ``randomised_capsule``,
+    ``randomised_dense``) gives its first layout, the representative whose goal-area names every
+    layout of the family shares."""
     scenes = randomised_scenes(name)
     if scenes is not None:
-        return random_layout(0, capsule=scenes.capsule)
+        return random_layout(0, capsule=scenes.capsule, dense=scenes.dense)
     try:
         return SCENARIOS[name]
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
-                         f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule") from None
+                         f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
+                         f"{RANDOMISED}_dense") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -338,6 +340,10 @@ LAYOUT_GOAL_AREAS = ("behind_first", "behind_second")  # every layout's goal are
 LAYOUT_START_HALF_RANGE = 2.0  # m: the start is drawn in [-2, 2]^2 around the origin
 LAYOUT_OBSTACLES = (3, 5)  # obstacles per layout, inclusive
 LAYOUT_DISTANCE = (6.0, 14.0)  # m from the start to an obstacle's centre
+# Dense layouts (a harder benchmark set, never trained on): twice the obstacles, over a wider ring, by
+# the same rules (gaps, occluded goals), so paths thread between obstacles instead of passing one.
+LAYOUT_OBSTACLES_DENSE = (6, 8)
+LAYOUT_DISTANCE_DENSE = (5.0, 16.0)
 # Between two obstacles' bounding circles: twice the scripted expert's clearance (1 m, ExpertConfig)
 # plus room, so the footprints inflated by the clearance never touch. Disjoint convex obstacles
 # leave the plane connected, so every draw is solvable by construction (RRT* confirms it:
@@ -356,17 +362,20 @@ CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = (1.3, 1.6), (1.5, 3.0)  # m
 
 @dataclasses.dataclass(frozen=True)
 class RandomisedScenes:
-    """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not."""
+    """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
+    dense or not."""
 
     capsule: bool = False
     layouts: int = 0
+    dense: bool = False
 
 
 def randomised_scenes(name: str) -> RandomisedScenes | None:
     """The family a scenario name asks for, or None for a fixed scenario's name.
 
     ``randomised``: any training layout of cubes and cones; ``randomised_<N>``: the first N
-    (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule."""
+    (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule;
+    ``randomised_dense``: layouts of 6-8 cubes and cones (a benchmark set)."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
         return None
     rest = name[len(RANDOMISED):]
@@ -374,11 +383,14 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes()
     if rest == "_capsule":
         return RandomisedScenes(capsule=True)
+    if rest == "_dense":
+        return RandomisedScenes(dense=True)
     if rest.startswith("_") and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
-                     f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts) or {RANDOMISED}_capsule")
+                     f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule or "
+                     f"{RANDOMISED}_dense")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:
@@ -398,11 +410,13 @@ def check_training_layout_seed(seed, what: str = "layout_seed") -> int:
     return seed
 
 
-def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0) -> Scenario:
-    """Layout ``layout_seed``: 3-5 cubes and cones (one of them the lying capsule if ``capsule``) of
-    random sizes, positions and yaws, a random start and two goal areas behind obstacles.
+def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense: bool = False) -> Scenario:
+    """Layout ``layout_seed``: 3-5 cubes and cones (6-8 if ``dense``; one of them the lying capsule
+    if ``capsule``) of random sizes, positions and yaws, a random start and two goal areas behind
+    obstacles.
 
-    Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone; a draw that breaks
+    Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone (``[seed, capsule, d,
+    1]`` if ``dense``: its own stream, so the other layouts stay as they were); a draw that breaks
     a rule (obstacles too close, a goal not occluded or too near a footprint) is redrawn, and the
     first valid draw is the layout (``skip``: the one after ``skip`` valid draws, which is how the
     RRT* check in ``planning/layouts.py`` redraws). Same seed, same layout."""
@@ -411,27 +425,30 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0) -> Sce
         raise ValueError(f"skip = {skip!r} must be a non-negative integer")
     valid = 0
     for draw in range(MAX_LAYOUT_DRAWS):
-        rng = np.random.default_rng(np.random.SeedSequence([layout_seed, int(bool(capsule)), draw]))
-        layout = draw_layout(rng, layout_seed, bool(capsule))
+        words = [layout_seed, int(bool(capsule)), draw] + ([1] if dense else [])
+        layout = draw_layout(np.random.default_rng(np.random.SeedSequence(words)), layout_seed, bool(capsule),
+                             bool(dense))
         if layout is not None:
             if valid == skip:
                 return layout
             valid += 1
-    raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip})")
+    raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip}, "
+                       f"dense={bool(dense)})")
 
 
-def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool) -> Scenario | None:
+def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense: bool = False) -> Scenario | None:
     """One raw draw of a layout, or None when it breaks a rule (see :func:`random_layout`)."""
+    counts, distances = (LAYOUT_OBSTACLES_DENSE, LAYOUT_DISTANCE_DENSE) if dense else (LAYOUT_OBSTACLES, LAYOUT_DISTANCE)
     h = LAYOUT_START_HALF_RANGE
     start = np.array([rng.uniform(-h, h), rng.uniform(-h, h)])
     start_yaw = float(rng.uniform(-math.pi, math.pi))
-    count = int(rng.integers(LAYOUT_OBSTACLES[0], LAYOUT_OBSTACLES[1] + 1))
+    count = int(rng.integers(counts[0], counts[1] + 1))
     kinds = ["cylinder" if capsule and i == 0 else ("cube" if rng.random() < 0.5 else "cone") for i in range(count)]
     obstacles: list[Obstacle] = []
     for index, kind in enumerate(kinds):
         size, yaw = _draw_size(rng, kind)
         reach = _bounding_radius(kind, size)
-        distance, bearing = rng.uniform(*LAYOUT_DISTANCE), rng.uniform(-math.pi, math.pi)
+        distance, bearing = rng.uniform(*distances), rng.uniform(-math.pi, math.pi)
         centre = start + distance * np.array([math.cos(bearing), math.sin(bearing)])
         if distance < reach + LAYOUT_GAP:
             return None
@@ -442,7 +459,8 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool) -> Sc
         obstacles.append(Obstacle(f"{kind}_{index}", kind, (float(centre[0]), float(centre[1])), size, yaw,
                                   _LAYOUT_RGBA[kind]))
     seen = layout_seed < HELD_OUT_LAYOUT_SEED
-    base = Scenario(name=f"{RANDOMISED}{'_capsule' if capsule else ''}_{layout_seed}", obstacles=tuple(obstacles),
+    family = f"{RANDOMISED}{'_capsule' if capsule else ''}{'_dense' if dense else ''}"
+    base = Scenario(name=f"{family}_{layout_seed}", obstacles=tuple(obstacles),
                     start_position=(float(start[0]), float(start[1]), TRAVEL_ALTITUDE), start_yaw=start_yaw)
     areas: list[GoalArea] = []
     for obstacle in obstacles:  # in order: the capsule first, so a capsule layout hides a goal behind it

@@ -81,6 +81,25 @@ def test_layouts_follow_their_rules(capsule):
         assert sc.line_depth(tuple(cylinder), behind.start_position, behind.goal_areas[0].center, 2.0) > 0
 
 
+def test_dense_layouts_follow_the_same_rules_with_more_obstacles():
+    for seed in (0, 1, sc.HELD_OUT_LAYOUT_SEED, sc.HELD_OUT_LAYOUT_SEED + 1):
+        layout = sc.random_layout(seed, dense=True)
+        assert sc.LAYOUT_OBSTACLES_DENSE[0] <= len(layout.obstacles) <= sc.LAYOUT_OBSTACLES_DENSE[1]
+        assert {o.kind for o in layout.obstacles} <= {"cube", "cone"}
+        assert layout.name == f"randomised_dense_{seed}" and layout == sc.random_layout(seed, dense=True)
+        for area in layout.goal_areas:
+            assert np.min(_depths(layout, area, 7)) >= sc.OCCLUSION_MARGIN
+            assert np.min(layout.clearance(sc.area_points(area)[:, :2])) >= sc.LAYOUT_GOAL_CLEARANCE
+        for i, a in enumerate(layout.obstacles):  # bounding circles kept LAYOUT_GAP apart, as in every layout
+            for b in layout.obstacles[i + 1:]:
+                gap = (np.linalg.norm(np.subtract(a.position, b.position)) - sc._bounding_radius(a.kind, a.size)
+                       - sc._bounding_radius(b.kind, b.size))
+                assert gap >= sc.LAYOUT_GAP
+        assert layout.obstacles != sc.random_layout(seed).obstacles
+    assert sc.randomised_scenes("randomised_dense") == sc.RandomisedScenes(dense=True)
+    assert sc.get_scenario("randomised_dense") == sc.random_layout(0, dense=True)
+
+
 def test_same_seed_same_layout_and_seeds_differ():
     assert sc.random_layout(7) == sc.random_layout(7)
     assert sc.random_layout(7, capsule=True) == sc.random_layout(7, capsule=True)
@@ -114,9 +133,10 @@ def test_randomised_scene_names():
 def test_layouts_are_solvable_by_rrt_star():
     from paper_repro.planning import layouts
 
-    for seed, capsule in ((0, False), (1, False), (sc.HELD_OUT_LAYOUT_SEED, True)):
-        checked = layouts.solvable_layout(seed, capsule=capsule)
-        assert checked.skipped == 0 and checked.scenario == sc.random_layout(seed, capsule=capsule)
+    for seed, capsule, dense in ((0, False, False), (1, False, False), (sc.HELD_OUT_LAYOUT_SEED, True, False),
+                                 (sc.HELD_OUT_LAYOUT_SEED, False, True)):
+        checked = layouts.solvable_layout(seed, capsule=capsule, dense=dense)
+        assert checked.skipped == 0 and checked.scenario == sc.random_layout(seed, capsule=capsule, dense=dense)
         assert set(checked.rrt_lengths) == set(sc.LAYOUT_GOAL_AREAS)
         for name, length in checked.rrt_lengths.items():
             straight = np.linalg.norm(np.subtract(checked.scenario.goal_area(name).center[:2],

@@ -130,3 +130,18 @@ def test_the_capsule_family_and_held_out_layouts():
         assert "cylinder" in [o.kind for o in layout.obstacles] and not layout.goal_areas[0].seen
     finally:
         env.close()
+
+
+def test_the_dense_family_flies_in_dense_layouts():
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_dense", controller="pd")
+    try:
+        _, info = env.reset(seed=0, options={"layout_seed": sc.HELD_OUT_LAYOUT_SEED + 2})
+        layout = env.unwrapped.scenario
+        assert layout == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED + 2, dense=True) and info["layout_seed"] == layout_seed_of(layout)
+        assert len(layout.obstacles) >= sc.LAYOUT_OBSTACLES_DENSE[0] > sc.LAYOUT_OBSTACLES[1]
+    finally:
+        env.close()
+
+
+def layout_seed_of(layout: sc.Scenario) -> int:
+    return int(layout.name.rsplit("_", 1)[1])

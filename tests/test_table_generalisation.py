@@ -13,7 +13,8 @@ def test_protocol_uses_held_out_layouts_and_every_area():
     specs = tg.episodes(2, 3)
     assert [e.goal_area for e in specs["paper_scene"]][::2] == list(tg.PAPER_SCENE_AREAS)
     assert {"behind_cube_occluded", "behind_cylinder_occluded"} <= set(tg.PAPER_SCENE_AREAS)
-    for name in ("held_out", "held_out_capsule"):
+    assert list(tg.LAYOUT_SETS) == ["held_out", "held_out_capsule", "held_out_dense"]
+    for name in tg.LAYOUT_SETS:
         assert [e.layout_seed for e in specs[name]] == [sc.HELD_OUT_LAYOUT_SEED + k for k in range(3)]
         assert [e.goal_area for e in specs[name]] == ["behind_first", "behind_second", "behind_first"]
     seeds = [e.seed for group in specs.values() for e in group]
@@ -47,6 +48,11 @@ def test_curve_points_and_image():
     image = tg.curve_image(points)
     assert image.ndim == 3 and image.std() > 0
     assert tg.curve_image([]).shape == image.shape
+    dense = {16: [_record("held_out_dense", "behind_first", False)], 0: [_record("held_out_dense", "behind_first", True)]}
+    dense_points = tg.curve_points({**curve, **{n: curve[n] + dense.get(n, []) for n in curve}}, "held_out_dense")
+    assert [(p["layouts"], p["rate"]) for p in dense_points] == [(16, 0.0), (0, 1.0)]  # only that set's records
+    both = tg.curve_image({"held_out": points, "held_out_dense": dense_points})
+    assert both.shape == image.shape and not np.array_equal(both, image)  # the second series is drawn
 
 
 def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
@@ -54,13 +60,16 @@ def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
     out = tg.run(workers=1, episodes_per_area=1, layouts=1)
     text = out["table"]["md"].read_text()
     assert "(a) behind_cylinder_occluded (occluded)" in text and "(c) held-out layouts + capsule" in text
+    assert "(d) held-out dense layouts" in text
     records = out["raw"]["records"]
     assert out["records"] is None  # smoke scale: no results file
     if out["raw"]["policies"]["paper"] is not None:
         paper = [r for r in records if r["policy"] == "paper"]
-        assert [r["set"] for r in paper] == ["paper_scene", "held_out", "held_out_capsule"]
+        assert [r["set"] for r in paper] == ["paper_scene", "held_out", "held_out_capsule", "held_out_dense"]
         capsule = [r for r in paper if r["set"] == "held_out_capsule"][0]
         assert capsule["scene"] == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED, capsule=True).name
+        dense = [r for r in paper if r["set"] == "held_out_dense"][0]
+        assert dense["scene"] == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED, dense=True).name
         for r in paper:
             assert r["rrt_length"] is None or r["rrt_length"] > 0
             if r["success"] and r["rrt_length"]:
@@ -129,7 +138,8 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     resumed = tg.run(workers=1, episodes_per_area=1, layouts=2)
     # every episode of every shipped policy: the table's (all sets) and the curve's others (held-out only)
     table_policies = [p for p in resumed["raw"]["policies"].values() if p]
-    every = len(table_policies) * (len(tg.PAPER_SCENE_AREAS) + 2 + 2) + 2 * len(set(tg.curve_dirs()) - {0})
+    every = (len(table_policies) * (len(tg.PAPER_SCENE_AREAS) + 2 * len(tg.LAYOUT_SETS))
+             + 2 * len(tg.CURVE_SETS) * len(set(tg.curve_dirs()) - {0}))
     assert len(namespace["calls"]) == every - 3  # only the episodes the kill left undone
     assert not store.path.exists()  # removed once the table is written
 

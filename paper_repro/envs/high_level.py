@@ -24,7 +24,8 @@ Inputs are checked (``envs/common.py``): ``reset`` options are ``goal`` [x, y, z
 (a name) and ``start_pose`` [x, y, z, yaw], inside the workspace, and ``layout_seed`` (randomised
 scenes only); anything else is an error.
 
-Randomised scenes (``scenario="randomised"``, ``"randomised_<N>"``, ``"randomised_capsule"``: see
+Randomised scenes (``scenario="randomised"``, ``"randomised_<N>"``, ``"randomised_capsule"``,
+``"randomised_dense"``: see
 ``scenario.randomised_scenes``): every reset flies in a layout of ``scenario.random_layout``, layout
 ``options["layout_seed"]`` or, without it, one drawn from the env's seeded RNG among the training
 layouts (the first N for ``randomised_<N>``). A new layout rebuilds the MuJoCo world (camera and
@@ -211,7 +212,7 @@ class HighLevelEnv(ComposerAdapter):
             return None
         if self._scenes is None:
             raise ValueError(f"options['layout_seed'] is only for randomised scenes (scenario='randomised', "
-                             f"'randomised_<N>' or 'randomised_capsule'); this env's scenario is "
+                             f"'randomised_<N>', 'randomised_capsule' or 'randomised_dense'); this env's scenario is "
                              f"{self.config.scenario!r}")
         return check_layout_seed(options["layout_seed"], "options['layout_seed']")
 
@@ -222,7 +223,7 @@ class HighLevelEnv(ComposerAdapter):
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
         if layout_seed == self._layout_seed:
             return
-        layout = random_layout(layout_seed, capsule=self._scenes.capsule)
+        layout = random_layout(layout_seed, capsule=self._scenes.capsule, dense=self._scenes.dense)
         noise_state = self._env.random_state.get_state()
         old = self._env
         self._env = make_environment(layout, self.config.sim)

@@ -9,11 +9,15 @@ Both policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on ran
       behind the cube and behind the cylinder (``scenario.OCCLUDED_AREAS``), 20 episodes each;
   (b) 100 held-out layouts of cubes and cones (seeds from ``scenario.HELD_OUT_LAYOUT_SEED``);
   (c) 100 held-out layouts that also hold the lying capsule, a shape neither policy trained on;
+  (d) 100 held-out dense layouts, 6-8 cubes and cones instead of 3-5 (``random_layout(dense=True)``,
+      a layout family no policy trained on): beyond the issue's sets, because on (b) a policy
+      trained on one layout does as well as one trained on unlimited layouts, so (b) cannot show
+      what layout diversity buys;
 
-in (b) and (c) one episode per layout, to its areas in turn (in (c) the first area is behind the
+in (b)-(d) one episode per layout, to its areas in turn (in (c) the first area is behind the
 capsule). Cells: successes with 95 % Wilson intervals, collisions, and the mean over successful
 episodes of the path flown over the RRT* path to the same goal (the paper's 1 m map). The curve:
-held-out success on (b) against the number of distinct training layouts, for every
+held-out success on (b) and on (d) against the number of distinct training layouts, for every
 ``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About an
 hour at paper scale on two cores, so every finished episode is checkpointed in ``build/`` (keyed by
 the protocol and each policy's files) and a killed run resumes where it stopped. Writes
@@ -40,7 +44,7 @@ from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import parallel, results
 from paper_repro.report import tables
 from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, get_scenario,
-                                  random_layout)
+                                  random_layout, randomised_scenes)
 
 STEM = "table_generalisation"
 CURVE = "generalisation_curve.png"
@@ -51,7 +55,10 @@ SETS = {  # set -> (env scenario, label)
     "paper_scene": ("training_occluded", "(a) paper's scene"),
     "held_out": ("randomised", "(b) held-out layouts"),
     "held_out_capsule": ("randomised_capsule", "(c) held-out layouts + capsule"),
+    "held_out_dense": ("randomised_dense", "(d) held-out dense layouts"),
 }
+LAYOUT_SETS = {"held_out": 100_000, "held_out_capsule": 200_000, "held_out_dense": 300_000}  # reset-seed offsets
+CURVE_SETS = ("held_out", "held_out_dense")  # the curve's series
 CURVE_LAYOUTS = (1, 16, 0)  # training layouts of the curve's policies (0: unlimited)
 UNLIMITED_X = 6.0  # log10 position of "unlimited" on the curve: 10^6 training layout seeds
 NOT_TRAINED = "not trained"
@@ -73,7 +80,7 @@ def episodes(per_area: int, layouts: int) -> dict[str, list[Episode]]:
     ``layouts`` held-out layouts per layout set (their areas in turn)."""
     out = {"paper_scene": [Episode("paper_scene", area, i, SEED + 1000 * a + i)
                            for a, area in enumerate(PAPER_SCENE_AREAS) for i in range(per_area)]}
-    for offset, name in ((100_000, "held_out"), (200_000, "held_out_capsule")):
+    for name, offset in LAYOUT_SETS.items():
         out[name] = [Episode(name, LAYOUT_GOAL_AREAS[k % len(LAYOUT_GOAL_AREAS)], k, SEED + offset + k,
                              HELD_OUT_LAYOUT_SEED + k) for k in range(layouts)]
     return out
@@ -248,7 +255,7 @@ def rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
     """Table rows: set/area, policy, successes (95 % CI), collisions, path / RRT*."""
     from paper_repro.experiments.table_tests import cell
 
-    keys = list(PAPER_SCENE_AREAS) + ["held_out", "held_out_capsule"]
+    keys = list(PAPER_SCENE_AREAS) + list(LAYOUT_SETS)
     out = []
     for key in keys:
         for policy, records in by_policy.items():
@@ -264,13 +271,14 @@ def rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
     return out
 
 
-def curve_points(curve: Mapping[int, Sequence[Mapping[str, Any]]]) -> list[dict[str, Any]]:
-    """{layouts, x (log10), successes, episodes, rate, Wilson interval} per curve policy, sorted by x."""
+def curve_points(curve: Mapping[int, Sequence[Mapping[str, Any]]], set_name: str = "held_out") -> list[dict[str, Any]]:
+    """{layouts, x (log10), successes, episodes, rate, Wilson interval} per curve policy on one layout
+    set, sorted by x."""
     from paper_repro.report.stats import wilson_interval
 
     points = []
     for n, records in curve.items():
-        s = summary([r for r in records if r["set"] == "held_out"])
+        s = summary([r for r in records if r["set"] == set_name])
         if not s["episodes"]:
             continue
         low, high = wilson_interval(s["successes"], s["episodes"])
@@ -279,21 +287,29 @@ def curve_points(curve: Mapping[int, Sequence[Mapping[str, Any]]]) -> list[dict[
     return sorted(points, key=lambda p: p["x"])
 
 
-def curve_image(points: Sequence[Mapping[str, Any]]) -> np.ndarray:
-    """Held-out success (with its 95 % interval) against log10 of the training layouts (OpenCV)."""
+CURVE_COLORS = {"held_out": (200, 90, 30), "held_out_dense": (40, 130, 40)}  # BGR, per layout set
+
+
+def curve_image(points: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]]) -> np.ndarray:
+    """Held-out success (with its 95 % interval) against log10 of the training layouts (OpenCV), one
+    series per layout set (a plain list of points: set (b) alone)."""
     from paper_repro.report import plots
 
-    if not points:
+    by_set = points if isinstance(points, Mapping) else {"held_out": points}
+    by_set = {name: chosen for name, chosen in by_set.items() if chosen}
+    if not by_set:
         image = plots.canvas(640, 360)
         plots.put_text(image, "no hl_rlpd_randomised_<N> policy trained yet: make train-hl-randomised LAYOUTS=N",
                        (20, 180))
         return image
-    xs = [p["x"] for p in points]
-    series = [plots.Series(xs, [p["rate"] for p in points], "held-out success"),
-              plots.Series(xs, [p["low"] for p in points], "95 % interval", color=(150, 150, 150), markers=False,
-                           dashed=True),
-              plots.Series(xs, [p["high"] for p in points], "", color=(150, 150, 150), markers=False, dashed=True)]
-    return plots.line_plot(series, title="Held-out layouts (b): success vs training layouts",
+    series = []
+    for name, chosen in by_set.items():
+        xs, color, label = [p["x"] for p in chosen], CURVE_COLORS.get(name, (0, 0, 0)), SETS[name][1]
+        series += [plots.Series(xs, [p["rate"] for p in chosen], label, color=color),
+                   plots.Series(xs, [p["low"] for p in chosen], f"{label.split()[0]} 95 % interval", color=color,
+                                markers=False, dashed=True),
+                   plots.Series(xs, [p["high"] for p in chosen], "", color=color, markers=False, dashed=True)]
+    return plots.line_plot(series, title="Held-out layouts: success vs training layouts",
                            xlabel=f"log10 training layouts (unlimited at {UNLIMITED_X:g})", ylabel="success rate",
                            xlim=(-0.3, UNLIMITED_X + 0.3), ylim=(0.0, 1.05))
 
@@ -301,7 +317,7 @@ def curve_image(points: Sequence[Mapping[str, Any]]) -> np.ndarray:
 def protocol_of(per_area: int, layouts: int) -> dict[str, Any]:
     """What the records depend on besides the policy (the checkpoint's key, the results' header)."""
     return {"seed": SEED, "episodes_per_area": per_area, "layouts": layouts, "held_out_seed": HELD_OUT_LAYOUT_SEED,
-            "areas": PAPER_SCENE_AREAS, "fog_density": 0.03, "noise": "none"}
+            "areas": PAPER_SCENE_AREAS, "layout_sets": LAYOUT_SETS, "fog_density": 0.03, "noise": "none"}
 
 
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None) -> dict[str, Any]:
@@ -316,8 +332,10 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} = {value!r} is not allowed: use a positive integer")
     specs = episodes(per_area, n_layouts)
-    for spec in specs["held_out"] + specs["held_out_capsule"]:
-        random_layout(spec.layout_seed, capsule=spec.set == "held_out_capsule")  # every layout drawable, up front
+    for name in LAYOUT_SETS:  # every layout drawable, up front
+        scenes = randomised_scenes(SETS[name][0])
+        for spec in specs[name]:
+            random_layout(spec.layout_seed, capsule=scenes.capsule, dense=scenes.dense)
     protocol = protocol_of(per_area, n_layouts)
     store = Checkpoint(protocol)
     dirs = policy_dirs()
@@ -328,11 +346,12 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         if n == 0 and by_policy["randomised"] is not None:
             curve[n] = by_policy["randomised"]
         else:
-            curve[n] = evaluate_policy(folder, {"held_out": specs["held_out"]}, workers, store)
-    points = curve_points(curve)
+            curve[n] = evaluate_policy(folder, {name: specs[name] for name in CURVE_SETS}, workers, store)
+    points = {name: curve_points(curve, name) for name in CURVE_SETS}
     notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
              f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
-             "each; training conditions (fog 0.03, no noise).",
+             "each; training conditions (fog 0.03, no noise). (d): 6-8 cubes and cones per layout instead of 3-5, a "
+             "family no policy trained on (beyond the issue's sets).",
              "Cells: successes/episodes (95 % Wilson interval); collisions; path flown / RRT* path to the same goal "
              "(paper's 1 m map), mean over successful episodes (a flight ends within 1.9 m of its goal and RRT* keeps "
              "1 m from every footprint, so a ratio below 1 happens).",
@@ -345,9 +364,10 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     raw = {"protocol": protocol,
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
-           "curve": points}
+           "curve": points["held_out"], "curve_dense": points["held_out_dense"]}
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
     store.remove()
     print(tables.to_markdown(["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
                              rows(by_policy)))
-    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curve": points}
+    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points,
+            "curve": points["held_out"], "curve_dense": points["held_out_dense"]}
