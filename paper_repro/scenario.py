@@ -340,8 +340,8 @@ LAYOUT_GOAL_AREAS = ("behind_first", "behind_second")  # every layout's goal are
 LAYOUT_START_HALF_RANGE = 2.0  # m: the start is drawn in [-2, 2]^2 around the origin
 LAYOUT_OBSTACLES = (3, 5)  # obstacles per layout, inclusive
 LAYOUT_DISTANCE = (6.0, 14.0)  # m from the start to an obstacle's centre
-# Dense layouts (a harder benchmark set, never trained on): twice the obstacles, over a wider ring, by
-# the same rules (gaps, occluded goals), so paths thread between obstacles instead of passing one.
+# Dense layouts (a benchmark set, never trained on): twice the obstacles, over a wider ring, by the
+# same rules (gaps, occluded goals), so paths thread between obstacles instead of passing one.
 LAYOUT_OBSTACLES_DENSE = (6, 8)
 LAYOUT_DISTANCE_DENSE = (5.0, 16.0)
 # Between two obstacles' bounding circles: twice the scripted expert's clearance (1 m, ExpertConfig)

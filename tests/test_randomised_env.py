@@ -137,11 +137,8 @@ def test_the_dense_family_flies_in_dense_layouts():
     try:
         _, info = env.reset(seed=0, options={"layout_seed": sc.HELD_OUT_LAYOUT_SEED + 2})
         layout = env.unwrapped.scenario
-        assert layout == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED + 2, dense=True) and info["layout_seed"] == layout_seed_of(layout)
+        assert layout == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED + 2, dense=True)
+        assert info["layout_seed"] == sc.HELD_OUT_LAYOUT_SEED + 2
         assert len(layout.obstacles) >= sc.LAYOUT_OBSTACLES_DENSE[0] > sc.LAYOUT_OBSTACLES[1]
     finally:
         env.close()
-
-
-def layout_seed_of(layout: sc.Scenario) -> int:
-    return int(layout.name.rsplit("_", 1)[1])

@@ -45,9 +45,9 @@ def test_curve_points_and_image():
     assert [p["layouts"] for p in points] == [1, 16, 0]
     assert [p["rate"] for p in points] == [0.0, 0.5, 1.0]
     assert points[-1]["x"] == tg.UNLIMITED_X and points[0]["low"] == 0.0
-    image = tg.curve_image(points)
+    image = tg.curve_image({"held_out": points})
     assert image.ndim == 3 and image.std() > 0
-    assert tg.curve_image([]).shape == image.shape
+    assert tg.curve_image({"held_out": []}).shape == image.shape
     dense = {16: [_record("held_out_dense", "behind_first", False)], 0: [_record("held_out_dense", "behind_first", True)]}
     dense_points = tg.curve_points({**curve, **{n: curve[n] + dense.get(n, []) for n in curve}}, "held_out_dense")
     assert [(p["layouts"], p["rate"]) for p in dense_points] == [(16, 0.0), (0, 1.0)]  # only that set's records

@@ -290,13 +290,12 @@ def curve_points(curve: Mapping[int, Sequence[Mapping[str, Any]]], set_name: str
 CURVE_COLORS = {"held_out": (200, 90, 30), "held_out_dense": (40, 130, 40)}  # BGR, per layout set
 
 
-def curve_image(points: Sequence[Mapping[str, Any]] | Mapping[str, Sequence[Mapping[str, Any]]]) -> np.ndarray:
+def curve_image(points: Mapping[str, Sequence[Mapping[str, Any]]]) -> np.ndarray:
     """Held-out success (with its 95 % interval) against log10 of the training layouts (OpenCV), one
-    series per layout set (a plain list of points: set (b) alone)."""
+    series per layout set: ``points`` is {set: curve_points(curve, set)}."""
     from paper_repro.report import plots
 
-    by_set = points if isinstance(points, Mapping) else {"held_out": points}
-    by_set = {name: chosen for name, chosen in by_set.items() if chosen}
+    by_set = {name: chosen for name, chosen in points.items() if chosen}
     if not by_set:
         image = plots.canvas(640, 360)
         plots.put_text(image, "no hl_rlpd_randomised_<N> policy trained yet: make train-hl-randomised LAYOUTS=N",
@@ -369,5 +368,4 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     store.remove()
     print(tables.to_markdown(["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
                              rows(by_policy)))
-    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points,
-            "curve": points["held_out"], "curve_dense": points["held_out_dense"]}
+    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points}

@@ -20,9 +20,7 @@ import dataclasses
 import time
 
 import jax
-import jax.numpy as jnp
 import numpy as np
-import optax
 
 from paper_repro.benchmarks import Curve, Row
 from paper_repro.config import RLPDConfig, by_scale
@@ -131,27 +129,15 @@ def update_profile() -> list[Row]:
 
     def loss_and_grad(agent, minibatch, key):
         target, _ = rlpd._target_values(agent, minibatch, key)
-
-        def loss_fn(params):
-            encoding = rlpd.encode(agent, params["encoder"], minibatch["observations"], key)
-            qs = agent.modules.ensemble.apply({"params": params["ensemble"]}, encoding, minibatch["actions"])
-            return jnp.mean((qs - target[None]) ** 2)
-
-        return jax.grad(loss_fn)(agent.critic.params)
+        return jax.grad(rlpd.critic_loss, has_aux=True)(agent.critic.params, agent, minibatch, target, key)[0]
 
     grads = jax.jit(loss_and_grad)(agent, batch, key)
-
-    def optimiser(agent, grads):
-        updates, _ = rlpd._adam(config.critic_lr).update(grads, agent.critic.opt_state, agent.critic.params)
-        params = optax.apply_updates(agent.critic.params, updates)
-        return optax.incremental_update(params, agent.target_critic, config.tau)
-
     pieces = {
         "encoder forward (heads + proprio)": (jax.jit(lambda a, o, k: rlpd.encode(a, a.critic.params["encoder"], o, k)),
                                               (agent, batch["observations"], key)),
         "target: actor on s' + 2 target critics": (jax.jit(rlpd._target_values), (agent, batch, key)),
         "target + critic loss and gradient": (jax.jit(loss_and_grad), (agent, batch, key)),
-        "Adam + Polyak update": (jax.jit(optimiser), (agent, grads)),
+        "Adam + Polyak update": (jax.jit(rlpd.apply_critic_gradients), (agent, grads)),
         "whole critic step": (jax.jit(rlpd.critic_step), (agent, batch)),
     }
     gflop = critic_step_gflop(config)

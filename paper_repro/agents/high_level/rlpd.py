@@ -270,20 +270,29 @@ def _target_values(agent: RLPDAgent, batch: dict, key: jax.Array) -> tuple[jax.A
     return jax.lax.stop_gradient(target), indices
 
 
+def critic_loss(params: Any, agent: RLPDAgent, minibatch: dict, target: jax.Array,
+                key: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(Mean squared error of every critic against ``target``, the critics' Q values), for ``params``
+    of the critic (encoder + ensemble): what the critic step differentiates."""
+    encoding = encode(agent, params["encoder"], minibatch["observations"], key)
+    qs = agent.modules.ensemble.apply({"params": params["ensemble"]}, encoding, minibatch["actions"])
+    return jnp.mean((qs - target[None]) ** 2), qs
+
+
+def apply_critic_gradients(agent: RLPDAgent, grads: Any) -> tuple[Optimised, Any]:
+    """One Adam step of the critic and the Polyak-averaged target that follows it."""
+    updates, opt_state = _adam(agent.config.critic_lr).update(grads, agent.critic.opt_state, agent.critic.params)
+    params = optax.apply_updates(agent.critic.params, updates)
+    return Optimised(params, opt_state), optax.incremental_update(params, agent.target_critic, agent.config.tau)
+
+
 def critic_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent, dict]:
     rng, k_target, k_drop = jax.random.split(agent.rng, 3)
     target, _ = _target_values(agent, minibatch, k_target)
-
-    def loss_fn(params):
-        encoding = encode(agent, params["encoder"], minibatch["observations"], k_drop)
-        qs = agent.modules.ensemble.apply({"params": params["ensemble"]}, encoding, minibatch["actions"])
-        return jnp.mean((qs - target[None]) ** 2), qs
-
-    (loss, qs), grads = jax.value_and_grad(loss_fn, has_aux=True)(agent.critic.params)
-    updates, opt_state = _adam(agent.config.critic_lr).update(grads, agent.critic.opt_state, agent.critic.params)
-    params = optax.apply_updates(agent.critic.params, updates)
-    target_params = optax.incremental_update(params, agent.target_critic, agent.config.tau)
-    agent = agent.replace(critic=Optimised(params, opt_state), target_critic=target_params, rng=rng)
+    (loss, qs), grads = jax.value_and_grad(critic_loss, has_aux=True)(agent.critic.params, agent, minibatch,
+                                                                      target, k_drop)
+    critic, target_params = apply_critic_gradients(agent, grads)
+    agent = agent.replace(critic=critic, target_critic=target_params, rng=rng)
     return agent, {"critic_loss": loss, "q": jnp.mean(qs), "target_q": jnp.mean(target)}
 
 
