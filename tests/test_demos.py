@@ -49,7 +49,7 @@ def synthetic_episode(steps: int = 3, seed: int = 0, source: str = "expert") -> 
         truncated=np.zeros(steps, dtype=bool),
         metadata=ds.make_metadata(scenario="training", goal_area="near_cube", goal=[9.5, 3.8, 2.0, 0, 0, 0.4],
                                   seed=seed, source=source, fog_density=0.03, noise="none", success=True,
-                                  ll_controller="pd"),
+                                  ll_controller="pd", subgoal_reference="held"),
         poses=rng.standard_normal((steps + 1, 6)).astype(np.float32),
     )
 

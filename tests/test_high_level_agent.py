@@ -396,7 +396,7 @@ def write_demos(folder, episodes: int = 2, steps: int = 3) -> None:
                "state": r.standard_normal((steps + 1, 21)).astype(np.float32)}
         made.append(dataset.Episode(obs, r.uniform(-1.9, 1.9, (steps, 4)).astype(np.float32),
                                     -np.ones(steps, np.float32), np.eye(steps, dtype=bool)[-1], np.zeros(steps, bool),
-                                    {"success": True, "ll_controller": "pd"}))
+                                    {"success": True, "ll_controller": "pd", "subgoal_reference": "held"}))
     dataset.save_dataset(folder, made)
 
 

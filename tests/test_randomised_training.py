@@ -28,9 +28,9 @@ def test_demo_config_scenes_and_held_out_seeds():
 
 def test_the_papers_recording_settings_are_unchanged():
     # the scene fields are left out at their defaults: recordings made before them still resume
-    settings = recorder._settings(DemoConfig(), "pd")
+    settings = recorder._settings(DemoConfig(), "pd", "held")
     assert "scenario" not in settings["config"] and "layouts" not in settings["config"]
-    assert recorder._settings(DemoConfig(scenario="randomised", layouts=2), "pd")["config"]["layouts"] == 2
+    assert recorder._settings(DemoConfig(scenario="randomised", layouts=2), "pd", "held")["config"]["layouts"] == 2
 
 
 def test_expert_demos_on_randomised_layouts(tmp_path):

@@ -98,7 +98,7 @@ class _StraightToGoal:
     """A stand-in HL policy: one subgoal straight at the goal."""
 
     def act(self, observation, info=None):
-        return learned_trajectories.final_leg_action(observation)
+        return learned_trajectories.final_leg_action(info)
 
 
 def test_learned_trajectory_runs_end_at_the_follower_tolerance():

@@ -31,7 +31,7 @@ from paper_repro.config.checks import (DYNAMICS_PRESETS, LL_CONTROLLERS, check_c
 from paper_repro.config.simulator import (MAX_CURRENT, NOISE_PRESETS, SONAR_MODEL_DEFAULTS, SONAR_MODELS, CameraConfig,
                                           NoiseConfig, SimConfig, SonarConfig)
 from paper_repro.config.environments import (START_VELOCITY_LIMITS, START_VELOCITY_LIMITS_BY_DYNAMICS,
-                                             HighLevelEnvConfig, LowLevelEnvConfig)
+                                             SUBGOAL_REFERENCES, HighLevelEnvConfig, LowLevelEnvConfig)
 from paper_repro.config.control import PDGains
 from paper_repro.config.planning import (FollowerConfig, LearnedRunConfig, PotentialFieldConfig, RRTStarConfig,
                                          TrajectoryTableConfig)
@@ -49,7 +49,7 @@ __all__ = [
     "DYNAMICS_PRESETS", "LL_CONTROLLERS", "check_choice", "check_names", "check_number", "check_shape", "is_run_name", "reject",
     "MAX_CURRENT", "NOISE_PRESETS", "SONAR_MODEL_DEFAULTS", "SONAR_MODELS", "CameraConfig", "NoiseConfig",
     "SimConfig", "SonarConfig",
-    "START_VELOCITY_LIMITS", "START_VELOCITY_LIMITS_BY_DYNAMICS", "HighLevelEnvConfig", "LowLevelEnvConfig",
+    "START_VELOCITY_LIMITS", "START_VELOCITY_LIMITS_BY_DYNAMICS", "SUBGOAL_REFERENCES", "HighLevelEnvConfig", "LowLevelEnvConfig",
     "PDGains",
     "FollowerConfig", "LearnedRunConfig", "PotentialFieldConfig", "RRTStarConfig", "TrajectoryTableConfig",
     "LowLevelTrainConfig",

@@ -18,6 +18,7 @@ START_VELOCITY_LIMITS_BY_DYNAMICS = {
     "holoocean": (3.8, 3.8, 2.0, 0.0, 0.0, 1.0),
 }
 START_VELOCITY_LIMITS = START_VELOCITY_LIMITS_BY_DYNAMICS["fossen"]
+SUBGOAL_REFERENCES = ("held", "pose")  # HighLevelEnvConfig.subgoal_reference
 
 
 @dataclasses.dataclass(frozen=True)
@@ -75,7 +76,21 @@ class LowLevelEnvConfig:
 
 @dataclasses.dataclass(frozen=True)
 class HighLevelEnvConfig:
-    """The paper's HL MDP: a body-frame subgoal every 0.5 s, executed by a LL controller."""
+    """The paper's HL MDP: a body-frame subgoal every 0.5 s, executed by a LL controller.
+
+    ``subgoal_reference``: the frame a subgoal is relative to. ``"pose"`` (kit v1, and every HL
+    policy trained before it had a choice): the measured pose at the HL step. ``"held"`` (the
+    default): the measured position at the *held* depth and heading, those of the previous
+    subgoal's target, as a depth- and heading-hold autopilot keeps them. Re-issuing from the
+    measured pose lets whatever the LL leaves undone within its tolerance (0.2 m, 0.2 rad) build up
+    from one HL step to the next: the shipped LL sinks 9 cm per 0.5 s at speed and turns 1 deg per
+    step on an oblique subgoal, and nothing in a re-anchored subgoal tells it so. With the reference
+    held, that error is in the next subgoal, and the LL removes it. ``hold_band`` (m, rad) caps how
+    far the held depth and heading may sit from the measured ones (the LL's own tolerance, so a
+    vehicle that cannot follow, e.g. blocked by an obstacle, never accumulates a runaway reference).
+    The HL's observation does not show the frame (``info["subgoal_frame"]`` does, for the privileged
+    expert); it is the measured pose to within ``hold_band``.
+    """
 
     scenario: str = "training"
     goal_areas: tuple[str, ...] = scenario_lib.SEEN_AREAS
@@ -89,6 +104,8 @@ class HighLevelEnvConfig:
     success_bonus: float = 1.0
     collision_penalty: float = 1000.0
     reward_scale: float = 0.1  # every reward term is multiplied by this
+    subgoal_reference: str = "held"  # or "pose" (see above)
+    hold_band: tuple[float, float] = (0.2, 0.2)  # m, rad: held depth and heading at most this far from the measured
     sim: SimConfig = SimConfig()
 
     def __post_init__(self) -> None:
@@ -101,3 +118,8 @@ class HighLevelEnvConfig:
         for name in ("distance_weight", "heading_weight", "success_bonus", "collision_penalty"):
             check_number(self, name, low=0.0)
         check_number(self, "reward_scale", low=0.0, low_open=True)
+        if self.subgoal_reference not in SUBGOAL_REFERENCES:
+            reject(self, "subgoal_reference", f"must be one of {', '.join(map(repr, SUBGOAL_REFERENCES))}")
+        check_shape(self, "hold_band", 2)
+        if not (0.0 <= self.hold_band[0] and 0.0 <= self.hold_band[1] <= math.pi):
+            reject(self, "hold_band", "must be [depth (m) >= 0, heading (rad) in [0, pi]]")

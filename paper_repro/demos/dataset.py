@@ -191,9 +191,10 @@ class Episode:
 
 
 def make_metadata(*, scenario: str, goal_area: str | None, goal: Sequence[float], seed: int, source: str,
-                  fog_density: float, noise: str, success: bool, ll_controller: str,
+                  fog_density: float, noise: str, success: bool, ll_controller: str, subgoal_reference: str,
                   **extra: Any) -> dict[str, Any]:
-    """The per-episode metadata every recorder writes (extra keys are kept)."""
+    """The per-episode metadata every recorder writes (extra keys are kept). ``subgoal_reference``:
+    the HL env's (``HighLevelEnvConfig``), which says what the recorded actions mean."""
     from paper_repro.version import __version__
 
     if source not in SOURCES:
@@ -208,6 +209,7 @@ def make_metadata(*, scenario: str, goal_area: str | None, goal: Sequence[float]
         "noise": str(noise),
         "success": bool(success),
         "ll_controller": str(ll_controller),
+        "subgoal_reference": str(subgoal_reference),
         "kit_version": __version__,
         "format": FORMAT,
         **extra,
@@ -407,7 +409,14 @@ def statistics(episodes: Sequence[Episode]) -> dict[str, Any]:
         "by_goal_area": dict(sorted(by_area.items())),
         "by_source": dict(sorted(by_source.items())),
         "ll_controllers": sorted({str(e.metadata.get("ll_controller")) for e in episodes}),
+        "subgoal_references": sorted({subgoal_reference(e) for e in episodes}),
     }
+
+
+def subgoal_reference(episode: Episode) -> str:
+    """The HL env's subgoal frame the episode's actions are in ("pose" for recordings made before
+    the kit had a choice)."""
+    return str(episode.metadata.get("subgoal_reference", "pose"))
 
 
 def dataset_size_bytes(path: str | Path) -> int:

@@ -61,12 +61,18 @@ class ScriptedExpert:
     def act(self, observation: Any = None, info: Mapping[str, Any] | None = None) -> np.ndarray:
         """Policy interface for the recorder: the action from ``info["pose"]`` and ``info["goal"]``.
 
-        The observation is not used (the expert is privileged); a new goal replans.
+        The observation is not used (the expert is privileged); a new goal replans. The action is
+        relative to the env's subgoal frame (``info["subgoal_frame"]``: the held depth and heading),
+        so the expert reads its depth and heading from there and its position from the true pose.
         """
         if info is None or "pose" not in info or "goal" not in info:
             raise ValueError("ScriptedExpert.act needs the HL env's info with 'pose' and 'goal' "
                              f"(got keys {sorted(info) if info else None})")
-        return self.action(info["pose"], info["goal"])
+        pose = np.array(info["pose"], dtype=np.float64)
+        frame = info.get("subgoal_frame")
+        if frame is not None:
+            pose[2], pose[5] = frame[2], frame[5]
+        return self.action(pose, info["goal"])
 
     def action(self, pose: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The HL action [dx, dy, dz, dpsi] (float32) for the true world ``pose`` and ``goal``."""

@@ -265,9 +265,9 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
     return layouts.solvable_layout(layout_seed).scenario, layout_seed
 
 
-def _settings(config: DemoConfig, controller: Any) -> dict[str, Any]:
-    """What must match to resume into a folder: the settings and the LL controller (for a learned
-    one, its checkpoint's facts); the number of demos may grow or shrink. The scenes' fields, added
+def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:
+    """What must match to resume into a folder: the settings, the LL controller (for a learned
+    one, its checkpoint's facts) and the HL env's subgoal frame; the number of demos may grow or shrink. The scenes' fields, added
     after the paper's recordings, are left out at their defaults so those recordings still resume."""
     described = config_lib.describe(config)
     described.pop("n_episodes")
@@ -277,7 +277,7 @@ def _settings(config: DemoConfig, controller: Any) -> dict[str, Any]:
         if described[name] == getattr(defaults, name):
             described.pop(name)
     return {"format": ds.FORMAT, "config": described, "ll_controller": controller_name(controller),
-            "ll_controller_details": controller_details(controller)}
+            "ll_controller_details": controller_details(controller), "subgoal_reference": subgoal_reference}
 
 
 def _check_settings(folder: Path, settings: dict[str, Any], overwrite: bool) -> None:
@@ -293,7 +293,8 @@ def _check_settings(folder: Path, settings: dict[str, Any], overwrite: bool) -> 
                                   "recording this command made; pass overwrite=True (--overwrite) or another path")
         return
     old = json.loads(record.read_text())
-    old_settings = {key: old.get(key) for key in settings}
+    # Recordings from before the subgoal frame was a choice were made in kit v1's, "pose".
+    old_settings = {key: old.get(key, "pose" if key == "subgoal_reference" else None) for key in settings}
     if old_settings != json.loads(json.dumps(settings)):
         changed = sorted(_diff(old_settings, json.loads(json.dumps(settings))))
         raise ds.DatasetError(f"{folder} was recorded with other settings ({', '.join(changed)}); resuming would "
@@ -325,7 +326,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
         raise ValueError(f"DemoConfig.scenario = {config.scenario!r} but the env flies scenario "
                          f"{env.config.scenario!r}: make it with recorder.demo_env_config(config)")
     controller = controller_name(env.controller)
-    settings = _settings(config, env.controller)
+    settings = _settings(config, env.controller, env.config.subgoal_reference)
     _check_settings(folder, settings, overwrite)
     folder.mkdir(parents=True, exist_ok=True)
     state = {**settings, "failed_attempts": [], "seconds": 0.0}
@@ -356,7 +357,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
                 metadata = ds.make_metadata(
                     scenario=env.scenario.name, goal_area=area, goal=env.goal_pose_world.tolist(), seed=env_seed,
                     source="expert", fog_density=config.fog_density, noise=config.noise, success=True,
-                    ll_controller=controller, goal_kind=kind, demo_index=index, attempt=attempt,
+                    ll_controller=controller, subgoal_reference=env.config.subgoal_reference, goal_kind=kind, demo_index=index, attempt=attempt,
                     demo_seed=config.seed, ll_controller_details=controller_details(env.controller),
                     route_length=float(expert.route.length), **{k: outcome[k] for k in
                                                                   ("reason", "final_distance", "path_length")},

@@ -50,7 +50,8 @@ def load(choice: str | Path | None) -> tuple[list[ds.Episode], dict]:
     stats = ds.statistics(episodes)
     return episodes, {"selection": str(choice or DEFAULT), "path": ", ".join(str(f) for f in folders(choice).values()),
                       "episodes": stats["episodes"], "transitions": stats["transitions"],
-                      "by_source": stats["by_source"], "ll_controllers": stats["ll_controllers"]}
+                      "by_source": stats["by_source"], "ll_controllers": stats["ll_controllers"],
+                      "subgoal_references": stats["subgoal_references"]}
 
 
 def check_same(saved: dict, choice: str | Path | None, run: str | Path = "the run") -> None:

@@ -165,6 +165,7 @@ class TeleopSession:
             scenario=self.env.scenario.name, goal_area=self.goal_area, goal=self.env.goal_pose_world.tolist(), seed=self.seed,
             source="human", fog_density=self.fog_density, noise=self.noise, success=bool(info.get("is_success")),
             ll_controller=controller_name(self.env.controller),
+            subgoal_reference=self.env.config.subgoal_reference,
             ll_controller_details=controller_details(self.env.controller),
             goal_kind="area" if self.goal_area else "point",
             reason=termination_reason(info, bool(self.builder.truncated and self.builder.truncated[-1])),

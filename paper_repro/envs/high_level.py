@@ -1,15 +1,21 @@
 """``paper_repro/HighLevel-v0``: the paper's HL MDP.
 
 Every HL step (2 Hz) the policy picks a subgoal [dx, dy, dz, dpsi] in
-[-1.9, 1.9]^3 x [-pi, pi], relative to the vehicle's current pose (heading frame: dx
-forward, dy left, dz up). A low-level controller (the trained SAC+HER policy by default,
-or the PD controller) drives toward it for 5 steps at 10 Hz, with its own observation
-anchored at the pose where the subgoal was issued, exactly as in its training.
+[-1.9, 1.9]^3 x [-pi, pi], relative to the vehicle's current position at the held depth and
+heading (heading frame: dx forward, dy left, dz up; ``HighLevelEnvConfig.subgoal_reference``:
+"held", the default, keeps the previous subgoal's depth and heading as the reference, within
+``hold_band`` of the measured ones; "pose", kit v1's, re-anchors at the measured pose).
+``info["subgoal_frame"]`` is that frame, [x, y, z, roll, pitch, yaw], for the next step. A
+low-level controller (the trained SAC+HER policy by default, or the PD controller) drives
+toward it for 5 steps at 10 Hz, with its own observation anchored at that frame, as in its
+training.
 
 Observation: ``camera`` uint8 (84, 84, 3) with fog; ``sonar`` float32 (100, 100, 3), the
 last three FLS frames (one per HL step, oldest first); ``state`` float32 (21): body
-velocity nu (6), linear acceleration (3), the goal relative to the body (12: position in
-the heading frame, roll, pitch, relative yaw, and the zero desired twist).
+velocity nu (6), linear acceleration (3), the goal relative to the body (6: position in
+the heading frame, roll, pitch, relative yaw), and the subgoal frame relative to the body (6:
+[0, 0, dz, 0, 0, dyaw], within ``hold_band``; all zero in the "pose" frame, where kit v1 had the
+goal's zero desired twist), so the policy sees what its next subgoal will be relative to.
 
 Reward (paper): minus the distance to the goal and minus the heading error, +1 on coming
 within 1.9 m of the goal (episode ends), a heavy penalty on collision (episode ends); all
@@ -123,6 +129,7 @@ class HighLevelEnv(ComposerAdapter):
         self._needs_reset = None
         self._raw = timestep.observation
         self._steps = 0
+        self._reference = (float(start_pose[2]), float(start_pose[5]))
         frame = self._task.read_sonar(self._env.physics, self._env.random_state)
         self._sonar_frames.clear()
         self._sonar_frames.extend([frame] * self.config.sonar_stack)
@@ -134,7 +141,7 @@ class HighLevelEnv(ComposerAdapter):
         if self._needs_reset:
             raise RuntimeError(f"{type(self).__name__}.step: {self._needs_reset}")
         subgoal = validate_action(action, self.action_space)
-        anchor = np.asarray(self._raw["auv/pose"], dtype=np.float64)
+        anchor = self._subgoal_frame()
         ll_poses = []  # true poses at the 10 Hz LL rate, for trajectory lengths
         physics_error = None
         for _ in range(self.config.ll_steps_per_hl_step):
@@ -151,6 +158,7 @@ class HighLevelEnv(ComposerAdapter):
             if self._task.collided:
                 break
         self._steps += 1
+        self._reference = (anchor[2] + float(subgoal[2]), anchor[5] + float(subgoal[3]))
         self._sonar_frames.append(self._task.read_sonar(self._env.physics, self._env.random_state))
         obs = self._observation()
         distance, heading_error = self._errors()
@@ -233,13 +241,27 @@ class HighLevelEnv(ComposerAdapter):
         old.close()
         self.scenario, self._layout_seed = layout, layout_seed
 
+    def _subgoal_frame(self) -> np.ndarray:
+        """The pose the next subgoal is relative to (and the LL's anchor): the measured pose, or with
+        ``subgoal_reference="held"`` the measured position at the held depth and heading (the last
+        subgoal's), each kept within ``hold_band`` of the measured value."""
+        pose = np.array(self._raw["auv/pose"], dtype=np.float64)
+        if self.config.subgoal_reference == "held":
+            band_z, band_yaw = self.config.hold_band
+            z_ref, yaw_ref = self._reference
+            pose[2] = pose[2] + np.clip(z_ref - pose[2], -band_z, band_z)
+            pose[5] = pose[5] + np.clip(wrap_angle(yaw_ref - pose[5]), -band_yaw, band_yaw)
+        return pose
+
     def _velocity(self) -> np.ndarray:
         return np.concatenate([self._raw["auv/body_velocity"], self._raw["auv/angular_velocity"]])
 
     def _observation(self) -> dict[str, np.ndarray]:
         pose = np.asarray(self._raw["auv/pose"], dtype=np.float64)
         goal_in_body = relative_pose(self._goal, pose)
-        state = np.concatenate([self._velocity(), self._raw["auv/linear_acceleration"], goal_in_body, np.zeros(6)])
+        frame = self._subgoal_frame()
+        frame_in_body = np.array([0.0, 0.0, frame[2] - pose[2], 0.0, 0.0, wrap_angle(frame[5] - pose[5])])
+        state = np.concatenate([self._velocity(), self._raw["auv/linear_acceleration"], goal_in_body, frame_in_body])
         return {
             "camera": self._task.read_camera(self._env.physics, self._env.random_state),
             "sonar": np.stack(self._sonar_frames, axis=-1).astype(np.float32),
@@ -264,6 +286,7 @@ class HighLevelEnv(ComposerAdapter):
             "collision": self._task.collided,
             "collision_with": self._task.collision_with,
             "subgoal": None if subgoal is None else np.asarray(subgoal, dtype=np.float64),
+            "subgoal_frame": self._subgoal_frame(),
             "steps": self._steps,
             **({} if self._scenes is None else {"layout_seed": self._layout_seed}),
         }

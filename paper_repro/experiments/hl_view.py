@@ -16,6 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from paper_repro.config import HighLevelEnvConfig
 from paper_repro.geometry import compose_pose
 from paper_repro.report import images, plots
 from paper_repro.report.topdown import TopDown
@@ -31,10 +32,15 @@ class HLStep:
     observation: dict[str, np.ndarray]
     pose: np.ndarray  # true world pose [x, y, z, roll, pitch, yaw] when the subgoal was chosen
     goal: np.ndarray  # world goal pose
-    subgoal: np.ndarray  # [dx, dy, dz, dpsi] in the heading frame of ``pose``
+    subgoal: np.ndarray  # [dx, dy, dz, dpsi] in the heading frame of ``frame``
     path: np.ndarray  # (N, 3) true positions at 10 Hz up to ``pose``
     who: str  # which policy chose the subgoal
     success_radius: float
+    frame: np.ndarray  # the env's subgoal frame (info["subgoal_frame"]): where the subgoal is measured from
+
+    def target(self) -> np.ndarray:
+        """The world pose the subgoal names."""
+        return compose_pose(self.frame, self.subgoal)
 
 
 def default_policy() -> tuple[Any, str]:
@@ -58,7 +64,8 @@ def hl_step(goal_area: str = "behind_cone", steps_before: int = 3, seed: int = 0
 
     if policy is None:
         policy, who = default_policy()
-    env = evaluate.make_env(fog_density=fog_density, noise=noise, controller=controller)
+    env_config = policy.env_config() if hasattr(policy, "env_config") else HighLevelEnvConfig()  # the policy's subgoal frame
+    env = evaluate.make_env(fog_density=fog_density, noise=noise, controller=controller, env_config=env_config)
     try:
         obs, info = env.reset(seed=seed, options={"goal_area": goal_area})
         if hasattr(policy, "reset"):
@@ -72,7 +79,7 @@ def hl_step(goal_area: str = "behind_cone", steps_before: int = 3, seed: int = 0
         subgoal = np.asarray(policy.act(obs, info), dtype=np.float64)
         return HLStep({k: np.asarray(v).copy() for k, v in obs.items()}, np.asarray(info["pose"]),
                       np.asarray(info["goal"]), subgoal, np.array(path), who or type(policy).__name__,
-                      env.config.success_radius)
+                      env.config.success_radius, np.asarray(info["subgoal_frame"]))
     finally:
         env.close()
 
@@ -84,7 +91,7 @@ def _sonar_panels(sonar: np.ndarray, size: int) -> list[np.ndarray]:
 
 def map_canvas(step: HLStep, width: int = 1000) -> TopDown:
     """A blank map ``width`` pixels wide fitting the scenario, the path and the subgoal's end."""
-    points = np.vstack([step.path[:, :2], compose_pose(step.pose, step.subgoal)[None, :2]])
+    points = np.vstack([step.path[:, :2], step.target()[None, :2]])
     x_min, x_max, _, _ = TopDown.around(TRAINING, points=points, margin=1.5, include_unseen=False).bounds
     return TopDown.around(TRAINING, points=points, margin=1.5, pixels_per_metre=width / (x_max - x_min),
                           include_unseen=False)
@@ -93,7 +100,7 @@ def map_canvas(step: HLStep, width: int = 1000) -> TopDown:
 def topdown(step: HLStep, width: int = 1000) -> np.ndarray:
     """The map (``width`` pixels wide): obstacles, goal areas, the path so far, the vehicle's
     heading and the chosen subgoal."""
-    target = compose_pose(step.pose, step.subgoal)
+    target = step.target()
     canvas = map_canvas(step, width)
     canvas.draw_grid(1.0).draw_scenario(TRAINING, include_unseen=False)
     canvas.draw_polyline(step.path, PATH, 2)

@@ -17,6 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from paper_repro.config import FollowerConfig, HighLevelEnvConfig, LearnedRunConfig
+from paper_repro.geometry import relative_pose
 from paper_repro.scenario import TRAINING
 
 HL_SUCCESS_RADIUS = HighLevelEnvConfig().success_radius
@@ -33,19 +34,22 @@ def available() -> bool:
     return True
 
 
-def final_leg_action(observation: dict) -> np.ndarray:
-    """The subgoal straight to the goal (body frame), keeping the heading."""
-    goal = np.asarray(observation["state"][9:12], dtype=np.float64)
+def final_leg_action(info: dict) -> np.ndarray:
+    """The subgoal straight to the goal (in the env's subgoal frame), keeping the heading."""
+    goal = relative_pose(np.asarray(info["goal"]), np.asarray(info["subgoal_frame"]))[:3]
     bound = HighLevelEnvConfig().max_subgoal
     return np.array([*np.clip(goal, -bound, bound), 0.0], np.float32)
 
 
-def make_env(controller: Any = "default"):
-    """The HL env these runs use: the follower's goal tolerance as success radius, room for the far goal."""
+def make_env(controller: Any = "default", policy: Any = None):
+    """The HL env these runs use: the follower's goal tolerance as success radius, room for the far goal,
+    in the subgoal frame the ``policy`` was trained in (when it says: an HL policy does)."""
     from paper_repro.envs.high_level import HighLevelEnv
 
     config = dataclasses.replace(HighLevelEnvConfig(), success_radius=FollowerConfig().goal_tolerance,
                                  max_episode_steps=LearnedRunConfig().max_hl_steps)
+    if hasattr(policy, "env_config"):
+        config = policy.env_config(config)
     return HighLevelEnv(config, controller=controller)
 
 
@@ -64,7 +68,7 @@ def learned_run(env, policy: Any, goal_xyz: Sequence[float], run_seed: int, exec
     while not (terminated or truncated):
         if info["distance"] < HL_SUCCESS_RADIUS:
             reached_hl_radius = True
-        action = final_leg_action(obs) if reached_hl_radius else policy.act(obs, info)
+        action = final_leg_action(info) if reached_hl_radius else policy.act(obs, info)
         hl_steps += 0 if reached_hl_radius else 1
         obs, _, terminated, truncated, info = env.step(action)
         positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
@@ -86,7 +90,7 @@ def learned_runs(goal_name: str, goal_xyz: Sequence[float], n_runs: int, seed: i
     from paper_repro.agents.high_level import policy as policy_lib
 
     policy = policy or policy_lib.load_policy()
-    env = make_env(controller)
+    env = make_env(controller, policy)
     try:
         return [learned_run(env, policy, goal_xyz, int(seed) + e, e) for e in range(n_runs)]
     finally:
@@ -115,7 +119,7 @@ class LearnedWorker:
             from paper_repro.agents.high_level import policy as policy_lib
 
             self.policy = policy_lib.load_policy()
-        self.env = make_env(controller)
+        self.env = make_env(controller, self.policy)
 
     def close(self) -> None:
         self.env.close()

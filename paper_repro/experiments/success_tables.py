@@ -146,7 +146,7 @@ class HLWorker:
         if dynamics is not None:
             env_config = dataclasses.replace(env_config, sim=dataclasses.replace(env_config.sim, dynamics=dynamics))
         self.policy = policy_lib.load_policy(policy)
-        self.env = evaluate.make_env(fog_density, noise, env_config=env_config)
+        self.env = evaluate.make_env(fog_density, noise, env_config=self.policy.env_config(env_config))
         self.noise = evaluate.noise_name(noise)
 
     def close(self) -> None:

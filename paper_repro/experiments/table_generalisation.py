@@ -112,7 +112,7 @@ class Worker:
         from paper_repro.config import HighLevelEnvConfig
 
         self.policy = policy_lib.load_policy(policy)
-        self.env = evaluate.make_env(env_config=HighLevelEnvConfig(scenario=scenario))
+        self.env = evaluate.make_env(env_config=self.policy.env_config(HighLevelEnvConfig(scenario=scenario)))
 
     def close(self) -> None:
         self.env.close()

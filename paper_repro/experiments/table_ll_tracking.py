@@ -4,7 +4,9 @@ The paper's 20-goal test (``table_ll``) starts every goal from rest. The HL poli
 body-frame subgoal every 0.5 s from wherever the vehicle is; this table measures that use
 through ``paper_repro/HighLevel-v0`` (protocol: ``agents/low_level/tracking.py``), for the
 shipped learned LL (as deployed, mirror-symmetrised; and its actor as trained, for comparison) and the
-PD controller on the same commands:
+PD controller on the same commands, in the env's default subgoal frame (depth and heading held
+between subgoals) and, for the learned LL, re-anchored at the measured pose as kit v1 did
+(``HighLevelEnvConfig.subgoal_reference``):
 
   figures/table_ll_tracking.md|csv|tex        re-issued commands: heading, progress, drift, straightness
   figures/table_ll_tracking_paths.md|csv|tex  carrot subgoals along RRT* paths to the trajectory goals
@@ -29,8 +31,12 @@ STEM = "table_ll_tracking"
 PATHS_STEM = "table_ll_tracking_paths"
 RESULTS_NAME = results.LL_TRACKING
 FIGURE_NAME = "ll_tracking.png"
-CONTROLLERS = {"learned": "learned SAC+HER (mirror-symmetrised)", "learned_as_trained": "learned SAC+HER, as trained",
-               "pd": "PD"}
+CONTROLLERS = {"learned": "learned SAC+HER (mirror-symmetrised)",
+               "learned_pose": "learned SAC+HER (mirror-symmetrised), re-anchored at the measured pose",
+               "learned_as_trained": "learned SAC+HER, as trained, re-anchored at the measured pose", "pd": "PD"}
+# Per row: (the controller, the HL env's subgoal frame; None: the env's default, depth and heading held).
+VARIANTS = {"learned": ("learned", None), "learned_pose": ("learned", "pose"),
+            "learned_as_trained": ("learned_as_trained", "pose"), "pd": ("pd", None)}
 
 
 def rrt_star_paths() -> dict[str, np.ndarray]:
@@ -65,17 +71,16 @@ class TrackingWorker:
     def __init__(self):
         self.envs: dict[tuple[str, str | None], Any] = {}
 
-    def env(self, controller: str, dynamics: str | None = None):
-        if (controller, dynamics) not in self.envs:
-            if dynamics is None:
-                self.envs[controller, dynamics] = tracking.make_env(controller)
-            else:  # that preset's shipped LL policy
+    def env(self, variant: str, dynamics: str | None = None):
+        """The env of a row of :data:`VARIANTS` (a controller in a subgoal frame)."""
+        if (variant, dynamics) not in self.envs:
+            controller, frame = VARIANTS[variant]
+            if dynamics is not None and controller.startswith("learned"):  # that preset's shipped LL policy
                 from paper_repro.control import learned
 
-                chosen = (learned.load_controller(dynamics=dynamics, mirror=controller == "learned")
-                          if controller.startswith("learned") else controller)
-                self.envs[controller, dynamics] = tracking.make_env(chosen, dynamics=dynamics)
-        return self.envs[controller, dynamics]
+                controller = learned.load_controller(dynamics=dynamics, mirror=controller == "learned")
+            self.envs[variant, dynamics] = tracking.make_env(controller, dynamics=dynamics, subgoal_reference=frame)
+        return self.envs[variant, dynamics]
 
     def close(self) -> None:
         for env in self.envs.values():
@@ -132,7 +137,8 @@ def command_rows(records: dict[str, Any]) -> list[list[Any]]:
             ratio = r["progress_m"] / reference["progress_m"] if reference and reference["progress_m"] > 0 else None
             ok = tracking.meets_targets(r, reference) if reference else None
             rows.append([cmd.name, label, r["max_abs_yaw_deg"], r["progress_m"], ratio, r["max_cross_track_m"],
-                         r["path_length_m"], r["path_over_displacement"], "yes" if ok else "no"])
+                         r["path_length_m"], r["path_over_displacement"], r.get("max_depth_error_m"),
+                         "yes" if ok else "no"])
     return rows
 
 
@@ -146,15 +152,15 @@ def path_rows(records: dict[str, Any]) -> list[list[Any]]:
                 ended = "yes" if r["reached"] else (f"no: hit the {r.get('collision_with') or 'scene'}"
                                                    if r["collided"] else "no: time limit")
                 rows.append([goal, label, ended, r["mean_cross_track_m"],
-                             r["max_cross_track_m"], r["mean_heading_error_deg"], r["planned_length_m"],
-                             r["path_length_m"], r["duration_s"]])
+                             r["max_cross_track_m"], r["mean_heading_error_deg"], r.get("max_depth_error_m"),
+                             r["planned_length_m"], r["path_length_m"], r["duration_s"]])
     return rows
 
 
 COMMAND_HEADER = ["Command", "LL controller", "Max |yaw change| (deg)", "Progress (m)", "Progress / PD's",
-                  "Max cross-track (m)", "Path (m)", "Path / displacement", "Meets targets"]
+                  "Max cross-track (m)", "Path (m)", "Path / displacement", "Max depth error (m)", "Meets targets"]
 PATH_HEADER = ["RRT* path to", "LL controller", "Reached end", "Mean cross-track (m)", "Max cross-track (m)",
-               "Mean heading error (deg)", "Planned (m)", "Flown (m)", "Time (s)"]
+               "Mean heading error (deg)", "Max depth change (m)", "Planned (m)", "Flown (m)", "Time (s)"]
 
 
 def figure(records: dict[str, Any]) -> np.ndarray:
@@ -166,7 +172,8 @@ def figure(records: dict[str, Any]) -> np.ndarray:
         image = plots.canvas(300, 300)
         ax = plots.Axes(image, (0, 0, 300, 300), (-1.0, 8.0), (-4.5, 4.5), title=cmd.name, xlabel="x (m)",
                         ylabel="y (m)", equal=True)
-        for controller, colour in (("pd", plots.GREY), ("learned_as_trained", plots.PALETTE[6]), ("learned", plots.BLUE)):
+        for controller, colour in (("pd", plots.GREY), ("learned_as_trained", plots.PALETTE[6]),
+                                   ("learned_pose", plots.PALETTE[2]), ("learned", plots.BLUE)):
             r = runs.get((cmd.name, controller))
             if r is not None:
                 xy = np.asarray(r["poses"])[:, :2] - start
@@ -175,8 +182,11 @@ def figure(records: dict[str, Any]) -> np.ndarray:
         panels.append(image)
     rows = [plots.stack(panels[i:i + 3], vertical=False) for i in range(0, len(panels), 3)]
     body = plots.stack(rows)
-    legend = plots.legend_band([("learned LL, mirror-symmetrised", plots.BLUE), ("learned LL, as trained", plots.PALETTE[6]),
-                                ("PD", plots.GREY), ("start", plots.BLACK)], body.shape[1], kinds=["line", "line", "line", "s"])
+    legend = plots.legend_band([("learned LL, mirror-symmetrised", plots.BLUE),
+                                ("same, re-anchored at the measured pose", plots.PALETTE[2]),
+                                ("learned LL as trained, re-anchored", plots.PALETTE[6]),
+                                ("PD", plots.GREY), ("start", plots.BLACK)], body.shape[1],
+                               kinds=["line", "line", "line", "line", "s"])
     return plots.titled(plots.stack([body, legend]), "Subgoals re-issued every 0.5 s for 8 s (HighLevel-v0)")
 
 
@@ -188,7 +198,11 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
                "(x, y, z, yaw; open water beside the training scene), with no heading change; the ideal path is "
                "the straight line along the mean commanded direction.",
                "Max |yaw change|: unwrapped (one spin = 360 deg). Progress: along the ideal line. Cross-track: "
-               "largest distance from it. Lengths 2D, from the true 10 Hz poses.",
+               "largest distance from it. Lengths 2D, from the true 10 Hz poses. Depth error: against the start's "
+               "depth plus the dz issued so far.",
+               "Subgoal frame: the env's default holds the previous subgoal's depth and heading as the next "
+               "subgoal's reference (within 0.2 m and 0.2 rad of the measured ones); 're-anchored at the measured "
+               "pose' is kit v1's frame, in which what the LL leaves undone within its tolerance builds up.",
                f"Targets: max |yaw change| <= {tracking.MAX_YAW_DEG:g} deg, progress >= "
                f"{100 * tracking.MIN_PROGRESS_VS_PD:.0f} % of PD's, path / displacement <= "
                f"{tracking.MAX_PATH_OVER_DISPLACEMENT:g} (or PD's + 0.01)."])
@@ -198,7 +212,8 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
                "(OMPL, 5000 iterations, 1 m map), in the body frame, with the heading turned along the path there; "
                "the run ends within 0.5 m of the path's end.",
                "Cross-track: distance to the path (2D); heading error: against the path's tangent; 10 Hz true poses. "
-               "The subgoals keep the depth (dz = 0): a run that sinks onto the seafloor ends there."])
+               "The subgoals keep the depth (dz = 0): a run that sinks onto the seafloor ends there. Max depth "
+               "change: from the start's depth."])
     results_path = results.write(RESULTS_NAME, records, separators=(",", ":"))
     png = plots.save_png(figure(records), paths.figures_dir() / FIGURE_NAME)
     return {"tables": {**commands, **{f"paths_{k}": v for k, v in path_tables.items()}}, "results": results_path,

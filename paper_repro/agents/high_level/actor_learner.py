@@ -240,7 +240,8 @@ class _Actor:
     def evaluate(self, policy: dict) -> Evaluation:
         """The sequential trainer's evaluation, of ``policy``, in this process's env."""
         config = self.config
-        pol = policy_lib.HLPolicy(config.agent, self.extractor, policy)
+        pol = policy_lib.HLPolicy(config.agent, self.extractor, policy,
+                                  metadata={"subgoal_reference": config.env.subgoal_reference})
         record = acting.evaluation_recorder(self.env.scenario, self.evaluations) if config.record_eval else None
         records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
                                       env=self.env, env_config=config.env, record=record, progress=False)

@@ -142,6 +142,11 @@ def evaluate(policy: Any, goal_areas: Iterable[str], episodes: int, seed: int, f
     if episodes < 1:
         raise ValueError(f"episodes = {episodes!r} must be >= 1")
     own_env = env is None
+    if hasattr(policy, "env_config"):  # a trained policy: its actions mean subgoals in the frame it learned in
+        env_config = policy.env_config(env_config)
+        if not own_env and env.config.subgoal_reference != policy.subgoal_reference:
+            raise ValueError(f"the env given uses subgoal_reference {env.config.subgoal_reference!r}; the policy was "
+                             f"trained with {policy.subgoal_reference!r}: build the env with policy.env_config()")
     if own_env:
         env = make_env(fog_density, noise, controller, env_config)
     fog = env.config.sim.camera.fog_density

@@ -8,6 +8,7 @@ action box [-1.9, 1.9]^3 x [-pi, pi]. ``stochastic=True`` samples instead (train
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 from typing import Any, Mapping
@@ -21,7 +22,7 @@ from paper_repro.agents.high_level import checkpoint, encoder
 from paper_repro.agents.high_level.encoder import SHIPPED_DIR, FeatureExtractor
 from paper_repro.agents.high_level.networks import tanh_gaussian_sample
 from paper_repro.agents.high_level.rlpd import build_modules
-from paper_repro.config import ConfigError, RLPDConfig, from_dict
+from paper_repro.config import ConfigError, HighLevelEnvConfig, RLPDConfig, from_dict
 
 STATE_SIZE = 21
 ACTION_LOW = np.array([-1.9, -1.9, -1.9, -np.pi], np.float32)
@@ -89,6 +90,16 @@ class HLPolicy:
 
     def reset(self, *args: Any) -> None:
         """Nothing to reset: the policy has no memory beyond the sonar stack in the observation."""
+
+    @property
+    def subgoal_reference(self) -> str:
+        """The HL env's subgoal frame the policy was trained in (``HighLevelEnvConfig``): "pose" for
+        policies from before the frame was a choice."""
+        return str(self.metadata.get("subgoal_reference", "pose"))
+
+    def env_config(self, config: HighLevelEnvConfig = HighLevelEnvConfig()) -> HighLevelEnvConfig:
+        """``config`` in the subgoal frame this policy's actions mean: every evaluation builds its env so."""
+        return dataclasses.replace(config, subgoal_reference=self.subgoal_reference)
 
 
 def shipped_dir() -> Path:

@@ -111,6 +111,15 @@ def load_demos(demo_path: str | Path | None) -> tuple[list, dict]:
         raise DemoError(str(error)) from None
 
 
+def check_demo_frame(demo_info: dict, wanted: str) -> None:
+    """Refuse demos recorded in another subgoal frame: their actions would mean other subgoals here."""
+    frames = demo_info["subgoal_references"]
+    if frames != [wanted]:
+        raise DemoError(f"the demos {demo_info['path']} were recorded with the HL env's subgoal_reference "
+                        f"{' and '.join(map(repr, frames))}; this run's env uses {wanted!r}: record them again "
+                        "(make demos ARGS=--overwrite) or train in the env they were recorded in")
+
+
 def _read_progress(path: Path, up_to_steps: int) -> list[dict]:
     if not path.exists():
         return []
@@ -345,6 +354,7 @@ def _demos(folder: Path, config: HLTrainConfig, extractor: encoder.FeatureExtrac
         selection.check_same(demo_info, demo_path, folder)
     else:
         episodes, demo_info = load_demos(demo_path)
+        check_demo_frame(demo_info, config.env.subgoal_reference)
         demos = demo_buffer(episodes, extractor, views, config.demo_batch, progress)
         demos.save(demo_dir)
     if demos.feature_shapes != extractor.shapes or demos.views != views:
@@ -531,7 +541,8 @@ def _evaluate_and_save(run: Run, evaluate: Callable[[Run], None] | None = None) 
 def _evaluate(run: Run) -> None:
     """Evaluate the deterministic policy on the seen areas; append a progress row; track the best."""
     config, counters = run.config, run.counters
-    pol = policy_lib.HLPolicy(config.agent, run.extractor, checkpoint.policy_arrays(run.agent))
+    pol = policy_lib.HLPolicy(config.agent, run.extractor, checkpoint.policy_arrays(run.agent),
+                              metadata={"subgoal_reference": config.env.subgoal_reference})
     record = acting.evaluation_recorder(run.env.scenario, counters.evaluations) if config.record_eval else None
     records = evaluation.evaluate(pol, config.env.goal_areas, config.eval_episodes_per_area, config.eval_seed,
                                   env=run.env, env_config=config.env, record=record, progress=False)
@@ -587,7 +598,8 @@ def _save_checkpoint(run: Run) -> None:
         if run.best_agent is not None:
             checkpoint.save_policy(folder / checkpoint.POLICY_FILE, run.best_agent, shapes,
                                    env_steps=counters.best_env_steps, eval_success_rate=counters.best_success,
-                                   trunk=run.trunk.info, demos=run.demo_info, trunk_weights_sha=run.trunk.digest)
+                                   trunk=run.trunk.info, demos=run.demo_info, trunk_weights_sha=run.trunk.digest,
+                                   subgoal_reference=run.config.env.subgoal_reference)
         else:
             manifest.carry(saved, folder, checkpoint.POLICY_FILE)
         manifest.link_or_copy(run.trunk.path, folder / encoder.ENCODER_FILE)

@@ -9,11 +9,13 @@ controller, on the same commands (the PD controller is the reference):
   step (2 Hz) for ``hl_steps`` steps from :data:`TRACKING_START` (open water beside the training
   scene), with no heading change, so the ideal path is the straight line from the start along
   the mean commanded direction. Reported: the largest heading excursion, the progress along
-  that line, the largest cross-track drift, the path length and path length / displacement.
+  that line, the largest cross-track drift, the path length and path length / displacement, and
+  the largest depth error against the commanded depth (the start's plus the dz issued so far).
 * **RRT\\* paths** (:func:`track_path`): the subgoal each HL step is the point ``lookahead`` m
   ahead on an RRT* path, in the body frame, with the heading turned along the path, as a
   carrot-following HL would command. Reported: mean and largest cross-track error from the
-  path, mean heading error against the path tangent, the path flown and the time to the end.
+  path, mean heading error against the path tangent, the largest depth change (the carrot keeps
+  the depth), the path flown and the time to the end.
 
 Positions are the true (noise-free) 10 Hz poses of ``info["ll_poses"]``; lengths are 2D, as in
 the trajectory-length table.
@@ -70,13 +72,17 @@ def command(name: str) -> Command:
     raise ValueError(f"tracking command {name!r} is not known; allowed: {', '.join(COMMAND_NAMES)}")
 
 
-def make_env(controller: Any, max_episode_steps: int = 400, dynamics: str | None = None):
-    """The HL env with a LL controller; the goal is set far away so no episode ends on success."""
+def make_env(controller: Any, max_episode_steps: int = 400, dynamics: str | None = None,
+             subgoal_reference: str | None = None):
+    """The HL env with a LL controller (``subgoal_reference``: the env's frame, None: its default);
+    the goal is set far away so no episode ends on success."""
     from paper_repro.config import HighLevelEnvConfig
     from paper_repro.envs.high_level import HighLevelEnv
 
-    return HighLevelEnv(dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=max_episode_steps),
-                        controller=controller, dynamics=dynamics)
+    config = dataclasses.replace(HighLevelEnvConfig(), max_episode_steps=max_episode_steps)
+    if subgoal_reference is not None:
+        config = dataclasses.replace(config, subgoal_reference=subgoal_reference)
+    return HighLevelEnv(config, controller=controller, dynamics=dynamics)
 
 
 def _far_goal(start: np.ndarray, bearing: float) -> list[float]:
@@ -88,15 +94,16 @@ def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed
     start = np.asarray(start, dtype=np.float64)
     bearing = start[3] + cmd.direction()
     _, info = env.reset(seed=seed, options={"start_pose": start.tolist(), "goal": _far_goal(start, bearing)})
-    poses = [np.asarray(info["pose"])]
+    poses, depths = [np.asarray(info["pose"])], [start[2]]  # depths: the commanded depth at each pose
     for k in range(cmd.hl_steps):
         _, _, terminated, truncated, info = env.step(cmd.subgoal(k).astype(np.float32))
         poses.extend(np.asarray(p) for p in info["ll_poses"])
+        depths.extend([start[2] + sum(cmd.subgoal(j)[2] for j in range(k + 1))] * len(info["ll_poses"]))
         if terminated or truncated:
             break
     poses = np.array(poses)
     return {"command": cmd.name, "collided": bool(info["collision"]), **line_metrics(poses, start, bearing),
-            "poses": poses}
+            "max_depth_error_m": float(np.max(np.abs(poses[:, 2] - np.array(depths)))), "poses": poses}
 
 
 def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[str, float]:
@@ -166,7 +173,8 @@ def track_path(env, waypoints: np.ndarray, lookahead: float = 1.9, end_tolerance
         "path_length_m": float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1))),
         "duration_s": 0.1 * (len(poses) - 1), "mean_cross_track_m": float(np.mean(cross)),
         "max_cross_track_m": float(np.max(cross)), "mean_heading_error_deg": float(np.degrees(np.mean(heading))),
-        "max_heading_error_deg": float(np.degrees(np.max(heading))), "poses": poses,
+        "max_heading_error_deg": float(np.degrees(np.max(heading))),
+        "max_depth_error_m": float(np.max(np.abs(poses[:, 2] - z))), "poses": poses,
     }
 
 
