@@ -19,13 +19,15 @@ def test_the_hl_view_shows_camera_three_sonar_frames_and_the_chosen_subgoal():
     expert = ScriptedExpert(TRAINING, DemoConfig().expert)
     step = hl_view.hl_step("near_cube", steps_before=2, policy=expert, who="expert", controller="pd")
     assert step.observation["sonar"].shape == (100, 100, 3) and len(step.path) > 1
-    np.testing.assert_allclose(step.subgoal, expert.action(step.pose, step.goal), atol=1e-6)
+    in_frame = step.pose.copy()  # the expert's depth and heading are the env's subgoal frame's
+    in_frame[[2, 5]] = step.frame[[2, 5]]
+    np.testing.assert_allclose(step.subgoal, expert.action(in_frame, step.goal), atol=1e-6)
     image = hl_view.draw(step, panel=120)
     assert image.shape[1] >= 4 * 120  # camera and three sonar panels side by side
     assert _has_colour(image, hl_view.SUBGOAL) and _has_colour(image, hl_view.VEHICLE)
-    # The subgoal's end is drawn where the subgoal, applied to the pose, puts the vehicle.
+    # The subgoal's end is drawn where the subgoal, applied to the env's subgoal frame, puts the vehicle.
     map_image = hl_view.topdown(step, width=500)
-    target = compose_pose(step.pose, step.subgoal)
+    target = compose_pose(step.frame, step.subgoal)
     u, v = hl_view.map_canvas(step, width=500).to_pixels(target[:2]).astype(int)
     assert _has_colour(map_image[v - 2:v + 3, u - 2:u + 3], hl_view.SUBGOAL)
 
