@@ -88,8 +88,8 @@ class HighLevelEnvConfig:
     held, that error is in the next subgoal, and the LL removes it. ``hold_band`` (m, rad) caps how
     far the held depth and heading may sit from the measured ones (the LL's own tolerance, so a
     vehicle that cannot follow, e.g. blocked by an obstacle, never accumulates a runaway reference).
-    The HL's observation does not show the frame (``info["subgoal_frame"]`` does, for the privileged
-    expert); it is the measured pose to within ``hold_band``.
+    The HL's state shows the frame's depth and heading offsets from the body (zero in "pose");
+    ``info["subgoal_frame"]`` gives the whole frame (the privileged expert acts in it).
     """
 
     scenario: str = "training"

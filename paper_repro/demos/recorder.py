@@ -267,8 +267,9 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
 
 def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:
     """What must match to resume into a folder: the settings, the LL controller (for a learned
-    one, its checkpoint's facts) and the HL env's subgoal frame; the number of demos may grow or shrink. The scenes' fields, added
-    after the paper's recordings, are left out at their defaults so those recordings still resume."""
+    one, its checkpoint's facts) and the HL env's subgoal frame; the number of demos may grow or
+    shrink. The scenes' fields, added after the paper's recordings, are left out at their defaults
+    so those recordings still resume."""
     described = config_lib.describe(config)
     described.pop("n_episodes")
     described.pop("controller")  # the spec ("default"): the controller it resolves to is compared
@@ -357,7 +358,8 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
                 metadata = ds.make_metadata(
                     scenario=env.scenario.name, goal_area=area, goal=env.goal_pose_world.tolist(), seed=env_seed,
                     source="expert", fog_density=config.fog_density, noise=config.noise, success=True,
-                    ll_controller=controller, subgoal_reference=env.config.subgoal_reference, goal_kind=kind, demo_index=index, attempt=attempt,
+                    ll_controller=controller, subgoal_reference=env.config.subgoal_reference, goal_kind=kind,
+                    demo_index=index, attempt=attempt,
                     demo_seed=config.seed, ll_controller_details=controller_details(env.controller),
                     route_length=float(expert.route.length), **{k: outcome[k] for k in
                                                                   ("reason", "final_distance", "path_length")},

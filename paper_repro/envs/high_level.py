@@ -7,8 +7,8 @@ heading (heading frame: dx forward, dy left, dz up; ``HighLevelEnvConfig.subgoal
 ``hold_band`` of the measured ones; "pose", kit v1's, re-anchors at the measured pose).
 ``info["subgoal_frame"]`` is that frame, [x, y, z, roll, pitch, yaw], for the next step. A
 low-level controller (the trained SAC+HER policy by default, or the PD controller) drives
-toward it for 5 steps at 10 Hz, with its own observation anchored at that frame, as in its
-training.
+toward it for 5 steps at 10 Hz, with its own observation anchored at that frame (its training
+re-anchors at the measured pose, so a held frame starts it up to ``hold_band`` off its anchor).
 
 Observation: ``camera`` uint8 (84, 84, 3) with fog; ``sonar`` float32 (100, 100, 3), the
 last three FLS frames (one per HL step, oldest first); ``state`` float32 (21): body

@@ -95,10 +95,12 @@ def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed
     bearing = start[3] + cmd.direction()
     _, info = env.reset(seed=seed, options={"start_pose": start.tolist(), "goal": _far_goal(start, bearing)})
     poses, depths = [np.asarray(info["pose"])], [start[2]]  # depths: the commanded depth at each pose
+    commanded_dz = 0.0
     for k in range(cmd.hl_steps):
         _, _, terminated, truncated, info = env.step(cmd.subgoal(k).astype(np.float32))
+        commanded_dz += cmd.subgoal(k)[2]
         poses.extend(np.asarray(p) for p in info["ll_poses"])
-        depths.extend([start[2] + sum(cmd.subgoal(j)[2] for j in range(k + 1))] * len(info["ll_poses"]))
+        depths.extend([start[2] + commanded_dz] * len(info["ll_poses"]))
         if terminated or truncated:
             break
     poses = np.array(poses)
