@@ -202,7 +202,9 @@ COMMANDS: dict[str, Command] = {
         "data/checkpoints/hl_rlpd_randomised[_N] beside the paper's (resumes)",
         (option("--layouts", type=non_negative_int, default=0,
                 help="distinct training layouts, seeds 0..N-1 (default 0: unlimited); 1, 16 and 0 make the curve"),
-         option("--fresh", action="store_true", help="discard these layouts' demos, trunk and run and start over")),
+         option("--fresh", action="store_true", help="discard these layouts' demos and run and start over"),
+         option("--fresh-trunk", action="store_true",
+                help="also pretrain the trunk again (its frames do not depend on the demos)")),
     ),
     "train-hl-vehicle": Command(
         "paper_repro.experiments.vehicle_hl:run",

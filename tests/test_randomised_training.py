@@ -94,3 +94,34 @@ def test_train_hl_randomised_pipeline_smoke():
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_1"
     run_config = json.loads((randomised_hl.paths.run_dir(hl.run_name) / "config.json").read_text())
     assert run_config["config"]["env"]["scenario"] == "randomised_1"
+
+
+def test_fresh_keeps_the_pretrained_trunk_unless_asked(monkeypatch):
+    """``--fresh`` re-records the demos and restarts the run; the trunk, whose frames do not depend
+    on the demos, is pretrained again only when missing or with ``--fresh-trunk``."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.experiments import randomised_hl
+
+    calls = []
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(("demos", overwrite))
+                        or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, **_: calls.append(("train", fresh))
+                        or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda *args, **kwargs: None)
+    trunk = pretrain.randomised_output_path(randomised_hl.scenes(3))
+    if trunk.exists():
+        trunk.unlink()
+
+    def run(**flags):
+        calls.clear()
+        randomised_hl.run(3, demo_env=object(), env=object(), progress=False, **flags)
+        return list(calls)
+
+    assert run() == [("demos", False), ("pretrain", trunk), ("train", False)]  # no trunk yet: pretrained
+    trunk.parent.mkdir(parents=True, exist_ok=True)
+    trunk.write_bytes(b"a pretrained trunk")
+    assert run() == [("demos", False), ("train", False)]  # resumes every step, trunk kept
+    assert run(fresh=True) == [("demos", True), ("train", True)]  # demos and run restarted, trunk kept
+    assert run(fresh=True, fresh_trunk=True) == [("demos", True), ("pretrain", trunk), ("train", True)]
+    trunk.unlink()

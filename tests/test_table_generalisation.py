@@ -31,11 +31,33 @@ def test_rows_and_not_trained():
                _record("held_out", "behind_first", True, ratio=1.1), _record("held_out", "behind_second", True, ratio=1.3)]
     rows = tg.rows({"paper": records, "randomised": None})
     occluded = [r for r in rows if r[0] == "(a) behind_cube_occluded (occluded)"]
-    assert occluded[0][1:] == ["paper", "1/2 (9-91 %)", 1, 1.2]
-    assert occluded[1][1:] == ["randomised", tg.NOT_TRAINED, None, None]
+    assert occluded[0][1:] == ["paper", "1/2 (9-91 %)", 1, 1.2, None]  # no course recorded
+    assert occluded[1][1:] == ["randomised", tg.NOT_TRAINED, None, None, None]
+    records[2]["course_error_deg"], records[3]["course_error_deg"] = 2.0, 5.0
+    assert [r for r in tg.rows({"paper": records}) if r[0] == "(b) held-out layouts"][0][5] == 3.5
     held = [r for r in rows if r[0] == "(b) held-out layouts"]
     assert held[0][2].startswith("2/2") and held[0][4] == pytest.approx(1.2)
     assert not [r for r in rows if r[0].startswith("(a) near_cube") and r[1] == "paper"]  # no records, no row
+
+
+def test_course_error_compares_each_steps_flight_with_its_subgoal():
+    yaw = np.radians(30.0)
+    frame = np.array([0.0, 0.0, 2.0, 0.0, 0.0, yaw])
+    ahead = np.array([1.9, 0.0, 0.0, 0.0])
+    along = np.array([np.cos(yaw), np.sin(yaw)])
+    # two steps straight along the subgoal's direction (the frame's heading): no error
+    steps = [(frame, np.zeros(2), ahead), (frame, 0.4 * along, ahead)]
+    assert tg.course_error_deg(steps, 0.8 * along) == pytest.approx(0.0, abs=1e-9)
+    # the second step flies 10 deg left of its subgoal: mean 5 deg
+    left = np.array([np.cos(yaw + np.radians(10.0)), np.sin(yaw + np.radians(10.0))])
+    assert tg.course_error_deg(steps, 0.4 * along + 0.4 * left) == pytest.approx(5.0)
+    # a sideways subgoal (dy) is measured in the frame's heading: flying 90 deg left of the heading is on it
+    sideways = [(frame, np.zeros(2), np.array([0.0, 1.0, 0.0, 0.0]))]
+    assert tg.course_error_deg(sideways, 0.4 * np.array([-np.sin(yaw), np.cos(yaw)])) == pytest.approx(0.0, abs=1e-9)
+    assert tg.course_error_deg(sideways, 0.4 * along) == pytest.approx(90.0)
+    # a subgoal too short to have a direction, or a step that hardly moved, is left out
+    assert tg.course_error_deg([(frame, np.zeros(2), np.array([0.3, 0.2, 0.0, 0.0]))], 0.4 * left) is None
+    assert tg.course_error_deg([(frame, np.zeros(2), ahead)], 0.05 * left) is None
 
 
 def test_curve_points_and_image():
@@ -74,7 +96,14 @@ def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
             assert r["rrt_length"] is None or r["rrt_length"] > 0
             if r["success"] and r["rrt_length"]:
                 assert r["length_over_rrt"] == pytest.approx(r["path_length"] / r["rrt_length"])
+            assert r["course_error_deg"] is None or 0.0 <= r["course_error_deg"] <= 180.0
     assert out["figure"].exists()
+    from paper_repro.agents.high_level.policy import load_policy
+
+    for name, folder in tg.policy_dirs().items():  # each policy's own subgoal frame, named in the notes
+        if folder is not None:
+            frame = load_policy(folder).subgoal_reference
+            assert out["raw"]["frames"][name] == frame and f"{name} {frame}" in text
     with pytest.raises(ValueError, match=r"layouts = 0 is not allowed: use a positive integer"):
         tg.run(workers=1, episodes_per_area=1, layouts=0)
 

@@ -12,7 +12,9 @@ each fly in a seeded training layout. ``--layouts N`` limits every step to the f
   data/runs/hl_rlpd_randomised[_N]/              the run (resumable like train-hl's)
   data/checkpoints/hl_rlpd_randomised[_N]/       the shipped policy (ship-hl's atomic swap)
 
-Every step resumes. Nothing of the paper's pipeline (its demos, trunk, run, shipped policy) is
+Every step resumes. ``--fresh`` re-records the demos and restarts the run; the trunk is kept
+unless ``--fresh-trunk``, because its frames are poses drawn over the layouts, not the demos, so
+neither the expert nor the subgoal frame changes them. Nothing of the paper's pipeline (its demos, trunk, run, shipped policy) is
 touched; the paper's policy stays the default for the paper's tables.
 """
 
@@ -60,9 +62,11 @@ def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
     return DemoConfig.for_scale(scenario=RANDOMISED, layouts=layouts, **overrides)
 
 
-def run(layouts: int = 0, fresh: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
-        progress: bool = True) -> dict[str, Any]:
+def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, demo_env=None, env=None,
+        allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts; the training summary.
+
+    ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
 
     ``demo_env`` / ``env`` replace the recording and training envs and ``allow_random_trunk`` skips
     pretraining (tests)."""
@@ -83,7 +87,7 @@ def run(layouts: int = 0, fresh: bool = False, demo_env=None, env=None, allow_ra
             demo_env.close()
     print(f"train-hl-randomised: {recorded.get('demos', '?')} demos on {name} in {demos}")
     trunk = pretrain.randomised_output_path(name)
-    if not allow_random_trunk and (fresh or not trunk.exists()):
+    if not allow_random_trunk and (fresh_trunk or not trunk.exists()):
         pretrain.train(pretrain.config_for_scenes(name), output=trunk, progress=progress)
     hl = train_config(layouts)
     summary = train(hl, demo_path=demos, fresh=fresh, ship=False, trunk_path=trunk, env=env,

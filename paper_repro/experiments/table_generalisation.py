@@ -47,6 +47,7 @@ from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLU
                                   random_layout, randomised_scenes)
 
 STEM = "table_generalisation"
+HEADER = ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*", "Course vs subgoal (deg)"]
 CURVE = "generalisation_curve.png"
 SEED = 90_000  # reset seeds: apart from training's and the other tables'
 PAPER_SCENE_AREAS = ("near_cube", "behind_cone", "near_cylinder", "behind_cube", "far_behind_cone",
@@ -104,6 +105,14 @@ def curve_dirs() -> dict[int, Path]:
             if (randomised_hl.shipped_dir(n) / "policy.npz").exists()}
 
 
+def policy_frame(folder: Path) -> str:
+    """The subgoal frame a policy was trained in (``HLPolicy.subgoal_reference``), from its header."""
+    from paper_repro.agents.high_level import checkpoint
+
+    header, _ = checkpoint.load_policy_arrays(folder / checkpoint.POLICY_FILE)
+    return str(header.get("subgoal_reference", "pose"))
+
+
 class Worker:
     """One worker's HL policy and HL env on one set's scenes (built once, reused)."""
 
@@ -132,16 +141,58 @@ def rrt_length(scene, goal: Sequence[float]) -> float | None:
         return None
 
 
+class CommandLog:
+    """A policy that remembers, for each HL step, the subgoal frame and position it acted from and its
+    subgoal (``act(obs, info)`` as the evaluators call it)."""
+
+    def __init__(self, policy: Any):
+        self.policy = policy
+        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (frame, position xy, subgoal)
+
+    def reset(self, *args: Any) -> None:
+        self.steps.clear()
+        if hasattr(self.policy, "reset"):
+            self.policy.reset(*args)
+
+    def act(self, observation: Mapping[str, np.ndarray], info: Mapping[str, Any]) -> np.ndarray:
+        action = self.policy.act(observation, info)
+        self.steps.append((np.asarray(info["subgoal_frame"], float), np.asarray(info["pose"][:2], float),
+                           np.asarray(action, float)))
+        return action
+
+
+MIN_COMMAND_M, MIN_MOVE_M = 0.5, 0.1  # a subgoal shorter, or a step's flight shorter, has no direction to compare
+
+
+def course_error_deg(steps: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], final_xy: Sequence[float]) -> float | None:
+    """Mean absolute angle (deg) between the horizontal course flown in each HL step and the horizontal
+    direction of that step's subgoal: how closely the LL goes where the HL points, which tells a
+    failure of the HL's choice from one of its execution. Steps whose subgoal lies under
+    ``MIN_COMMAND_M`` away, or whose flight is under ``MIN_MOVE_M``, are left out (None: no step left)."""
+    from paper_repro.geometry import wrap_angle
+
+    ends = [position for _, position, _ in steps[1:]] + [np.asarray(final_xy, float)[:2]]
+    errors = []
+    for (frame, start, subgoal), end in zip(steps, ends):
+        moved = end - start
+        if np.hypot(subgoal[0], subgoal[1]) < MIN_COMMAND_M or np.hypot(*moved) < MIN_MOVE_M:
+            continue
+        commanded = frame[5] + np.arctan2(subgoal[1], subgoal[0])
+        errors.append(abs(wrap_angle(np.arctan2(moved[1], moved[0]) - commanded)))
+    return float(np.degrees(np.mean(errors))) if errors else None
+
+
 def run_one(worker: Worker, spec: Episode) -> dict[str, Any]:
     """One episode and its RRT* reference: a JSON-able record."""
     from paper_repro.agents.high_level import evaluate
 
-    outcome = evaluate.run_episode(worker.env, worker.policy, spec.goal_area, spec.seed, layout_seed=spec.layout_seed)
+    log = CommandLog(worker.policy)
+    outcome = evaluate.run_episode(worker.env, log, spec.goal_area, spec.seed, layout_seed=spec.layout_seed)
     scene = worker.env.scenario
     reference = rrt_length(scene, outcome["goal"])
     ratio = outcome["path_length"] / reference if outcome["success"] and reference else None
     return {**dataclasses.asdict(spec), **outcome, "scene": scene.name, "rrt_length": reference,
-            "length_over_rrt": ratio}
+            "length_over_rrt": ratio, "course_error_deg": course_error_deg(log.steps, outcome["path"][-1])}
 
 
 def policy_key(folder: Path) -> str:
@@ -230,9 +281,11 @@ def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], worker
 def summary(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Successes, episodes, collisions and the mean path over RRT* of a group of records."""
     ratios = [r["length_over_rrt"] for r in records if r.get("length_over_rrt") is not None]
+    courses = [r["course_error_deg"] for r in records if r.get("course_error_deg") is not None]
     return {"successes": sum(bool(r["success"]) for r in records), "episodes": len(records),
             "collisions": sum(bool(r["collision"]) for r in records),
-            "length_over_rrt": float(np.mean(ratios)) if ratios else None}
+            "length_over_rrt": float(np.mean(ratios)) if ratios else None,
+            "course_error_deg": float(np.mean(courses)) if courses else None}
 
 
 def groups(records: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
@@ -260,14 +313,15 @@ def rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
     for key in keys:
         for policy, records in by_policy.items():
             if records is None:
-                out.append([row_label(key), policy, NOT_TRAINED, None, None])
+                out.append([row_label(key), policy, NOT_TRAINED, None, None, None])
                 continue
             chosen = groups(records).get(key, [])
             if not chosen:
                 continue
             s = summary(chosen)
             out.append([row_label(key), policy, cell(s["successes"], s["episodes"]), s["collisions"],
-                        None if s["length_over_rrt"] is None else round(s["length_over_rrt"], 3)])
+                        None if s["length_over_rrt"] is None else round(s["length_over_rrt"], 3),
+                        None if s["course_error_deg"] is None else round(s["course_error_deg"], 1)])
     return out
 
 
@@ -347,25 +401,31 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         else:
             curve[n] = evaluate_policy(folder, {name: specs[name] for name in CURVE_SETS}, workers, store)
     points = {name: curve_points(curve, name) for name in CURVE_SETS}
+    frames = {name: policy_frame(folder) for name, folder in dirs.items() if folder is not None}
+    frames.update({f"curve {n or 'unlimited'}": policy_frame(folder) for n, folder in curve_dirs().items()})
     notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
              f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
              "each; training conditions (fog 0.03, no noise). (d): 6-8 cubes and cones per layout instead of 3-5, a "
              "family no policy trained on (beyond the issue's sets).",
              "Cells: successes/episodes (95 % Wilson interval); collisions; path flown / RRT* path to the same goal "
              "(paper's 1 m map), mean over successful episodes (a flight ends within 1.9 m of its goal and RRT* keeps "
-             "1 m from every footprint, so a ratio below 1 happens).",
+             "1 m from every footprint, so a ratio below 1 happens); course vs subgoal: the angle between the course "
+             f"flown in each HL step and its subgoal's direction, mean over an episode's steps (subgoals >= {MIN_COMMAND_M} m), "
+             "averaged over episodes: small where the LL goes where the HL points.",
              f"Policies: paper = {dirs['paper'] and paths.portable(dirs['paper'])}; randomised = "
-             f"{dirs['randomised'] and paths.portable(dirs['randomised'])} ('{NOT_TRAINED}': make train-hl-randomised)."]
-    written = tables.write_table(STEM, ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
+             f"{dirs['randomised'] and paths.portable(dirs['randomised'])} ('{NOT_TRAINED}': make train-hl-randomised).",
+             "Subgoal frames the policies were trained in (each flies in its own): "
+             + ", ".join(f"{name} {frame}" for name, frame in frames.items()) + "."]
+    written = tables.write_table(STEM, HEADER,
                                  rows(by_policy),
                                  caption="HL generalisation: the paper's policy and the randomised one", notes=notes)
     figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
     raw = {"protocol": protocol,
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
-           "curve": points["held_out"], "curve_dense": points["held_out_dense"]}
+           "curve": points["held_out"], "curve_dense": points["held_out_dense"], "frames": frames}
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
     store.remove()
-    print(tables.to_markdown(["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*"],
+    print(tables.to_markdown(HEADER,
                              rows(by_policy)))
     return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points}
