@@ -204,7 +204,10 @@ COMMANDS: dict[str, Command] = {
                 help="distinct training layouts, seeds 0..N-1 (default 0: unlimited); 1, 16 and 0 make the curve"),
          option("--fresh", action="store_true", help="discard these layouts' demos and run and start over"),
          option("--fresh-trunk", action="store_true",
-                help="also pretrain the trunk again (its frames do not depend on the demos)")),
+                help="also pretrain the trunk again (its frames do not depend on the demos)"),
+         option("--plus-training", action="store_true",
+                help="mix the paper's scene into unlimited layouts (a quarter of the episodes, its seen areas, "
+                     "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training")),
     ),
     "train-hl-vehicle": Command(
         "paper_repro.experiments.vehicle_hl:run",

@@ -326,7 +326,7 @@ def get_scenario(name: str) -> Scenario:
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
                          f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
-                         f"{RANDOMISED}_dense") from None
+                         f"{RANDOMISED}_dense, {RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -358,16 +358,23 @@ MAX_LAYOUT_DRAWS = 1000
 CUBE_EDGE = (2.8, 4.0)  # m
 CONE_RADIUS, CONE_HEIGHT = (1.5, 2.5), (4.5, 6.0)  # m
 CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = (1.3, 1.6), (1.5, 3.0)  # m
+# ``randomised_plus_training``: randomised layouts with the paper's scene mixed in. A policy trained on
+# layouts alone never meets the scene it is benchmarked in first (its seen areas, the lying capsule
+# that no layout of cubes and cones holds); domain randomisation keeps the nominal scene among its
+# draws, here a quarter of the resets, flying to the paper's seen areas (never its unseen ones).
+PLUS_TRAINING_SUFFIX = "_plus_training"
+TRAINING_SCENE_SHARE = 0.25
 
 
 @dataclasses.dataclass(frozen=True)
 class RandomisedScenes:
     """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
-    dense or not."""
+    dense or not; ``training_share``: the share of resets that fly in the paper's scene instead."""
 
     capsule: bool = False
     layouts: int = 0
     dense: bool = False
+    training_share: float = 0.0
 
 
 def randomised_scenes(name: str) -> RandomisedScenes | None:
@@ -375,12 +382,16 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
 
     ``randomised``: any training layout of cubes and cones; ``randomised_<N>``: the first N
     (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule;
-    ``randomised_dense``: layouts of 6-8 cubes and cones (a benchmark set)."""
+    ``randomised_dense``: layouts of 6-8 cubes and cones (a benchmark set);
+    ``randomised_plus_training``: any training layout, or with probability
+    :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
         return None
     rest = name[len(RANDOMISED):]
     if rest == "":
         return RandomisedScenes()
+    if rest == PLUS_TRAINING_SUFFIX:
+        return RandomisedScenes(training_share=TRAINING_SCENE_SHARE)
     if rest == "_capsule":
         return RandomisedScenes(capsule=True)
     if rest == "_dense":
@@ -389,8 +400,8 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
-                     f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule or "
-                     f"{RANDOMISED}_dense")
+                     f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
+                     f"{RANDOMISED}_dense or {RANDOMISED}{PLUS_TRAINING_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:

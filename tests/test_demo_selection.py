@@ -56,3 +56,20 @@ def test_a_resumed_run_refuses_other_demos():
     selection.check_same({"path": "old/run"}, "human")  # a run from before the choice existed
     with pytest.raises(ConfigError, match="'expert'; --demos human would change them: pass --fresh"):
         selection.check_same({"selection": "expert"}, "human")
+
+
+def test_a_list_of_folders_is_their_episodes_in_one_list():
+    first, second = ds.default_demo_path(), ds.default_demo_path().parent / "other_demos"
+    ds.save_dataset(first, [synthetic_episode(3, seed=s) for s in range(2)])
+    ds.save_dataset(second, [synthetic_episode(2, seed=5)])
+    episodes, info = selection.load([first, second])
+    assert len(episodes) == 3 and info["episodes"] == 3
+    assert info["selection"] == f"{first} + {second}" and info["path"] == f"{first}, {second}"
+    selection.check_same(info, [first, second])  # a resumed run: the same list
+    with pytest.raises(ConfigError, match="would change them"):
+        selection.check_same(info, [first])
+    with pytest.raises(selection.DemoSelectionError, match=r"--demos .*other_demos.*: the path 3 demonstrations at "
+                                                           r".*missing do not exist"):
+        selection.load([first, second, second.parent / "missing"])
+    with pytest.raises(selection.DemoSelectionError, match="an empty list of demo folders"):
+        selection.load([])

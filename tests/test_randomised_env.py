@@ -142,3 +142,41 @@ def test_the_dense_family_flies_in_dense_layouts():
         assert len(layout.obstacles) >= sc.LAYOUT_OBSTACLES_DENSE[0] > sc.LAYOUT_OBSTACLES[1]
     finally:
         env.close()
+
+
+def test_plus_training_mixes_the_papers_scene_in():
+    """``randomised_plus_training``: about a quarter of the seeded resets fly in the paper's scene, to its
+    seen areas from its start; the rest in training layouts; a paper-scene ``goal_area`` picks the scene."""
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_plus_training", controller="pd")
+    try:
+        base = env.unwrapped
+        scenes = []
+        for seed in range(40):
+            _, info = env.reset(seed=seed)
+            if info["layout_seed"] is None:
+                assert base.scenario is sc.TRAINING and info["scene"] == "training"
+                assert info["goal_area"] in sc.SEEN_AREAS
+                assert np.allclose(info["pose"][:3], sc.TRAINING.start_position, atol=0.05)
+            else:
+                assert 0 <= info["layout_seed"] < sc.HELD_OUT_LAYOUT_SEED
+                assert info["goal_area"] in sc.LAYOUT_GOAL_AREAS and info["scene"] == base.scenario.name
+            scenes.append(info["scene"])
+            assert env.reset(seed=seed)[1]["scene"] == info["scene"]  # seeded: the same draw again
+        share = scenes.count("training") / len(scenes)
+        assert 0.1 <= share <= 0.45, f"{share:.2f} of the resets in the paper's scene, expected about 0.25"
+        env.reset(seed=3, options={"layout_seed": 7})
+        _, info = env.reset(seed=3, options={"goal_area": "behind_cylinder"})  # an unseen area, asked for
+        assert info["scene"] == "training" and info["goal_area"] == "behind_cylinder"
+        names = {base.physics.model.id2name(i, "geom") for i in range(base.physics.model.ngeom)}
+        assert {f"{o.name}/shape" for o in sc.TRAINING.obstacles} <= names  # the world was rebuilt for it
+        _, info = env.reset(seed=3, options={"goal_area": "behind_second"})
+        assert info["layout_seed"] is not None and info["goal_area"] == "behind_second"
+        _, info = env.reset(seed=3, options={"layout_seed": 7})
+        assert base.scenario == sc.random_layout(7)
+        with pytest.raises(ValueError, match=r"options\['goal_area'\] = 'near_cube' is in the paper's scene, "
+                                             r"options\['layout_seed'\] picks a layout"):
+            env.reset(options={"goal_area": "near_cube", "layout_seed": 7})
+        with pytest.raises(ValueError, match=r"goal area 'nowhere' is not in scenario 'training'"):
+            env.reset(options={"goal_area": "nowhere"})
+    finally:
+        env.close()

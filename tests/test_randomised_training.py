@@ -125,3 +125,40 @@ def test_fresh_keeps_the_pretrained_trunk_unless_asked(monkeypatch):
     assert run(fresh=True) == [("demos", True), ("train", True)]  # demos and run restarted, trunk kept
     assert run(fresh=True, fresh_trunk=True) == [("demos", True), ("pretrain", trunk), ("train", True)]
     trunk.unlink()
+
+
+def test_plus_training_borrows_both_demo_sets_and_never_re_records_them(monkeypatch):
+    """``--plus-training``: unlimited layouts with the paper's scene mixed in, learning from the layouts'
+    demos and the paper's (``make demos``' folder); its ``--fresh`` restarts the run, never their demos."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.demos import dataset as ds
+    from paper_repro.experiments import randomised_hl
+
+    with pytest.raises(ValueError, match=r"layouts = 16 with plus_training is not allowed: the paper's scene is "
+                                         r"mixed into unlimited layouts only"):
+        randomised_hl.scenes(16, plus_training=True)
+    hl = randomised_hl.train_config(0, plus_training=True)
+    assert hl.env.scenario == "randomised_plus_training" and hl.run_name.endswith("_randomised_plus_training")
+    assert randomised_hl.shipped_name(0, plus_training=True) == "hl_rlpd_randomised_plus_training"
+
+    calls = []
+    monkeypatch.setattr(recorder, "make_env", lambda *args, **kwargs: type("Env", (), {"close": lambda self: None})())
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
+        ("demos", cfg.scenario, path, overwrite)) or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
+        ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda *args, **kwargs: None)
+    trunk = pretrain.randomised_output_path("randomised")  # the unlimited layouts' trunk
+    existed = trunk.exists()
+    trunk.parent.mkdir(parents=True, exist_ok=True)
+    if not existed:
+        trunk.write_bytes(b"a pretrained trunk")
+    try:
+        randomised_hl.run(0, fresh=True, plus_training=True, demo_env=object(), env=object(), progress=False)
+    finally:
+        if not existed:
+            trunk.unlink()
+    layouts_demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised"
+    assert calls == [("demos", "randomised", layouts_demos, False), ("demos", "training", ds.default_demo_path(), False),
+                     ("train", "randomised_plus_training", True, [layouts_demos, ds.default_demo_path()], trunk)]

@@ -2,13 +2,14 @@
 
 ``make train-hl ARGS=--demos human|expert|mixed`` picks the scripted expert's dataset
 (``make demos``), the people's (``make teleop``), or both in one list; any other value is a
-dataset folder, as before. A chosen dataset that is missing or holds no successful episode
+dataset folder, as before, and a list of folders (from Python) is their episodes in one list. A chosen dataset that is missing or holds no successful episode
 is an error naming the command that records it, never a silent fall back to the other kind.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Sequence
 
 from paper_repro.config import ConfigError
 from paper_repro.demos import dataset as ds
@@ -22,9 +23,14 @@ class DemoSelectionError(FileNotFoundError):
     """The chosen demonstrations are not on disk (or hold no successful episode)."""
 
 
-def folders(choice: str | Path | None) -> dict[str, Path]:
-    """{source: folder} for a choice (None: the expert's); a path is its own single folder."""
+def folders(choice: str | Path | Sequence[str | Path] | None) -> dict[str, Path]:
+    """{source: folder} for a choice (None: the expert's); a path is its own single folder, a list of
+    paths their folders in order."""
     choice = DEFAULT if choice is None else choice
+    if isinstance(choice, (list, tuple)):
+        if not choice:
+            raise DemoSelectionError("--demos: an empty list of demo folders; give at least one")
+        return {f"path {i + 1}": Path(folder) for i, folder in enumerate(choice)}
     if str(choice) in CHOICES:
         sources = ("expert", "human") if choice == "mixed" else (str(choice),)
         where = {"expert": ds.default_demo_path, "human": ds.default_human_path}
@@ -32,12 +38,12 @@ def folders(choice: str | Path | None) -> dict[str, Path]:
     return {"path": Path(choice)}
 
 
-def load(choice: str | Path | None) -> tuple[list[ds.Episode], dict]:
+def load(choice: str | Path | Sequence[str | Path] | None) -> tuple[list[ds.Episode], dict]:
     """The successful episodes of the chosen demos, and facts about them for the run's record."""
     episodes: list[ds.Episode] = []
     for source, folder in folders(choice).items():
         how = RECORDED_BY.get(source, "`make demos` or `make teleop --out`")
-        named = f"--demos {choice or DEFAULT}: the {source} demonstrations at {folder}"
+        named = f"--demos {name(choice)}: the {source} demonstrations at {folder}"
         if not folder.is_dir():
             raise DemoSelectionError(f"{named} do not exist; record them with {how}")
         if not ds.episode_files(folder):
@@ -48,15 +54,22 @@ def load(choice: str | Path | None) -> tuple[list[ds.Episode], dict]:
                                      f"episodes only); record more with {how}")
         episodes += kept
     stats = ds.statistics(episodes)
-    return episodes, {"selection": str(choice or DEFAULT), "path": ", ".join(str(f) for f in folders(choice).values()),
+    return episodes, {"selection": name(choice), "path": ", ".join(str(f) for f in folders(choice).values()),
                       "episodes": stats["episodes"], "transitions": stats["transitions"],
                       "by_source": stats["by_source"], "ll_controllers": stats["ll_controllers"],
                       "subgoal_references": stats["subgoal_references"]}
 
 
-def check_same(saved: dict, choice: str | Path | None, run: str | Path = "the run") -> None:
+def name(choice: str | Path | Sequence[str | Path] | None) -> str:
+    """The choice as the run records it: a list of folders joined by " + "."""
+    if isinstance(choice, (list, tuple)):
+        return " + ".join(str(folder) for folder in choice)
+    return str(choice or DEFAULT)
+
+
+def check_same(saved: dict, choice: str | Path | Sequence[str | Path] | None, run: str | Path = "the run") -> None:
     """A resumed run keeps the demos it cached: refuse an explicit ``--demos`` that names others
     (runs from before the choice existed carry no ``selection`` and are not checked)."""
-    if choice is not None and saved.get("selection", str(choice)) != str(choice):
-        raise ConfigError(f"{run} learns from the demos {saved['selection']!r}; --demos {choice} would change "
+    if choice is not None and saved.get("selection", name(choice)) != name(choice):
+        raise ConfigError(f"{run} learns from the demos {saved['selection']!r}; --demos {name(choice)} would change "
                           "them: pass --fresh to start over with them")

@@ -38,6 +38,10 @@ layouts (the first N for ``randomised_<N>``). A new layout rebuilds the MuJoCo w
 sonar see its obstacles); the sensor-noise stream carries over, so a seeded reset gives the same
 episode whichever layout came before. Goals come from the layout's areas
 (``scenario.LAYOUT_GOAL_AREAS``) and ``info["layout_seed"]`` says which layout it was.
+``"randomised_plus_training"`` mixes the paper's scene in: a reset without ``layout_seed`` flies
+there, to its seen areas, with probability ``scenario.TRAINING_SCENE_SHARE`` (drawn from the seeded
+RNG), or always when ``goal_area`` names one of the paper scene's areas; ``info["layout_seed"]`` is
+then None and ``info["scene"]`` (every randomised family's) names the scene.
 An episode also ends (terminated, counted as a collision: the same penalty) when the vehicle
 leaves the workspace (``info["out_of_workspace"]``) or MuJoCo reports a divergent state
 (``info["physics_error"]``); after that, ``step`` needs a ``reset`` first.
@@ -57,8 +61,8 @@ from paper_repro.config import HighLevelEnvConfig, NoiseConfig
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
                                      pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
-from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, check_layout_seed, get_scenario,
-                                  random_layout, randomised_scenes)
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, TRAINING, Scenario,
+                                  check_layout_seed, get_scenario, random_layout, randomised_scenes)
 from paper_repro.sim.task import make_environment
 
 STATE_SIZE = 21
@@ -121,8 +125,8 @@ class HighLevelEnv(ComposerAdapter):
         explicit_goal = self._goal_option(options)
         self._seed(seed)
         if self._scenes is not None:
-            self._use_layout(layout_seed)
-            start_pose = self._start_pose(options)  # the new layout's start
+            self._use_scene(layout_seed, options.get("goal_area"))
+            start_pose = self._start_pose(options)  # the new scene's start
         self._goal, self.goal_area = self._choose_goal(options, explicit_goal)
         self._task.start_pose = start_pose
         timestep = self._env.reset()
@@ -199,7 +203,13 @@ class HighLevelEnv(ComposerAdapter):
         if name is not None:
             if not isinstance(name, str):
                 raise ValueError(f"options['goal_area'] = {name!r} must be a goal area's name or None")
-            self.scenario.goal_area(name)  # unknown names: an error listing the known ones
+            if not self._mixes_training():
+                self.scenario.goal_area(name)  # unknown names: an error listing the known ones
+            elif name not in LAYOUT_GOAL_AREAS:  # (every layout has those)
+                TRAINING.goal_area(name)  # the paper's scene's areas, or an error listing them
+                if "layout_seed" in options:
+                    raise ValueError(f"options['goal_area'] = {name!r} is in the paper's scene, options['layout_seed'] "
+                                     f"picks a layout: give one of them (a layout's areas: {', '.join(LAYOUT_GOAL_AREAS)})")
         return None
 
     def _choose_goal(self, options: dict, position: np.ndarray | None) -> tuple[np.ndarray, str | None]:
@@ -209,7 +219,8 @@ class HighLevelEnv(ComposerAdapter):
         else:
             area_name = options.get("goal_area")
             if area_name is None:
-                area_name = self._goal_areas[int(self.np_random.integers(len(self._goal_areas)))]
+                areas = SEEN_AREAS if self._in_training_scene() else self._goal_areas
+                area_name = areas[int(self.np_random.integers(len(areas)))]
             position = self.scenario.goal_area(area_name).sample(self.np_random)
         bearing = float(np.arctan2(position[1] - start[1], position[0] - start[0]))
         return np.array([*position, 0.0, 0.0, bearing]), area_name
@@ -220,26 +231,45 @@ class HighLevelEnv(ComposerAdapter):
             return None
         if self._scenes is None:
             raise ValueError(f"options['layout_seed'] is only for randomised scenes (scenario='randomised', "
-                             f"'randomised_<N>', 'randomised_capsule' or 'randomised_dense'); this env's scenario is "
-                             f"{self.config.scenario!r}")
+                             "'randomised_<N>', 'randomised_capsule', 'randomised_dense' or "
+                             f"'randomised_plus_training'); this env's scenario is {self.config.scenario!r}")
         return check_layout_seed(options["layout_seed"], "options['layout_seed']")
 
-    def _use_layout(self, layout_seed: int | None) -> None:
-        """Fly in layout ``layout_seed`` (None: one drawn from ``np_random``); a new layout rebuilds the
-        world, and the composer random state (the sensor noise, just seeded) moves to the new world."""
+    def _mixes_training(self) -> bool:
+        return self._scenes is not None and self._scenes.training_share > 0
+
+    def _in_training_scene(self) -> bool:
+        return self._mixes_training() and self.scenario is TRAINING
+
+    def _use_scene(self, layout_seed: int | None, goal_area: str | None) -> None:
+        """Fly in layout ``layout_seed``, or (None) in a drawn one; a family that mixes the paper's scene
+        in goes there when ``goal_area`` is one of its areas, or on a draw of ``np_random``."""
+        if self._mixes_training() and layout_seed is None:
+            if goal_area is not None:
+                training = goal_area not in LAYOUT_GOAL_AREAS
+            else:
+                training = bool(self.np_random.random() < self._scenes.training_share)
+            if training:
+                if not self._in_training_scene():
+                    self._rebuild(TRAINING, None)
+                return
         if layout_seed is None:
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
-        if layout_seed == self._layout_seed:
-            return
-        layout = random_layout(layout_seed, capsule=self._scenes.capsule, dense=self._scenes.dense)
+        if layout_seed != self._layout_seed or self._in_training_scene():
+            self._rebuild(random_layout(layout_seed, capsule=self._scenes.capsule, dense=self._scenes.dense),
+                          layout_seed)
+
+    def _rebuild(self, scene: Scenario, layout_seed: int | None) -> None:
+        """Rebuild the world for ``scene``; the composer random state (the sensor noise, just seeded)
+        moves to the new world."""
         noise_state = self._env.random_state.get_state()
         old = self._env
-        self._env = make_environment(layout, self.config.sim)
+        self._env = make_environment(scene, self.config.sim)
         self._env.random_state.set_state(noise_state)
         self._task = self._env.task
         old.task.close_camera()  # its GL context
         old.close()
-        self.scenario, self._layout_seed = layout, layout_seed
+        self.scenario, self._layout_seed = scene, layout_seed
 
     def _subgoal_frame(self) -> np.ndarray:
         """The pose the next subgoal is relative to (and the LL's anchor): the measured pose, or with
@@ -288,7 +318,7 @@ class HighLevelEnv(ComposerAdapter):
             "subgoal": None if subgoal is None else np.asarray(subgoal, dtype=np.float64),
             "subgoal_frame": self._subgoal_frame(),
             "steps": self._steps,
-            **({} if self._scenes is None else {"layout_seed": self._layout_seed}),
+            **({} if self._scenes is None else {"layout_seed": self._layout_seed, "scene": self.scenario.name}),
         }
 
 

@@ -12,6 +12,13 @@ each fly in a seeded training layout. ``--layouts N`` limits every step to the f
   data/runs/hl_rlpd_randomised[_N]/              the run (resumable like train-hl's)
   data/checkpoints/hl_rlpd_randomised[_N]/       the shipped policy (ship-hl's atomic swap)
 
+``--plus-training`` trains a third policy, ``hl_rlpd_randomised_plus_training``, on unlimited layouts
+with the paper's scene mixed in (``scenario.TRAINING_SCENE_SHARE`` of the RLPD episodes, to its seen
+areas): it learns from both demo sets, the unlimited layouts' and the paper's (``make demos``'
+folder, recorded here if missing, by the same config and so resumable by either command), from the
+unlimited layouts' trunk, into ``data/runs/hl_rlpd_randomised_plus_training/``. Its ``--fresh``
+restarts the run only: the demos it borrows are resumed, never re-recorded.
+
 Every step resumes. ``--fresh`` re-records the demos and restarts the run; the trunk is kept
 unless ``--fresh-trunk``, because its frames are poses drawn over the layouts, not the demos, so
 neither the expert nor the subgoal frame changes them. Nothing of the paper's pipeline (its demos, trunk, run, shipped policy) is
@@ -26,35 +33,42 @@ from typing import Any
 
 from paper_repro import paths
 from paper_repro.config import DemoConfig, HLTrainConfig
-from paper_repro.scenario import LAYOUT_GOAL_AREAS, RANDOMISED, check_training_layout_seed
+from paper_repro.scenario import LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX, RANDOMISED, check_training_layout_seed
 
 
-def scenes(layouts: int) -> str:
-    """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``."""
+def scenes(layouts: int, plus_training: bool = False) -> str:
+    """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
+    ``plus_training`` (unlimited layouts only) ``randomised_plus_training``."""
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ValueError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
         check_training_layout_seed(layouts - 1, f"layouts = {layouts}: its largest layout seed")
+    if plus_training:
+        if layouts:
+            raise ValueError(f"layouts = {layouts} with plus_training is not allowed: the paper's scene is mixed "
+                             "into unlimited layouts only (layouts = 0)")
+        return RANDOMISED + PLUS_TRAINING_SUFFIX
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
 
 
-def shipped_name(layouts: int) -> str:
+def shipped_name(layouts: int, plus_training: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts)}"
+    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training)}"
 
 
-def shipped_dir(layouts: int) -> Path:
+def shipped_dir(layouts: int, plus_training: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts)}")
+    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training)}")
 
 
-def train_config(layouts: int = 0, **overrides: Any) -> HLTrainConfig:
-    """train-hl's config at this scale, flying in the randomised layouts."""
+def train_config(layouts: int = 0, plus_training: bool = False, **overrides: Any) -> HLTrainConfig:
+    """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene)."""
     base = HLTrainConfig.for_scale(**overrides)
-    env = dataclasses.replace(base.env, scenario=scenes(layouts), goal_areas=LAYOUT_GOAL_AREAS)
-    return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{scenes(layouts)}")
+    name = scenes(layouts, plus_training)
+    env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
+    return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}")
 
 
 def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
@@ -62,9 +76,10 @@ def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
     return DemoConfig.for_scale(scenario=RANDOMISED, layouts=layouts, **overrides)
 
 
-def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, demo_env=None, env=None,
-        allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
-    """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts; the training summary.
+def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
+        demo_env=None, env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
+    """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
+    ``plus_training``, on unlimited layouts and the paper's scene); the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
 
@@ -72,28 +87,40 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, demo_e
     pretraining (tests)."""
     from paper_repro.agents.high_level import pretrain, ship as ship_lib
     from paper_repro.agents.high_level.train import train
+    from paper_repro.demos import dataset as ds
+
+    name = scenes(layouts, plus_training)  # a bad value: an error before any work
+    layouts_name = scenes(layouts)
+    # The plus-training run borrows the other runs' demos: --fresh restarts it, never re-records theirs.
+    demos = [_record(demo_config(layouts), paths.demos_dir() / f"expert_demos_{layouts_name}",
+                     fresh and not plus_training, demo_env, progress)]
+    if plus_training:
+        demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
+    trunk = pretrain.randomised_output_path(layouts_name)
+    if not allow_random_trunk and (fresh_trunk or not trunk.exists()):
+        pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
+    hl = train_config(layouts, plus_training)
+    summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
+                    env=env, allow_random_trunk=allow_random_trunk, progress=progress)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training)
+    ship_lib.ship(paths.run_dir(hl.run_name), target=target)
+    print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
+          f"to {target}")
+    return {**summary, "shipped": str(target), "demos_path": " + ".join(map(str, demos)), "trunk": str(trunk),
+            "scenes": name}
+
+
+def _record(config: DemoConfig, folder: Path, fresh: bool, demo_env, progress: bool) -> Path:
+    """Record (or resume) the expert's demos of ``config`` into ``folder``, in ``demo_env`` or its own env."""
     from paper_repro.demos import recorder
 
-    name = scenes(layouts)  # a bad value: an error before any work
-    demos = paths.demos_dir() / f"expert_demos_{name}"
-    config = demo_config(layouts)
     own_env = demo_env is None
     demo_env = demo_env or recorder.make_env(config.controller, config.fog_density, config.noise,
                                              recorder.demo_env_config(config))
     try:
-        recorded = recorder.record_demos(config, demos, env=demo_env, overwrite=fresh, progress=progress)
+        recorded = recorder.record_demos(config, folder, env=demo_env, overwrite=fresh, progress=progress)
     finally:
         if own_env:
             demo_env.close()
-    print(f"train-hl-randomised: {recorded.get('demos', '?')} demos on {name} in {demos}")
-    trunk = pretrain.randomised_output_path(name)
-    if not allow_random_trunk and (fresh_trunk or not trunk.exists()):
-        pretrain.train(pretrain.config_for_scenes(name), output=trunk, progress=progress)
-    hl = train_config(layouts)
-    summary = train(hl, demo_path=demos, fresh=fresh, ship=False, trunk_path=trunk, env=env,
-                    allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts)
-    ship_lib.ship(paths.run_dir(hl.run_name), target=target)
-    print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
-          f"to {target}")
-    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk)}
+    print(f"train-hl-randomised: {recorded.get('demos', '?')} demos on {config.scenario} in {folder}")
+    return folder

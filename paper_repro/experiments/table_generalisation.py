@@ -1,14 +1,17 @@
-"""``table-generalisation``: the paper's HL policy and the randomised one on scenes they did not train on.
+"""``table-generalisation``: the paper's HL policy and the randomised ones on scenes they did not train on.
 
 Beyond the paper, whose generalisation "is currently tied to the diversity of the training data".
-Both policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on randomised layouts,
-``data/checkpoints/hl_rlpd_randomised``, ``make train-hl-randomised``; a missing one is a row saying
-"not trained") fly, in the training conditions (fog 0.03, no noise):
+The policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on randomised layouts,
+``data/checkpoints/hl_rlpd_randomised``, ``make train-hl-randomised``; the one trained on randomised
+layouts with the paper's scene mixed in, ``data/checkpoints/hl_rlpd_randomised_plus_training``,
+``make train-hl-randomised ARGS=--plus-training``; a missing one is a row saying "not trained") fly,
+in the training conditions (fog 0.03, no noise):
 
   (a) the paper's scene: its three seen and three unseen areas, and the occluded variants of
       behind the cube and behind the cylinder (``scenario.OCCLUDED_AREAS``), 20 episodes each;
   (b) 100 held-out layouts of cubes and cones (seeds from ``scenario.HELD_OUT_LAYOUT_SEED``);
-  (c) 100 held-out layouts that also hold the lying capsule, a shape neither policy trained on;
+  (c) 100 held-out layouts that also hold the lying capsule, a shape no layout of cubes and cones
+      holds (the paper's scene has one: the paper's policy and the plus-training one have seen it);
   (d) 100 held-out dense layouts, 6-8 cubes and cones instead of 3-5 (``random_layout(dense=True)``,
       a layout family no policy trained on): beyond the issue's sets, because on (b) a policy
       trained on one layout does as well as one trained on unlimited layouts, so (b) cannot show
@@ -43,8 +46,8 @@ from paper_repro import atomic, paths
 from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import parallel, results
 from paper_repro.report import tables
-from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, get_scenario,
-                                  random_layout, randomised_scenes)
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, TRAINING_SCENE_SHARE,
+                                  get_scenario, random_layout, randomised_scenes)
 
 STEM = "table_generalisation"
 HEADER = ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*", "Course vs subgoal (deg)"]
@@ -87,14 +90,18 @@ def episodes(per_area: int, layouts: int) -> dict[str, list[Episode]]:
     return out
 
 
+PLUS_TRAINING = "randomised + paper scene"  # the policy trained on layouts with the paper's scene mixed in
+
+
 def policy_dirs() -> dict[str, Path | None]:
-    """The table's two policies: their folders (None: not trained)."""
+    """The table's policies: their folders (None: not trained)."""
     from paper_repro.agents.high_level import policy as policy_lib
     from paper_repro.experiments import randomised_hl
 
     paper = next((d for d in (policy_lib.output_dir(), policy_lib.shipped_dir()) if (d / "policy.npz").exists()), None)
-    randomised = randomised_hl.shipped_dir(0)
-    return {"paper": paper, "randomised": randomised if (randomised / "policy.npz").exists() else None}
+    randomised, plus = randomised_hl.shipped_dir(0), randomised_hl.shipped_dir(0, plus_training=True)
+    return {"paper": paper, "randomised": randomised if (randomised / "policy.npz").exists() else None,
+            PLUS_TRAINING: plus if (plus / "policy.npz").exists() else None}
 
 
 def curve_dirs() -> dict[int, Path]:
@@ -374,7 +381,7 @@ def protocol_of(per_area: int, layouts: int) -> dict[str, Any]:
 
 
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None) -> dict[str, Any]:
-    """Evaluate both policies (and the curve's), write the table and the curve (and, at paper scale,
+    """Evaluate the policies (and the curve's), write the table and the curve (and, at paper scale,
     the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's)."""
     from paper_repro.report.images import save_png
 
@@ -413,12 +420,16 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
              f"flown in each HL step and its subgoal's direction, mean over an episode's steps (subgoals >= {MIN_COMMAND_M} m), "
              "averaged over episodes: small where the LL goes where the HL points.",
              f"Policies: paper = {dirs['paper'] and paths.portable(dirs['paper'])}; randomised = "
-             f"{dirs['randomised'] and paths.portable(dirs['randomised'])} ('{NOT_TRAINED}': make train-hl-randomised).",
+             f"{dirs['randomised'] and paths.portable(dirs['randomised'])} ('{NOT_TRAINED}': make train-hl-randomised); "
+             f"{PLUS_TRAINING} = {dirs[PLUS_TRAINING] and paths.portable(dirs[PLUS_TRAINING])}, trained on the same "
+             f"layouts with the paper's scene in {TRAINING_SCENE_SHARE:.0%} of its episodes, to the seen areas, and "
+             "the paper's demos beside the layouts' ('not trained': make train-hl-randomised ARGS=--plus-training). "
+             "The paper's scene holds the lying capsule, so only the randomised policy meets it first in (c).",
              "Subgoal frames the policies were trained in (each flies in its own): "
              + ", ".join(f"{name} {frame}" for name, frame in frames.items()) + "."]
     written = tables.write_table(STEM, HEADER,
                                  rows(by_policy),
-                                 caption="HL generalisation: the paper's policy and the randomised one", notes=notes)
+                                 caption="HL generalisation: the paper's policy and the randomised ones", notes=notes)
     figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
     raw = {"protocol": protocol,
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},

@@ -101,7 +101,7 @@ def demo_buffer(episodes: list, extractor: encoder.FeatureExtractor, views: int,
 def load_demos(demo_path: str | Path | None) -> tuple[list, dict]:
     """Successful demo episodes and facts about them (path, count, LL controllers).
 
-    ``demo_path``: ``expert`` (default), ``human``, ``mixed`` or a dataset folder
+    ``demo_path``: ``expert`` (default), ``human``, ``mixed``, a dataset folder or a list of them
     (``paper_repro.demos.selection``)."""
     from paper_repro.demos import selection
 
