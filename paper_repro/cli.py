@@ -246,9 +246,12 @@ COMMANDS: dict[str, Command] = {
     ),
     "table-generalisation": Command(
         "paper_repro.experiments.table_generalisation:run",
-        "beyond the paper: the paper's HL policy and the randomised one on the paper's areas, occluded areas and "
-        "held-out layouts (+ the curve over training layouts)",
-        (workers_option(),),
+        "beyond the paper: the paper's HL policy and the randomised ones on the paper's areas, occluded areas and "
+        "held-out layouts (+ the curve over training layouts); reuses the finished episodes of unchanged policies",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every policy again (default: reuse the episodes build/ holds for the same protocol, "
+                     "code, LL and policy files)")),
     ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",

@@ -157,7 +157,7 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     killed = subprocess.run([sys.executable, str(script), "4"], capture_output=True, text=True, env=dict(os.environ),
                             timeout=600)
     assert killed.returncode == -9, killed.stdout + killed.stderr
-    store = tg.Checkpoint(tg.protocol_of(1, 2))
+    store = tg.Checkpoint(tg.protocol_of(1, 2), code=tg.code_key())
     assert [len(done) for done in store.records.values()] == [3]  # three episodes finished before the kill
 
     namespace: dict = {}
@@ -170,10 +170,14 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     every = (len(table_policies) * (len(tg.PAPER_SCENE_AREAS) + 2 * len(tg.LAYOUT_SETS))
              + 2 * len(tg.CURVE_SETS) * len(set(tg.curve_dirs()) - {0}))
     assert len(namespace["calls"]) == every - 3  # only the episodes the kill left undone
-    assert not store.path.exists()  # removed once the table is written
 
     namespace["calls"].clear()
-    fresh = tg.run(workers=1, episodes_per_area=1, layouts=2)
+    again = tg.run(workers=1, episodes_per_area=1, layouts=2)  # the checkpoint stays: nothing to evaluate
+    assert namespace["calls"] == []
+    assert json.dumps(again["raw"]["records"]) == json.dumps(resumed["raw"]["records"])
+
+    namespace["calls"].clear()
+    fresh = tg.run(workers=1, episodes_per_area=1, layouts=2, fresh=True)
     assert len(namespace["calls"]) == every
     assert json.dumps(resumed["raw"]["records"]) == json.dumps(fresh["raw"]["records"])
     assert resumed["table"]["md"].read_text() == fresh["table"]["md"].read_text()
@@ -191,3 +195,31 @@ def test_a_checkpoint_skips_a_cut_line_and_is_not_resumed_by_another_protocol(tm
     assert len(tg.Checkpoint({"layouts": 2}, path).records["abc"]) == 2
     assert tg.Checkpoint({"layouts": 3}, path).records == {}
     assert tg.Checkpoint({"layouts": 2}, path).records == {}  # the other protocol started it over
+    tg.Checkpoint({"layouts": 2}, path, code="a").add("abc", "held_out/behind_first/0", {"success": True})
+    assert len(tg.Checkpoint({"layouts": 2}, path, code="a").records["abc"]) == 1
+    assert tg.Checkpoint({"layouts": 2}, path, code="a", fresh=True).records == {}  # --fresh: started over
+    tg.Checkpoint({"layouts": 2}, path, code="a").add("abc", "held_out/behind_first/0", {"success": True})
+    assert tg.Checkpoint({"layouts": 2}, path, code="b").records == {}  # other code: not reused
+
+
+def test_the_code_key_follows_the_sources_and_the_ll(tmp_path, monkeypatch):
+    from paper_repro import paths
+    from paper_repro.control import learned
+
+    key = tg.code_key()
+    assert key == tg.code_key() and len(key) == 16
+    package = tmp_path / "package"
+    package.mkdir()
+    (package / "module.py").write_text("x = 1\n")
+    monkeypatch.setattr(paths, "PACKAGE_DIR", package)
+    monkeypatch.setattr(learned, "shipped_checkpoint_dir", lambda dynamics=None: tmp_path / "no_ll")
+    first = tg.code_key()
+    (package / "module.py").write_text("x = 2\n")
+    assert tg.code_key() != first  # an edited source
+    ll = tmp_path / "ll"
+    ll.mkdir()
+    (ll / "policy.npz").write_bytes(b"weights")
+    monkeypatch.setattr(learned, "shipped_checkpoint_dir", lambda dynamics=None: ll)
+    with_ll = tg.code_key()
+    (ll / "policy.npz").write_bytes(b"retrained weights")
+    assert tg.code_key() != with_ll  # a retrained LL

@@ -21,9 +21,11 @@ in (b)-(d) one episode per layout, to its areas in turn (in (c) the first area i
 capsule). Cells: successes with 95 % Wilson intervals, collisions, and the mean over successful
 episodes of the path flown over the RRT* path to the same goal (the paper's 1 m map). The curve:
 held-out success on (b) and on (d) against the number of distinct training layouts, for every
-``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About an
-hour at paper scale on two cores, so every finished episode is checkpointed in ``build/`` (keyed by
-the protocol and each policy's files) and a killed run resumes where it stopped. Writes
+``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About half
+an hour at paper scale on two cores, so every finished episode is checkpointed in ``build/`` (keyed
+by the protocol, the kit's code, the shipped LL and each policy's files): a killed run resumes where
+it stopped, and the checkpoint stays, so a rerun evaluates only the policies whose files changed
+(a newly trained one, say) and ``--fresh`` evaluates every one again. Writes
 
   figures/table_generalisation.md|csv|tex      the table
   figures/generalisation_curve.png             the curve
@@ -216,16 +218,33 @@ def episode_key(spec: Episode) -> str:
     return f"{spec.set}/{spec.goal_area}/{spec.index}"
 
 
+def code_key() -> str:
+    """A short hash of the kit's Python sources and the shipped LL policy: what besides the protocol
+    and the HL policy decides an episode, so records are reused only by the code and LL that made them."""
+    from paper_repro.control import learned
+
+    digest = hashlib.sha256()
+    for file in sorted(paths.PACKAGE_DIR.rglob("*.py")):
+        digest.update(file.relative_to(paths.PACKAGE_DIR).as_posix().encode())
+        digest.update(file.read_bytes())
+    ll = learned.shipped_checkpoint_dir()
+    digest.update((policy_key(ll) if ll.is_dir() else "no LL").encode())
+    return digest.hexdigest()[:16]
+
+
 class Checkpoint:
     """Finished episodes per policy in ``build/``, one JSON line appended as each ends (a kill loses at
-    most the line being written, which a resume skips), resumed only by the same protocol (the first
-    line's ``fingerprint``); removed once the table is written."""
+    most the line being written, which a resume skips), reused only under the same protocol and code
+    (the first line's ``fingerprint``) and, per policy, for the same files (``policy_key``); ``fresh``
+    starts it over. It stays after the table is written, so a rerun evaluates only changed policies."""
 
-    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None):
+    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None, fresh: bool = False,
+                 code: str | None = None):
         self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl"
-        self.fingerprint = hashlib.sha256(json.dumps(protocol, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        keyed = {"protocol": protocol, "code": code} if code is not None else protocol
+        self.fingerprint = hashlib.sha256(json.dumps(keyed, sort_keys=True, default=str).encode()).hexdigest()[:16]
         self.records: dict[str, dict[str, dict]] = {}
-        text = self.path.read_text() if self.path.exists() else ""
+        text = self.path.read_text() if self.path.exists() and not fresh else ""
         lines = text.splitlines()
         if lines and _parsed(lines[0]).get("fingerprint") == self.fingerprint:
             for line in lines[1:]:
@@ -235,7 +254,7 @@ class Checkpoint:
             if not text.endswith("\n"):  # end the cut line, so the next record starts a line of its own
                 with open(self.path, "a") as handle:
                     handle.write("\n")
-        else:  # none yet, or another protocol's: start over
+        else:  # none yet, another protocol's or code's, or fresh: start over
             atomic.write_json(self.path, {"fingerprint": self.fingerprint})
 
     def done(self, policy: str) -> dict[str, dict]:
@@ -249,8 +268,6 @@ class Checkpoint:
             handle.flush()
             os.fsync(handle.fileno())
 
-    def remove(self) -> None:
-        self.path.unlink(missing_ok=True)
 
 
 def _parsed(line: str) -> dict:
@@ -268,7 +285,8 @@ def evaluate_policy(folder: Path, specs: Mapping[str, Sequence[Episode]], worker
     key = policy_key(folder)
     done = store.done(key) if store else {}
     if done:
-        print(f"table-generalisation: resuming {len(done)} episodes of {paths.portable(folder)} from {store.path}")
+        print(f"table-generalisation: reusing {len(done)} finished episodes of {paths.portable(folder)} from "
+              f"{store.path} (--fresh evaluates them again)")
     for name, chosen in specs.items():
         todo = [spec for spec in chosen if episode_key(spec) not in done]
 
@@ -380,9 +398,11 @@ def protocol_of(per_area: int, layouts: int) -> dict[str, Any]:
             "areas": PAPER_SCENE_AREAS, "layout_sets": LAYOUT_SETS, "fog_density": 0.03, "noise": "none"}
 
 
-def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None) -> dict[str, Any]:
+def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
+        fresh: bool = False) -> dict[str, Any]:
     """Evaluate the policies (and the curve's), write the table and the curve (and, at paper scale,
-    the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's)."""
+    the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's);
+    ``fresh``: evaluate every policy again instead of reusing the checkpoint's episodes."""
     from paper_repro.report.images import save_png
 
     parallel.check_workers(workers)
@@ -397,7 +417,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         for spec in specs[name]:
             random_layout(spec.layout_seed, capsule=scenes.capsule, dense=scenes.dense)
     protocol = protocol_of(per_area, n_layouts)
-    store = Checkpoint(protocol)
+    store = Checkpoint(protocol, fresh=fresh, code=code_key())
     dirs = policy_dirs()
     by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers, store)
                  for name, folder in dirs.items()}
@@ -436,7 +456,6 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
            "curve": points["held_out"], "curve_dense": points["held_out_dense"], "frames": frames}
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
-    store.remove()
     print(tables.to_markdown(HEADER,
                              rows(by_policy)))
     return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points}
