@@ -2,8 +2,9 @@
 
 ``make train-hl ARGS=--demos human|expert|mixed`` picks the scripted expert's dataset
 (``make demos``), the people's (``make teleop``), or both in one list; any other value is a
-dataset folder, as before, and a list of folders (from Python) is their episodes in one list. A chosen dataset that is missing or holds no successful episode
-is an error naming the command that records it, never a silent fall back to the other kind.
+dataset folder, as before, and a list of folders (from Python) is their episodes in one list. A
+chosen dataset that is missing or holds no successful episode is an error naming the command that
+records it, never a silent fall back to the other kind.
 """
 
 from __future__ import annotations

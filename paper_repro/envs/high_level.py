@@ -255,7 +255,7 @@ class HighLevelEnv(ComposerAdapter):
                 return
         if layout_seed is None:
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
-        if layout_seed != self._layout_seed or self._in_training_scene():
+        if layout_seed != self._layout_seed:  # (None in the paper's scene)
             self._rebuild(random_layout(layout_seed, capsule=self._scenes.capsule, dense=self._scenes.dense),
                           layout_seed)
 

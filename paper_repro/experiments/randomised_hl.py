@@ -21,8 +21,8 @@ restarts the run only: the demos it borrows are resumed, never re-recorded.
 
 Every step resumes. ``--fresh`` re-records the demos and restarts the run; the trunk is kept
 unless ``--fresh-trunk``, because its frames are poses drawn over the layouts, not the demos, so
-neither the expert nor the subgoal frame changes them. Nothing of the paper's pipeline (its demos, trunk, run, shipped policy) is
-touched; the paper's policy stays the default for the paper's tables.
+neither the expert nor the subgoal frame changes them. Nothing of the paper's pipeline (its demos,
+trunk, run, shipped policy) is touched; the paper's policy stays the default for the paper's tables.
 """
 
 from __future__ import annotations

@@ -238,10 +238,9 @@ class Checkpoint:
     (the first line's ``fingerprint``) and, per policy, for the same files (``policy_key``); ``fresh``
     starts it over. It stays after the table is written, so a rerun evaluates only changed policies."""
 
-    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None, fresh: bool = False,
-                 code: str | None = None):
+    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None, fresh: bool = False, code: str = ""):
         self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl"
-        keyed = {"protocol": protocol, "code": code} if code is not None else protocol
+        keyed = {"protocol": protocol, "code": code}
         self.fingerprint = hashlib.sha256(json.dumps(keyed, sort_keys=True, default=str).encode()).hexdigest()[:16]
         self.records: dict[str, dict[str, dict]] = {}
         text = self.path.read_text() if self.path.exists() and not fresh else ""
@@ -267,7 +266,6 @@ class Checkpoint:
             handle.write(json.dumps({"policy": policy, "episode": episode, "record": record}) + "\n")
             handle.flush()
             os.fsync(handle.fileno())
-
 
 
 def _parsed(line: str) -> dict:
