@@ -78,6 +78,7 @@ BENCHMARKS: dict[str, str] = {
     "hl-rlpd-updates": "paper_repro.agents.high_level.benchmarks:update_rate",
     "hl-rlpd-update-profile": "paper_repro.agents.high_level.benchmarks:update_profile",
     "hl-env-steps": "paper_repro.agents.high_level.benchmarks:env_step_rate",
+    "hl-encoder": "paper_repro.agents.high_level.benchmarks:encoder_rate",
     "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
     "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",
     "ll-sac-training": "paper_repro.agents.low_level.benchmarks:training_rate",

@@ -9,11 +9,11 @@ from paper_repro.agents.low_level.action_l2 import ActionL2SAC
 pytest.importorskip("stable_baselines3")
 
 
-def _trained(cls, steps=160, **kwargs):
+def _trained(cls, steps=160, optimizer_kwargs=None, **kwargs):
     from stable_baselines3 import SAC  # noqa: F401  (cls may be SAC itself)
 
     model = cls("MlpPolicy", "Pendulum-v1", seed=0, learning_starts=64, batch_size=32, device="cpu",
-                policy_kwargs=dict(net_arch=[16, 16]), **kwargs)
+                policy_kwargs=dict(net_arch=[16, 16], optimizer_kwargs=optimizer_kwargs or {}), **kwargs)
     model.learn(steps)
     return model
 
@@ -27,6 +27,21 @@ def test_without_the_penalty_it_is_stable_baselines3s_sac_update():
     for a, b in zip(ours.policy.parameters(), theirs.policy.parameters()):
         assert th.allclose(a, b, atol=1e-6)
     assert ours.log_ent_coef.item() == pytest.approx(theirs.log_ent_coef.item(), abs=1e-6)
+
+
+def test_the_kits_shortcuts_leave_sb3s_numbers_bit_for_bit():
+    # What the LL training runs (agents/low_level/train.py: make_model): our restated update with
+    # foreach Adam, against SB3's own SAC with its default (per-tensor) Adam: every weight and the
+    # temperature the same, not merely close.
+    from stable_baselines3 import SAC
+
+    th.set_num_threads(1)
+    ours = _trained(ActionL2SAC, action_l2=0.0, optimizer_kwargs=dict(foreach=True))
+    theirs = _trained(SAC)
+    assert ours.actor.optimizer.defaults["foreach"] is True
+    for a, b in zip(ours.policy.parameters(), theirs.policy.parameters()):
+        assert th.equal(a, b)
+    assert ours.log_ent_coef.item() == theirs.log_ent_coef.item()
 
 
 def _actor_after_flat_critic_steps(action_l2: float, steps: int = 40):

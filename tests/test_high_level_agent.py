@@ -6,6 +6,7 @@ architecture is the same ResNet-10 code the CPU and SERL presets use.
 
 from __future__ import annotations
 
+import copy
 import csv
 import dataclasses
 import pickle
@@ -264,6 +265,25 @@ def test_cached_views_are_shifted_trunk_features_and_sampled_per_row():
     obs_views = batch["observations"]["camera"][:, 0, 0, 0]
     next_views = batch["next_observations"]["camera"][:, 0, 0, 0]
     assert set(obs_views.tolist()) == {0, 1, 2} and not np.array_equal(obs_views, next_views)
+
+
+def test_trunks_side_by_side_give_the_features_of_each_trunk_in_turn():
+    # The extractor runs the camera's and the sonar's trunk in two threads; the features must be
+    # those of one trunk after the other, with the views' offsets drawn camera first from its rng.
+    params = encoder.init_trunk_params(TINY_TRUNK)
+    extractor = encoder.FeatureExtractor(TINY_TRUNK, params, views=2, pad=4, seed=5)
+    r = np.random.default_rng(1)
+    images = {"camera": r.integers(0, 255, (3, 84, 84, 3), dtype=np.uint8),
+              "sonar": r.random((3, 100, 100, 3), dtype=np.float32)}
+    for _ in range(3):  # the rng moves on, so each call draws new offsets, as in turn
+        rng_before = copy.deepcopy(extractor.rng)
+        feats = extractor(images)
+        for key in encoder.IMAGE_KEYS:
+            offsets = np.stack([augment.view_offsets(rng_before, 2, 4) for _ in range(3)])
+            expected = encoder._trunk_views(TINY_TRUNK, 4, extractor.params[key], jnp.asarray(images[key]),
+                                            jnp.asarray(offsets))
+            assert np.array_equal(feats[key], np.asarray(expected)), key
+        assert extractor.rng.bit_generator.state == rng_before.bit_generator.state  # the same draws, no more
 
 
 # ---------------------------------------------------------------------- buffers

@@ -12,6 +12,9 @@ with one RLPD update per env step (the training loop's pace), and with the shipp
 rate beside it (issue 15: where the time goes, with the agent unchanged).
 ``update_curves``: critic steps/s of the CPU preset against batch size and against the number of
 critics in the RLPD ensemble (everything else the preset's).
+``encoder_rate``: milliseconds of one frame's features (camera and sonar trunks, 1 and
+``augment_views`` views), the two trunks side by side as ``FeatureExtractor`` runs them, and one
+after the other as it ran them before (the features are the same: ``tests/test_high_level_agent.py``).
 """
 
 from __future__ import annotations
@@ -97,6 +100,44 @@ def _timed(function, *args, calls: int) -> float:
         out = function(*args)
     jax.block_until_ready(out)
     return 1e3 * (time.perf_counter() - start) / calls
+
+
+def encoder_rate() -> list[Row]:
+    from paper_repro.agents.high_level import encoder
+
+    config = RLPDConfig.preset("cpu")
+    params, info = encoder.resolve_trunk(config.trunk, allow_random=True)
+    extractor = encoder.FeatureExtractor(config.trunk, params, views=config.augment_views, pad=config.drq_pad)
+    r = np.random.default_rng(0)
+    frame = {"camera": r.integers(0, 256, (1, *encoder.IMAGE_SHAPES["camera"]), dtype=np.uint8),
+             "sonar": r.random((1, *encoder.IMAGE_SHAPES["sonar"]), dtype=np.float32)}
+    calls = by_scale(smoke=3, paper=60)
+
+    def in_turn(views: int) -> dict:
+        return {key: extractor._trunk(key, frame[key], np.zeros((1, views, 2), np.int32))
+                for key in encoder.IMAGE_KEYS}
+
+    rows = []
+    for views in sorted({1, config.augment_views}):
+        timings = {name: _best_ms(function, calls) for name, function in
+                   (("side by side", lambda: extractor(frame, views=views)), ("in turn", lambda: in_turn(views)))}
+        for name, ms in timings.items():
+            rows.append(Row(f"HL features of one frame, camera + sonar trunks {name} ({views} view"
+                            f"{'s' if views > 1 else ''}, trunk {info['source']})", ms, "ms"))
+    return rows
+
+
+def _best_ms(function, calls: int, repeats: int = 3) -> float:
+    """The best of ``repeats`` means over ``calls`` calls of ``function()`` (ms), after two warm-up calls:
+    the least disturbed window on a shared machine."""
+    function(), function()
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            function()
+        best = min(best, 1e3 * (time.perf_counter() - start) / calls)
+    return best
 
 
 def matmul_gflops(size: int = 1024, calls: int = 20) -> float:

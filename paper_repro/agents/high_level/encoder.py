@@ -20,7 +20,9 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import os
 import pickle
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -114,8 +116,26 @@ def _trunk_views(config: TrunkConfig, pad: int, params: Any, images: jnp.ndarray
     return out.reshape(b, v, *out.shape[1:]).astype(jnp.float16)
 
 
+_POOL: dict[int, ThreadPoolExecutor] = {}  # per process (a forked worker must not reuse its parent's threads)
+
+
+def _trunk_pool() -> ThreadPoolExecutor:
+    """The threads that run the camera's and the sonar's trunk side by side (one per image key)."""
+    pid = os.getpid()
+    if pid not in _POOL:
+        _POOL.clear()
+        _POOL[pid] = ThreadPoolExecutor(max_workers=len(IMAGE_KEYS), thread_name_prefix="trunk")
+    return _POOL[pid]
+
+
 class FeatureExtractor:
-    """Frozen-trunk features of camera and sonar frames, ``views`` per frame, float16."""
+    """Frozen-trunk features of camera and sonar frames, ``views`` per frame, float16.
+
+    The two trunks run at once, each in a thread of its own (a compiled call releases the GIL):
+    one frame's convolutions are too small for XLA to keep both cores busy, so side by side they
+    take about three quarters of the time they take in turn (``make bench ARGS=hl-encoder``), with
+    the same features bit for bit (each call is the same compiled program on the same inputs, and the
+    views' offsets are drawn first, in the same order as before)."""
 
     def __init__(self, config: TrunkConfig, params: Mapping[str, Any], views: int = 1, pad: int = 4,
                  seed: int = 0):
@@ -146,12 +166,14 @@ class FeatureExtractor:
         """{camera: (N, V, h, w, c), sonar: ...} float16 for N frames (V = ``views``)."""
         rows = self.check_images(images)
         views = self.views if views is None else int(views)
-        out = {}
-        for key in IMAGE_KEYS:
-            offsets = np.stack([augment.view_offsets(self.rng, views, self.pad) for _ in range(rows)])
-            out[key] = np.asarray(_trunk_views(self.config, self.pad, self.params[key], jnp.asarray(images[key]),
-                                               jnp.asarray(offsets)))
-        return out
+        offsets = {key: np.stack([augment.view_offsets(self.rng, views, self.pad) for _ in range(rows)])
+                   for key in IMAGE_KEYS}
+        running = {key: _trunk_pool().submit(self._trunk, key, images[key], offsets[key]) for key in IMAGE_KEYS}
+        return {key: running[key].result() for key in IMAGE_KEYS}
+
+    def _trunk(self, key: str, images: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        return np.asarray(_trunk_views(self.config, self.pad, self.params[key], jnp.asarray(images),
+                                       jnp.asarray(offsets)))
 
     def batched(self, images: Mapping[str, np.ndarray], batch: int = 32, progress: str | None = None) -> dict:
         """Features of many frames, ``batch`` at a time (constant shapes: one compilation)."""
