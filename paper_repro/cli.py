@@ -207,7 +207,10 @@ COMMANDS: dict[str, Command] = {
                 help="also pretrain the trunk again (its frames do not depend on the demos)"),
          option("--plus-training", action="store_true",
                 help="mix the paper's scene into unlimited layouts (a quarter of the episodes, its seen areas, "
-                     "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training")),
+                     "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
+                     "demos and trunk, for table-generalisation's spread over seeds")),
     ),
     "train-hl-vehicle": Command(
         "paper_repro.experiments.vehicle_hl:run",

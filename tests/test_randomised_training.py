@@ -162,3 +162,46 @@ def test_plus_training_borrows_both_demo_sets_and_never_re_records_them(monkeypa
     layouts_demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised"
     assert calls == [("demos", "randomised", layouts_demos, False), ("demos", "training", ds.default_demo_path(), False),
                      ("train", "randomised_plus_training", True, [layouts_demos, ds.default_demo_path()], trunk)]
+
+
+def test_another_rlpd_seed_trains_beside_the_shipped_run_on_its_demos_and_trunk(monkeypatch):
+    """``--seed K``: the same pipeline with RLPD seed K, into ``..._seed<K>`` folders; seed 0's demos
+    and trunk are shared, so its ``--fresh`` restarts only its run, and it never pretrains the trunk
+    again."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.experiments import randomised_hl
+
+    hl = randomised_hl.train_config(0, seed=2)
+    assert hl.seed == 2 and hl.run_name == randomised_hl.train_config(0).run_name + "_seed2"
+    assert randomised_hl.train_config(0).seed == 0
+    assert randomised_hl.shipped_name(0, seed=2) == "hl_rlpd_randomised_seed2"
+    assert randomised_hl.shipped_name(0, plus_training=True, seed=3) == "hl_rlpd_randomised_plus_training_seed3"
+    assert randomised_hl.shipped_name(16) == "hl_rlpd_randomised_16"  # seed 0: the shipped names
+    for bad in (-1, True, 1.5, "1"):
+        with pytest.raises(ValueError, match=rf"seed = {bad!r} is not allowed: use an integer in \[0, 2\^31\)"):
+            randomised_hl.train_config(0, seed=bad)
+
+    calls = []
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
+        ("demos", path, overwrite)) or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, trunk_path, **_: calls.append(
+        ("train", hl.run_name, hl.seed, fresh, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
+    with pytest.raises(ValueError, match=r"fresh_trunk with seed = 2 is not allowed: the trunk is seed 0's"):
+        randomised_hl.run(3, seed=2, fresh=True, fresh_trunk=True, demo_env=object(), env=object(), progress=False)
+    assert calls == []  # refused before any work
+    trunk = pretrain.randomised_output_path(randomised_hl.scenes(3))
+    existed = trunk.exists()
+    trunk.parent.mkdir(parents=True, exist_ok=True)
+    if not existed:
+        trunk.write_bytes(b"a pretrained trunk")
+    try:
+        summary = randomised_hl.run(3, seed=2, fresh=True, demo_env=object(), env=object(), progress=False)
+    finally:
+        if not existed:
+            trunk.unlink()
+    demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_3"
+    run_name = randomised_hl.train_config(3).run_name + "_seed2"  # the scale's run name, seed suffixed
+    assert calls == [("demos", demos, False), ("train", run_name, 2, True, trunk), ("ship", "hl_rlpd_randomised_3_seed2")]
+    assert summary["seed"] == 2

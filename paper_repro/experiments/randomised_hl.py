@@ -19,6 +19,12 @@ folder, recorded here if missing, by the same config and so resumable by either 
 unlimited layouts' trunk, into ``data/runs/hl_rlpd_randomised_plus_training/``. Its ``--fresh``
 restarts the run only: the demos it borrows are resumed, never re-recorded.
 
+``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
+sampling and acting keys; the demos and the trunk are seed 0's, shared), into
+``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
+one training run is one draw, and ``table-generalisation`` reports every seed it finds beside the
+shipped seed 0, so a gain or a miss can be told from the seed's luck.
+
 Every step resumes. ``--fresh`` re-records the demos and restarts the run; the trunk is kept
 unless ``--fresh-trunk``, because its frames are poses drawn over the layouts, not the demos, so
 neither the expert nor the subgoal frame changes them. Nothing of the paper's pipeline (its demos,
@@ -51,24 +57,42 @@ def scenes(layouts: int, plus_training: bool = False) -> str:
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
 
 
-def shipped_name(layouts: int, plus_training: bool = False) -> str:
+def seed_suffix(seed: int) -> str:
+    """``""`` for seed 0 (the shipped names), ``"_seed<K>"`` for another RLPD seed."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
+        raise ValueError(f"seed = {seed!r} is not allowed: use an integer in [0, 2^31) (0: the shipped run)")
+    return f"_seed{seed}" if seed else ""
+
+
+def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training)}"
+    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training)}{seed_suffix(seed)}"
 
 
-def shipped_dir(layouts: int, plus_training: bool = False) -> Path:
+def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training)}")
+    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed)}")
 
 
-def train_config(layouts: int = 0, plus_training: bool = False, **overrides: Any) -> HLTrainConfig:
-    """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene)."""
-    base = HLTrainConfig.for_scale(**overrides)
+MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
+
+
+def other_seeds(layouts: int = 0, plus_training: bool = False) -> dict[int, Path]:
+    """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
+    found = {k: shipped_dir(layouts, plus_training, k) for k in range(1, MAX_SEEDS + 1)}
+    return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
+
+
+def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, **overrides: Any) -> HLTrainConfig:
+    """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
+    RLPD seed ``seed``."""
+    suffix = seed_suffix(seed)
+    base = HLTrainConfig.for_scale(seed=seed, **overrides)
     name = scenes(layouts, plus_training)
     env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
-    return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}")
+    return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
 
 def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
@@ -77,11 +101,14 @@ def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
-        demo_env=None, env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
+        seed: int = 0, demo_env=None, env=None, allow_random_trunk: bool = False,
+        progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
-    ``plus_training``, on unlimited layouts and the paper's scene); the training summary.
+    ``plus_training``, on unlimited layouts and the paper's scene), RLPD seed ``seed``; the
+    training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
+    Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's.
 
     ``demo_env`` / ``env`` replace the recording and training envs and ``allow_random_trunk`` skips
     pretraining (tests)."""
@@ -90,24 +117,28 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.demos import dataset as ds
 
     name = scenes(layouts, plus_training)  # a bad value: an error before any work
+    hl = train_config(layouts, plus_training, seed)
+    if fresh_trunk and seed:
+        raise ValueError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
+                         "seed; pretrain it again with seed 0's run")
     layouts_name = scenes(layouts)
-    # The plus-training run borrows the other runs' demos: --fresh restarts it, never re-records theirs.
+    # The plus-training run and other seeds borrow seed 0's demos: --fresh restarts their run, never
+    # re-records those.
     demos = [_record(demo_config(layouts), paths.demos_dir() / f"expert_demos_{layouts_name}",
-                     fresh and not plus_training, demo_env, progress)]
+                     fresh and not plus_training and not seed, demo_env, progress)]
     if plus_training:
         demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
     trunk = pretrain.randomised_output_path(layouts_name)
     if not allow_random_trunk and (fresh_trunk or not trunk.exists()):
         pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
-    hl = train_config(layouts, plus_training)
     summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
                     env=env, allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed)
     ship_lib.ship(paths.run_dir(hl.run_name), target=target)
     print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
           f"to {target}")
     return {**summary, "shipped": str(target), "demos_path": " + ".join(map(str, demos)), "trunk": str(trunk),
-            "scenes": name}
+            "scenes": name, "seed": seed}
 
 
 def _record(config: DemoConfig, folder: Path, fresh: bool, demo_env, progress: bool) -> Path:

@@ -96,14 +96,23 @@ PLUS_TRAINING = "randomised + paper scene"  # the policy trained on layouts with
 
 
 def policy_dirs() -> dict[str, Path | None]:
-    """The table's policies: their folders (None: not trained)."""
+    """The table's policies: their folders (None: not trained), each randomised one followed by its
+    other RLPD seeds that exist (``seed_label``)."""
     from paper_repro.agents.high_level import policy as policy_lib
     from paper_repro.experiments import randomised_hl
 
     paper = next((d for d in (policy_lib.output_dir(), policy_lib.shipped_dir()) if (d / "policy.npz").exists()), None)
-    randomised, plus = randomised_hl.shipped_dir(0), randomised_hl.shipped_dir(0, plus_training=True)
-    return {"paper": paper, "randomised": randomised if (randomised / "policy.npz").exists() else None,
-            PLUS_TRAINING: plus if (plus / "policy.npz").exists() else None}
+    out: dict[str, Path | None] = {"paper": paper}
+    for name, plus_training in (("randomised", False), (PLUS_TRAINING, True)):  # each with its other RLPD seeds
+        folder = randomised_hl.shipped_dir(0, plus_training)
+        out[name] = folder if (folder / "policy.npz").exists() else None
+        out.update({seed_label(name, k): other for k, other in randomised_hl.other_seeds(0, plus_training).items()})
+    return out
+
+
+def seed_label(policy: str, seed: int) -> str:
+    """A policy's row name for RLPD seed ``seed`` (``make train-hl-randomised ARGS="--seed K"``)."""
+    return f"{policy}, seed {seed}"
 
 
 def curve_dirs() -> dict[int, Path]:
@@ -443,6 +452,12 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
              f"layouts with the paper's scene in {TRAINING_SCENE_SHARE:.0%} of its episodes, to the seen areas, and "
              "the paper's demos beside the layouts' ('not trained': make train-hl-randomised ARGS=--plus-training). "
              "The paper's scene holds the lying capsule, so only the randomised policy meets it first in (c).",
+             *([f"Seed rows: the same pipeline again with another RLPD seed (initialisation, batch sampling, acting), "
+                f"on the same demos, trunk and budget (make train-hl-randomised ARGS=\"--seed K\"): "
+                + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in dirs.items()
+                            if folder is not None and ", seed " in name)
+                + ". The unmarked rows are seed 0, the shipped policies."]
+              if any(", seed " in name for name in dirs) else []),
              "Subgoal frames the policies were trained in (each flies in its own): "
              + ", ".join(f"{name} {frame}" for name, frame in frames.items()) + "."]
     written = tables.write_table(STEM, HEADER,
