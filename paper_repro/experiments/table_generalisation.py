@@ -110,9 +110,12 @@ def policy_dirs() -> dict[str, Path | None]:
     return out
 
 
+SEED_MARK = ", seed "  # in a row name: another RLPD seed of the policy named before it
+
+
 def seed_label(policy: str, seed: int) -> str:
     """A policy's row name for RLPD seed ``seed`` (``make train-hl-randomised ARGS="--seed K"``)."""
-    return f"{policy}, seed {seed}"
+    return f"{policy}{SEED_MARK}{seed}"
 
 
 def curve_dirs() -> dict[int, Path]:
@@ -436,6 +439,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
             curve[n] = evaluate_policy(folder, {name: specs[name] for name in CURVE_SETS}, workers, store)
     points = {name: curve_points(curve, name) for name in CURVE_SETS}
     frames = {name: policy_frame(folder) for name, folder in dirs.items() if folder is not None}
+    seed_rows = {name: folder for name, folder in dirs.items() if SEED_MARK in name}
     frames.update({f"curve {n or 'unlimited'}": policy_frame(folder) for n, folder in curve_dirs().items()})
     notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
              f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
@@ -454,10 +458,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
              "The paper's scene holds the lying capsule, so only the randomised policy meets it first in (c).",
              *([f"Seed rows: the same pipeline again with another RLPD seed (initialisation, batch sampling, acting), "
                 f"on the same demos, trunk and budget (make train-hl-randomised ARGS=\"--seed K\"): "
-                + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in dirs.items()
-                            if folder is not None and ", seed " in name)
-                + ". The unmarked rows are seed 0, the shipped policies."]
-              if any(", seed " in name for name in dirs) else []),
+                + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seed_rows.items())
+                + ". The unmarked rows are seed 0, the shipped policies."] if seed_rows else []),
              "Subgoal frames the policies were trained in (each flies in its own): "
              + ", ".join(f"{name} {frame}" for name, frame in frames.items()) + "."]
     written = tables.write_table(STEM, HEADER,

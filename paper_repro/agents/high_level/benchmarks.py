@@ -25,7 +25,7 @@ import time
 import jax
 import numpy as np
 
-from paper_repro.benchmarks import Curve, Row
+from paper_repro.benchmarks import Curve, Row, rate
 from paper_repro.config import RLPDConfig, by_scale
 
 
@@ -119,25 +119,13 @@ def encoder_rate() -> list[Row]:
 
     rows = []
     for views in sorted({1, config.augment_views}):
-        timings = {name: _best_ms(function, calls) for name, function in
+        # the best of three windows: the least disturbed one on a shared machine
+        timings = {name: 1e3 / max(rate(function, calls) for _ in range(3)) for name, function in
                    (("side by side", lambda: extractor(frame, views=views)), ("in turn", lambda: in_turn(views)))}
         for name, ms in timings.items():
             rows.append(Row(f"HL features of one frame, camera + sonar trunks {name} ({views} view"
                             f"{'s' if views > 1 else ''}, trunk {info['source']})", ms, "ms"))
     return rows
-
-
-def _best_ms(function, calls: int, repeats: int = 3) -> float:
-    """The best of ``repeats`` means over ``calls`` calls of ``function()`` (ms), after two warm-up calls:
-    the least disturbed window on a shared machine."""
-    function(), function()
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        best = min(best, 1e3 * (time.perf_counter() - start) / calls)
-    return best
 
 
 def matmul_gflops(size: int = 1024, calls: int = 20) -> float:
