@@ -208,6 +208,10 @@ COMMANDS: dict[str, Command] = {
          option("--plus-training", action="store_true",
                 help="mix the paper's scene into unlimited layouts (a quarter of the episodes, its seen areas, "
                      "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training"),
+         option("--boxes", action="store_true",
+                help="train on unlimited layouts of boxes (stretched cubes, up to the cylinder's length) and "
+                     "cones, from their own demos and the unlimited layouts' trunk: "
+                     "data/checkpoints/hl_rlpd_randomised_boxes"),
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),

@@ -27,7 +27,7 @@ from typing import Literal
 
 import numpy as np
 
-ObstacleKind = Literal["cube", "cone", "cylinder"]
+ObstacleKind = Literal["cube", "box", "cone", "cylinder"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,6 +35,7 @@ class Obstacle:
     """A large shape standing or lying on the seafloor.
 
     cube: ``size`` = (edge,) , centred at ``position`` (x, y), resting on the seafloor.
+    box: ``size`` = (length along ``yaw``, width, height), a stretched cube, resting on the seafloor.
     cone: ``size`` = (base radius, height), apex up.
     cylinder: ``size`` = (radius, half-length of the straight part), lying on the seafloor
     with its axis horizontal at ``yaw`` (rad from +x), hemispherical end caps.
@@ -51,6 +52,8 @@ class Obstacle:
     def height(self) -> float:
         if self.kind == "cube":
             return self.size[0]
+        if self.kind == "box":
+            return self.size[2]
         if self.kind == "cone":
             return self.size[1]
         return 2.0 * self.size[0]
@@ -163,6 +166,8 @@ def obstacle_footprint(obstacle: Obstacle) -> tuple[Shape2D, ...]:
     if obstacle.kind == "cube":
         half = obstacle.size[0] / 2.0
         return (Rectangle((x, y), (half, half), obstacle.yaw),)
+    if obstacle.kind == "box":
+        return (Rectangle((x, y), (obstacle.size[0] / 2.0, obstacle.size[1] / 2.0), obstacle.yaw),)
     if obstacle.kind == "cone":
         return (Circle((x, y), obstacle.size[0]),)
     radius, half_length = obstacle.size
@@ -244,6 +249,8 @@ def cross_section(obstacle: Obstacle, z: float) -> tuple[Shape2D, ...]:
     if obstacle.kind == "cube":
         half = obstacle.size[0] / 2.0
         return (Rectangle((x, y), (half, half), obstacle.yaw),) if 0.0 <= z < obstacle.size[0] else ()
+    if obstacle.kind == "box":
+        return obstacle_footprint(obstacle) if 0.0 <= z < obstacle.height else ()
     if obstacle.kind == "cone":
         radius, height = obstacle.size
         return (Circle((x, y), radius * (1.0 - z / height)),) if 0.0 <= z < height else ()
@@ -316,17 +323,17 @@ def get_scenario(name: str) -> Scenario:
     """Look a scenario up by name with a clear error for unknown names.
 
     A randomised family's name (``randomised``, ``randomised_<N>``, ``randomised_capsule``,
-    ``randomised_dense``) gives its first layout, the representative whose goal-area names every
-    layout of the family shares."""
+    ``randomised_dense``, ``randomised_boxes``) gives its first layout, the representative whose
+    goal-area names every layout of the family shares."""
     scenes = randomised_scenes(name)
     if scenes is not None:
-        return random_layout(0, capsule=scenes.capsule, dense=scenes.dense)
+        return scenes.layout(0)
     try:
         return SCENARIOS[name]
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
                          f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
-                         f"{RANDOMISED}_dense, {RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
+                         f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -358,23 +365,36 @@ MAX_LAYOUT_DRAWS = 1000
 CUBE_EDGE = (2.8, 4.0)  # m
 CONE_RADIUS, CONE_HEIGHT = (1.5, 2.5), (4.5, 6.0)  # m
 CAPSULE_RADIUS, CAPSULE_HALF_LENGTH = (1.3, 1.6), (1.5, 3.0)  # m
+# ``randomised_boxes``: the cubes stretched into boxes up to as long and as low as the paper's lying
+# cylinder (8.5 m over its caps, its top 0.5 m above travel depth), so that a goal straight behind one
+# lies past its far end rather than its corner, as behind the cylinder. Cubes and cones alone never
+# show that, and every policy trained on them clipped the cylinder on the way to the goals behind it.
+BOX_LENGTH, BOX_WIDTH, BOX_HEIGHT = (3.0, 9.0), (2.0, 3.5), (2.6, 4.0)  # m
 # ``randomised_plus_training``: randomised layouts with the paper's scene mixed in. A policy trained on
 # layouts alone never meets the scene it is benchmarked in first (its seen areas, the lying capsule
 # that no layout of cubes and cones holds); domain randomisation keeps the nominal scene among its
 # draws, here a quarter of the resets, flying to the paper's seen areas (never its unseen ones).
 PLUS_TRAINING_SUFFIX = "_plus_training"
+BOXES_SUFFIX = "_boxes"
+DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX)  # the families demos are recorded in
 TRAINING_SCENE_SHARE = 0.25
 
 
 @dataclasses.dataclass(frozen=True)
 class RandomisedScenes:
     """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
-    dense or not; ``training_share``: the share of resets that fly in the paper's scene instead."""
+    dense or not, boxes instead of cubes or not; ``training_share``: the share of resets that fly in
+    the paper's scene instead."""
 
     capsule: bool = False
     layouts: int = 0
     dense: bool = False
     training_share: float = 0.0
+    boxes: bool = False
+
+    def layout(self, layout_seed: int) -> "Scenario":
+        """Layout ``layout_seed`` of this family (:func:`random_layout`)."""
+        return random_layout(layout_seed, capsule=self.capsule, dense=self.dense, boxes=self.boxes)
 
 
 def randomised_scenes(name: str) -> RandomisedScenes | None:
@@ -383,6 +403,7 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
     ``randomised``: any training layout of cubes and cones; ``randomised_<N>``: the first N
     (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule;
     ``randomised_dense``: layouts of 6-8 cubes and cones (a benchmark set);
+    ``randomised_boxes``: layouts of boxes (stretched cubes, :data:`BOX_LENGTH`) and cones;
     ``randomised_plus_training``: any training layout, or with probability
     :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
@@ -396,12 +417,14 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes(capsule=True)
     if rest == "_dense":
         return RandomisedScenes(dense=True)
+    if rest == BOXES_SUFFIX:
+        return RandomisedScenes(boxes=True)
     if rest.startswith("_") and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
                      f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
-                     f"{RANDOMISED}_dense or {RANDOMISED}{PLUS_TRAINING_SUFFIX}")
+                     f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX} or {RANDOMISED}{PLUS_TRAINING_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:
@@ -421,13 +444,15 @@ def check_training_layout_seed(seed, what: str = "layout_seed") -> int:
     return seed
 
 
-def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense: bool = False) -> Scenario:
+def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense: bool = False,
+                  boxes: bool = False) -> Scenario:
     """Layout ``layout_seed``: 3-5 cubes and cones (6-8 if ``dense``; one of them the lying capsule
-    if ``capsule``) of random sizes, positions and yaws, a random start and two goal areas behind
-    obstacles.
+    if ``capsule``; boxes instead of cubes if ``boxes``) of random sizes, positions and yaws, a random
+    start and two goal areas behind obstacles.
 
     Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone (``[seed, capsule, d,
-    1]`` if ``dense``: its own stream, so the other layouts stay as they were); a draw that breaks
+    1]`` if ``dense``, then ``2`` if ``boxes``: streams of their own, so the other layouts stay as they
+    were); a draw that breaks
     a rule (obstacles too close, a goal not occluded or too near a footprint) is redrawn, and the
     first valid draw is the layout (``skip``: the one after ``skip`` valid draws, which is how the
     RRT* check in ``planning/layouts.py`` redraws). Same seed, same layout."""
@@ -436,25 +461,27 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense:
         raise ValueError(f"skip = {skip!r} must be a non-negative integer")
     valid = 0
     for draw in range(MAX_LAYOUT_DRAWS):
-        words = [layout_seed, int(bool(capsule)), draw] + ([1] if dense else [])
+        words = [layout_seed, int(bool(capsule)), draw] + ([1] if dense else []) + ([2] if boxes else [])
         layout = draw_layout(np.random.default_rng(np.random.SeedSequence(words)), layout_seed, bool(capsule),
-                             bool(dense))
+                             bool(dense), bool(boxes))
         if layout is not None:
             if valid == skip:
                 return layout
             valid += 1
     raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip}, "
-                       f"dense={bool(dense)})")
+                       f"dense={bool(dense)}, boxes={bool(boxes)})")
 
 
-def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense: bool = False) -> Scenario | None:
+def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense: bool = False,
+                boxes: bool = False) -> Scenario | None:
     """One raw draw of a layout, or None when it breaks a rule (see :func:`random_layout`)."""
     counts, distances = (LAYOUT_OBSTACLES_DENSE, LAYOUT_DISTANCE_DENSE) if dense else (LAYOUT_OBSTACLES, LAYOUT_DISTANCE)
     h = LAYOUT_START_HALF_RANGE
     start = np.array([rng.uniform(-h, h), rng.uniform(-h, h)])
     start_yaw = float(rng.uniform(-math.pi, math.pi))
     count = int(rng.integers(counts[0], counts[1] + 1))
-    kinds = ["cylinder" if capsule and i == 0 else ("cube" if rng.random() < 0.5 else "cone") for i in range(count)]
+    cube = "box" if boxes else "cube"
+    kinds = ["cylinder" if capsule and i == 0 else (cube if rng.random() < 0.5 else "cone") for i in range(count)]
     obstacles: list[Obstacle] = []
     for index, kind in enumerate(kinds):
         size, yaw = _draw_size(rng, kind)
@@ -470,7 +497,7 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense
         obstacles.append(Obstacle(f"{kind}_{index}", kind, (float(centre[0]), float(centre[1])), size, yaw,
                                   _LAYOUT_RGBA[kind]))
     seen = layout_seed < HELD_OUT_LAYOUT_SEED
-    family = f"{RANDOMISED}{'_capsule' if capsule else ''}{'_dense' if dense else ''}"
+    family = f"{RANDOMISED}{'_capsule' if capsule else ''}{'_dense' if dense else ''}{BOXES_SUFFIX if boxes else ''}"
     base = Scenario(name=f"{family}_{layout_seed}", obstacles=tuple(obstacles),
                     start_position=(float(start[0]), float(start[1]), TRAVEL_ALTITUDE), start_yaw=start_yaw)
     areas: list[GoalArea] = []
@@ -487,12 +514,15 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense
     return dataclasses.replace(base, goal_areas=tuple(areas))
 
 
-_LAYOUT_RGBA = {"cube": CUBE.rgba, "cone": CONE.rgba, "cylinder": CYLINDER.rgba}
+_LAYOUT_RGBA = {"cube": CUBE.rgba, "box": CUBE.rgba, "cone": CONE.rgba, "cylinder": CYLINDER.rgba}
 
 
 def _draw_size(rng: np.random.Generator, kind: str) -> tuple[tuple[float, ...], float]:
     if kind == "cube":
         return (float(rng.uniform(*CUBE_EDGE)),), float(rng.uniform(0.0, math.pi / 2))
+    if kind == "box":
+        return (float(rng.uniform(*BOX_LENGTH)), float(rng.uniform(*BOX_WIDTH)), float(rng.uniform(*BOX_HEIGHT))), \
+            float(rng.uniform(0.0, math.pi))
     if kind == "cone":
         return (float(rng.uniform(*CONE_RADIUS)), float(rng.uniform(*CONE_HEIGHT))), 0.0
     return (float(rng.uniform(*CAPSULE_RADIUS)), float(rng.uniform(*CAPSULE_HALF_LENGTH))), \
@@ -503,6 +533,8 @@ def _bounding_radius(kind: str, size: tuple[float, ...]) -> float:
     """The radius of the circle around an obstacle's footprint (any yaw)."""
     if kind == "cube":
         return size[0] / math.sqrt(2.0)
+    if kind == "box":
+        return math.hypot(size[0], size[1]) / 2.0
     if kind == "cone":
         return size[0]
     return size[0] + size[1]

@@ -100,6 +100,41 @@ def test_dense_layouts_follow_the_same_rules_with_more_obstacles():
     assert sc.get_scenario("randomised_dense") == sc.random_layout(0, dense=True)
 
 
+def test_box_layouts_stretch_the_cubes_and_follow_the_same_rules():
+    """``randomised_boxes``: the cubes become boxes up to the lying cylinder's length, low enough that
+    the vehicle passes beside them; goals still lie behind obstacles, clear, in disjoint corridors."""
+    lengths, behind_boxes = [], 0
+    for seed in list(range(16)) + [sc.HELD_OUT_LAYOUT_SEED]:
+        layout = sc.random_layout(seed, boxes=True)
+        assert layout == sc.random_layout(seed, boxes=True) and layout.name == f"randomised_boxes_{seed}"
+        assert {o.kind for o in layout.obstacles} <= {"box", "cone"}
+        assert sc.LAYOUT_OBSTACLES[0] <= len(layout.obstacles) <= sc.LAYOUT_OBSTACLES[1]
+        for box in (o for o in layout.obstacles if o.kind == "box"):
+            length, width, height = box.size
+            assert sc.BOX_LENGTH[0] <= length <= sc.BOX_LENGTH[1] and sc.BOX_WIDTH[0] <= width <= sc.BOX_WIDTH[1]
+            assert sc.TRAVEL_ALTITUDE < sc.BOX_HEIGHT[0] <= height == box.height <= sc.BOX_HEIGHT[1]
+            (rect,) = sc.obstacle_footprint(box)
+            assert rect.half_extents == pytest.approx((length / 2, width / 2)) and rect.yaw == box.yaw
+            assert sc.cross_section(box, sc.TRAVEL_ALTITUDE) == (rect,) and sc.cross_section(box, height + 0.1) == ()
+            lengths.append(length)
+        for area in layout.goal_areas:
+            assert np.min(_depths(layout, area, 7)) >= sc.OCCLUSION_MARGIN
+            assert np.min(layout.clearance(sc.area_points(area)[:, :2])) >= sc.LAYOUT_GOAL_CLEARANCE
+            behind_boxes += area.label.startswith("Behind box")
+        for i, a in enumerate(layout.obstacles):
+            for b in layout.obstacles[i + 1:]:
+                gap = (np.linalg.norm(np.subtract(a.position, b.position)) - sc._bounding_radius(a.kind, a.size)
+                       - sc._bounding_radius(b.kind, b.size))
+                assert gap >= sc.LAYOUT_GAP
+    assert max(lengths) > 6.0 > min(lengths)  # long ones, as the cylinder, and short ones
+    assert behind_boxes >= 8  # of 34 goal areas: many hide behind a box
+    # their own stream: the cube-and-cone layouts are the ones they were
+    assert sc.random_layout(3).name == "randomised_3" and "cube" in {o.kind for s in range(6)
+                                                                     for o in sc.random_layout(s).obstacles}
+    assert sc.randomised_scenes("randomised_boxes") == sc.RandomisedScenes(boxes=True)
+    assert sc.get_scenario("randomised_boxes") == sc.random_layout(0, boxes=True)
+
+
 def test_same_seed_same_layout_and_seeds_differ():
     assert sc.random_layout(7) == sc.random_layout(7)
     assert sc.random_layout(7, capsule=True) == sc.random_layout(7, capsule=True)
@@ -133,10 +168,12 @@ def test_randomised_scene_names():
 def test_layouts_are_solvable_by_rrt_star():
     from paper_repro.planning import layouts
 
-    for seed, capsule, dense in ((0, False, False), (1, False, False), (sc.HELD_OUT_LAYOUT_SEED, True, False),
-                                 (sc.HELD_OUT_LAYOUT_SEED, False, True)):
-        checked = layouts.solvable_layout(seed, capsule=capsule, dense=dense)
-        assert checked.skipped == 0 and checked.scenario == sc.random_layout(seed, capsule=capsule, dense=dense)
+    for seed, capsule, dense, boxes in ((0, False, False, False), (1, False, False, False),
+                                        (sc.HELD_OUT_LAYOUT_SEED, True, False, False),
+                                        (sc.HELD_OUT_LAYOUT_SEED, False, True, False), (2, False, False, True)):
+        checked = layouts.solvable_layout(seed, capsule=capsule, dense=dense, boxes=boxes)
+        assert checked.skipped == 0
+        assert checked.scenario == sc.random_layout(seed, capsule=capsule, dense=dense, boxes=boxes)
         assert set(checked.rrt_lengths) == set(sc.LAYOUT_GOAL_AREAS)
         for name, length in checked.rrt_lengths.items():
             straight = np.linalg.norm(np.subtract(checked.scenario.goal_area(name).center[:2],

@@ -144,6 +144,22 @@ def test_the_dense_family_flies_in_dense_layouts():
         env.close()
 
 
+def test_the_boxes_family_builds_its_boxes_in_the_world():
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_boxes", controller="pd")
+    try:
+        seed = next(k for k in range(20) if "box" in {o.kind for o in sc.random_layout(k, boxes=True).obstacles})
+        _, info = env.reset(seed=0, options={"layout_seed": seed})
+        layout = env.unwrapped.scenario
+        assert layout == sc.random_layout(seed, boxes=True) and info["layout_seed"] == seed
+        physics = env.unwrapped._env.physics
+        box = next(o for o in layout.obstacles if o.kind == "box")
+        geom = physics.model.geom(f"{box.name}/shape")
+        assert np.allclose(geom.size, np.asarray(box.size) / 2)  # MuJoCo's half sizes
+        assert np.allclose(physics.data.geom(f"{box.name}/shape").xpos, [*box.position, box.height / 2])
+    finally:
+        env.close()
+
+
 def test_plus_training_mixes_the_papers_scene_in():
     """``randomised_plus_training``: about a quarter of the seeded resets fly in the paper's scene, to its
     seen areas from its start; the rest in training layouts; a paper-scene ``goal_area`` picks the scene."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 
 import numpy as np
@@ -10,6 +11,20 @@ import pytest
 from paper_repro import config as config_lib, scenario as sc
 from paper_repro.config import ConfigError, DemoConfig, PretrainConfig
 from paper_repro.demos import dataset as ds, recorder
+
+
+@contextlib.contextmanager
+def _pretrained_trunk_at(trunk):
+    """A trunk file at ``trunk`` for the pipeline to find (a stand-in, removed after, if none was there)."""
+    existed = trunk.exists()
+    trunk.parent.mkdir(parents=True, exist_ok=True)
+    if not existed:
+        trunk.write_bytes(b"a pretrained trunk")
+    try:
+        yield trunk
+    finally:
+        if not existed:
+            trunk.unlink()
 
 
 def test_demo_config_scenes_and_held_out_seeds():
@@ -150,15 +165,8 @@ def test_plus_training_borrows_both_demo_sets_and_never_re_records_them(monkeypa
         ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
     monkeypatch.setattr(ship_lib, "ship", lambda *args, **kwargs: None)
     trunk = pretrain.randomised_output_path("randomised")  # the unlimited layouts' trunk
-    existed = trunk.exists()
-    trunk.parent.mkdir(parents=True, exist_ok=True)
-    if not existed:
-        trunk.write_bytes(b"a pretrained trunk")
-    try:
+    with _pretrained_trunk_at(trunk):
         randomised_hl.run(0, fresh=True, plus_training=True, demo_env=object(), env=object(), progress=False)
-    finally:
-        if not existed:
-            trunk.unlink()
     layouts_demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised"
     assert calls == [("demos", "randomised", layouts_demos, False), ("demos", "training", ds.default_demo_path(), False),
                      ("train", "randomised_plus_training", True, [layouts_demos, ds.default_demo_path()], trunk)]
@@ -192,16 +200,61 @@ def test_another_rlpd_seed_trains_beside_the_shipped_run_on_its_demos_and_trunk(
         randomised_hl.run(3, seed=2, fresh=True, fresh_trunk=True, demo_env=object(), env=object(), progress=False)
     assert calls == []  # refused before any work
     trunk = pretrain.randomised_output_path(randomised_hl.scenes(3))
-    existed = trunk.exists()
-    trunk.parent.mkdir(parents=True, exist_ok=True)
-    if not existed:
-        trunk.write_bytes(b"a pretrained trunk")
-    try:
+    with _pretrained_trunk_at(trunk):
         summary = randomised_hl.run(3, seed=2, fresh=True, demo_env=object(), env=object(), progress=False)
-    finally:
-        if not existed:
-            trunk.unlink()
     demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_3"
     run_name = randomised_hl.train_config(3).run_name + "_seed2"  # the scale's run name, seed suffixed
     assert calls == [("demos", demos, False), ("train", run_name, 2, True, trunk), ("ship", "hl_rlpd_randomised_3_seed2")]
     assert summary["seed"] == 2
+
+
+def test_boxes_train_on_their_own_demos_and_the_layouts_trunk(monkeypatch):
+    """``--boxes``: unlimited layouts of boxes and cones, from demos recorded in them and the unlimited
+    cube-and-cone layouts' trunk (never pretrained again by this run)."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.experiments import randomised_hl
+
+    assert randomised_hl.scenes(0, boxes=True) == "randomised_boxes"
+    assert randomised_hl.shipped_name(0, boxes=True, seed=2) == "hl_rlpd_randomised_boxes_seed2"
+    hl = randomised_hl.train_config(0, boxes=True)
+    assert hl.env.scenario == "randomised_boxes" and hl.env.goal_areas == sc.LAYOUT_GOAL_AREAS
+    demo_cfg = randomised_hl.demo_config(0, boxes=True)
+    assert demo_cfg.scenario == "randomised_boxes" and demo_cfg.layouts == 0
+    assert recorder.demo_env_config(demo_cfg).scenario == "randomised_boxes"
+    assert recorder.demo_layout_seed(demo_cfg, 5) == 5
+    assert pretrain.block_layout(pretrain.config_for_scenes("randomised_boxes"), 0).name.startswith("randomised_boxes_")
+    with pytest.raises(ValueError, match=r"layouts = 16 with boxes is not allowed: boxes are trained on unlimited"):
+        randomised_hl.scenes(16, boxes=True)
+    with pytest.raises(ValueError, match=r"plus_training with boxes is not allowed"):
+        randomised_hl.scenes(0, plus_training=True, boxes=True)
+
+    calls = []
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
+        ("demos", cfg.scenario, path, overwrite)) or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
+        ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
+    with pytest.raises(ValueError, match=r"fresh_trunk with boxes is not allowed: the boxes' run borrows"):
+        randomised_hl.run(0, boxes=True, fresh_trunk=True, demo_env=object(), env=object(), progress=False)
+    assert calls == []  # refused before any work
+    trunk = pretrain.randomised_output_path("randomised")
+    with _pretrained_trunk_at(trunk):
+        randomised_hl.run(0, boxes=True, fresh=True, demo_env=object(), env=object(), progress=False)
+    demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_boxes"
+    assert calls == [("demos", "randomised_boxes", demos, True), ("train", "randomised_boxes", True, demos, trunk),
+                     ("ship", "hl_rlpd_randomised_boxes")]
+
+
+def test_expert_demos_on_box_layouts(tmp_path):
+    cfg = DemoConfig(n_episodes=2, scenario="randomised_boxes", layouts=1, controller="pd", nearby_every=0)
+    summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
+    assert summary["demos"] == 2 and summary["demos_missing"] == []
+    layout = sc.random_layout(0, boxes=True)
+    for episode in ds.load_dataset(tmp_path / "demos"):
+        assert episode.metadata["scenario"] == layout.name == "randomised_boxes_0" and episode.metadata["success"]
+    with pytest.raises(ValueError, match=r"DemoConfig.scenario = 'randomised_boxes' but the env flies scenario "
+                                         r"'randomised'"):
+        recorder.record_demos(cfg, tmp_path / "other", env=recorder.make_env(
+            "pd", cfg.fog_density, cfg.noise, recorder.demo_env_config(DemoConfig(scenario="randomised"))),
+            progress=False)

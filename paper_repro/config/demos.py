@@ -82,7 +82,8 @@ class DemoConfig:
     ``scenario="randomised"`` records in the randomised layouts instead (``scenario.random_layout``,
     checked solvable by RRT*): demo ``k`` flies in layout ``k % layouts`` (``layouts=0``: layout
     ``k``, a new one per demo) to its areas ``scenario.LAYOUT_GOAL_AREAS[k % 2]``. Training layouts
-    only: a layout seed of the held-out range is an error.
+    only: a layout seed of the held-out range is an error. ``scenario="randomised_boxes"``: the same
+    in the layouts of boxes and cones (``random_layout(boxes=True)``).
     """
 
     n_episodes: int = 80  # the paper's 80 demonstrations
@@ -96,14 +97,14 @@ class DemoConfig:
     fog_density: float = 0.03  # the paper's training fog
     noise: str = "none"  # training is noise-free
     expert: ExpertConfig = ExpertConfig()
-    scenario: str = "training"  # or "randomised"
+    scenario: str = "training"  # or "randomised", "randomised_boxes"
     layouts: int = 0  # randomised: distinct layouts (0 = one per demo)
 
     def __post_init__(self) -> None:
         from paper_repro.scenario import check_training_layout_seed
 
         check_number(self, "n_episodes", low=1, high=100_000, integer=True)
-        check_choice(self, "scenario", ("training", "randomised"))
+        check_choice(self, "scenario", ("training",) + scenario_lib.DEMO_LAYOUT_FAMILIES)
         check_number(self, "layouts", low=0, integer=True)
         try:
             check_training_layout_seed((self.layouts or self.n_episodes) - 1, "its largest layout seed")

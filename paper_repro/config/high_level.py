@@ -169,7 +169,8 @@ class PretrainConfig:
         except ValueError as error:
             reject(self, "scenes", str(error))
         if self.scenes != "training" and (family is None or family.capsule):
-            reject(self, "scenes", "allowed: 'training', 'randomised', 'randomised_<N>' (the capsule is held out)")
+            reject(self, "scenes", "allowed: 'training', 'randomised', 'randomised_<N>', 'randomised_boxes' (the capsule "
+                         "is held out)")
         check_number(self, "layout_block", low=1, integer=True)
         if self.frames * (1 - self.validation_fraction) < self.batch_size:
             reject(self, "batch_size", f"must fit in the training frames ({self.frames} x (1 - validation_fraction))")

@@ -24,7 +24,7 @@ from paper_repro.config import DemoConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos.expert import ScriptedExpert
 from paper_repro.demos.route import NoRouteError
-from paper_repro.scenario import LAYOUT_GOAL_AREAS, GoalArea, Scenario
+from paper_repro.scenario import LAYOUT_GOAL_AREAS, GoalArea, RandomisedScenes, Scenario, randomised_scenes
 
 RECORDING_FILE = "recording.json"
 
@@ -238,21 +238,26 @@ def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
 
 def demo_areas(config: DemoConfig) -> tuple[str, ...]:
     """The goal areas demos cycle through: the config's, or every layout's own in randomised scenes."""
-    return LAYOUT_GOAL_AREAS if config.scenario == "randomised" else tuple(config.goal_areas)
+    return LAYOUT_GOAL_AREAS if _family(config) else tuple(config.goal_areas)
 
 
 def demo_layout_seed(config: DemoConfig, index: int) -> int | None:
     """The layout demo ``index`` flies in (None: the fixed training scene)."""
-    if config.scenario != "randomised":
+    if not _family(config):
         return None
     return int(index) % config.layouts if config.layouts else int(index)
 
 
 def demo_env_config(config: DemoConfig, env_config: HighLevelEnvConfig = HighLevelEnvConfig()) -> HighLevelEnvConfig:
     """The HL env config demos are recorded in: ``env_config`` in the config's scenes."""
-    if config.scenario != "randomised":
+    if not _family(config):
         return env_config
-    return dataclasses.replace(env_config, scenario="randomised", goal_areas=LAYOUT_GOAL_AREAS)
+    return dataclasses.replace(env_config, scenario=config.scenario, goal_areas=LAYOUT_GOAL_AREAS)
+
+
+def _family(config: DemoConfig) -> RandomisedScenes | None:
+    """The randomised family a demo config records in (None: the paper's fixed scene)."""
+    return randomised_scenes(config.scenario)
 
 
 def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
@@ -262,7 +267,7 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
         return env.scenario, None
     from paper_repro.planning import layouts
 
-    return layouts.solvable_layout(layout_seed).scenario, layout_seed
+    return layouts.solvable_layout(layout_seed, boxes=_family(config).boxes).scenario, layout_seed
 
 
 def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:
@@ -323,7 +328,8 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
     folder = Path(path) if path is not None else ds.default_demo_path()
     env = env or make_env(config.controller, config.fog_density, config.noise, demo_env_config(config))
     check_conditions(env, config.fog_density, config.noise)
-    if (config.scenario == "randomised") != str(env.config.scenario).startswith("randomised"):
+    if (_family(config) is not None or randomised_scenes(env.config.scenario) is not None) \
+            and config.scenario != env.config.scenario:
         raise ValueError(f"DemoConfig.scenario = {config.scenario!r} but the env flies scenario "
                          f"{env.config.scenario!r}: make it with recorder.demo_env_config(config)")
     controller = controller_name(env.controller)
@@ -337,7 +343,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
         state["seconds"] = float(previous.get("seconds", 0.0))
     seconds_before = state["seconds"]
     expert = ScriptedExpert(env.scenario, config.expert)
-    fixed_scene = config.scenario != "randomised"
+    fixed_scene = _family(config) is None
     started = time.perf_counter()
     done = {int(f.stem.split("_")[-1]) for f in ds.episode_files(folder)}
     todo = [k for k in range(config.n_episodes) if k not in done]

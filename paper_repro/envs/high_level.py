@@ -31,7 +31,7 @@ Inputs are checked (``envs/common.py``): ``reset`` options are ``goal`` [x, y, z
 scenes only); anything else is an error.
 
 Randomised scenes (``scenario="randomised"``, ``"randomised_<N>"``, ``"randomised_capsule"``,
-``"randomised_dense"``: see
+``"randomised_dense"``, ``"randomised_boxes"``: see
 ``scenario.randomised_scenes``): every reset flies in a layout of ``scenario.random_layout``, layout
 ``options["layout_seed"]`` or, without it, one drawn from the env's seeded RNG among the training
 layouts (the first N for ``randomised_<N>``). A new layout rebuilds the MuJoCo world (camera and
@@ -62,7 +62,7 @@ from paper_repro.envs.common import (ComposerAdapter, check_finite, check_option
                                      pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
 from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, TRAINING, Scenario,
-                                  check_layout_seed, get_scenario, random_layout, randomised_scenes)
+                                  check_layout_seed, get_scenario, randomised_scenes)
 from paper_repro.sim.task import make_environment
 
 STATE_SIZE = 21
@@ -231,7 +231,7 @@ class HighLevelEnv(ComposerAdapter):
             return None
         if self._scenes is None:
             raise ValueError(f"options['layout_seed'] is only for randomised scenes (scenario='randomised', "
-                             "'randomised_<N>', 'randomised_capsule', 'randomised_dense' or "
+                             "'randomised_<N>', 'randomised_capsule', 'randomised_dense', 'randomised_boxes' or "
                              f"'randomised_plus_training'); this env's scenario is {self.config.scenario!r}")
         return check_layout_seed(options["layout_seed"], "options['layout_seed']")
 
@@ -256,8 +256,7 @@ class HighLevelEnv(ComposerAdapter):
         if layout_seed is None:
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
         if layout_seed != self._layout_seed:  # (None in the paper's scene)
-            self._rebuild(random_layout(layout_seed, capsule=self._scenes.capsule, dense=self._scenes.dense),
-                          layout_seed)
+            self._rebuild(self._scenes.layout(layout_seed), layout_seed)
 
     def _rebuild(self, scene: Scenario, layout_seed: int | None) -> None:
         """Rebuild the world for ``scene``; the composer random state (the sensor noise, just seeded)

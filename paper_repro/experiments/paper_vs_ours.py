@@ -126,7 +126,7 @@ def generalisation_claims() -> list[Claim]:
     for key in ("behind_cube", "behind_cylinder", "behind_cube_occluded", "behind_cylinder_occluded", "held_out",
                 "held_out_capsule", "held_out_dense"):
         paper = _count(*paper_unseen[key]) if key in paper_unseen else "-"
-        for policy in ("paper", "randomised", tg.PLUS_TRAINING):
+        for policy in ("paper", *tg.VARIANTS):
             chosen = tg.groups([r for r in records if r["policy"] == policy]).get(key, [])
             s = tg.summary(chosen)
             ours = _count(s["successes"], s["episodes"]) if chosen else MISSING

@@ -19,6 +19,13 @@ folder, recorded here if missing, by the same config and so resumable by either 
 unlimited layouts' trunk, into ``data/runs/hl_rlpd_randomised_plus_training/``. Its ``--fresh``
 restarts the run only: the demos it borrows are resumed, never re-recorded.
 
+``--boxes`` trains a fourth, ``hl_rlpd_randomised_boxes``, on unlimited layouts of boxes and cones
+(``scenario.random_layout(boxes=True)``: the cubes stretched up to as long and as low as the paper's
+lying cylinder), from its own demos (``expert_demos_randomised_boxes``) and the unlimited cube-and-cone
+layouts' trunk: every policy trained on cubes and cones clipped the cylinder on the way to the goals
+behind it, and this asks whether obstacles of its shape in training fix that. The trunk is shared
+because its pretext labels (distances, obstacle pixels, sonar ranges) are geometry of any shape.
+
 ``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
 sampling and acting keys; the demos and the trunk are seed 0's, shared), into
 ``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
@@ -39,21 +46,29 @@ from typing import Any
 
 from paper_repro import paths
 from paper_repro.config import DemoConfig, HLTrainConfig
-from paper_repro.scenario import LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX, RANDOMISED, check_training_layout_seed
+from paper_repro.scenario import (BOXES_SUFFIX, LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX, RANDOMISED,
+                                  check_training_layout_seed)
 
 
-def scenes(layouts: int, plus_training: bool = False) -> str:
+def scenes(layouts: int, plus_training: bool = False, boxes: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
-    ``plus_training`` (unlimited layouts only) ``randomised_plus_training``."""
+    ``plus_training`` (unlimited layouts only) ``randomised_plus_training``, or with ``boxes``
+    (unlimited layouts only) ``randomised_boxes``."""
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ValueError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
         check_training_layout_seed(layouts - 1, f"layouts = {layouts}: its largest layout seed")
+    if plus_training and boxes:
+        raise ValueError("plus_training with boxes is not allowed: train one of the two variants at a time")
+    for flag, value, why in (("plus_training", plus_training, "the paper's scene is mixed into"),
+                             ("boxes", boxes, "boxes are trained on")):
+        if value and layouts:
+            raise ValueError(f"layouts = {layouts} with {flag} is not allowed: {why} unlimited layouts only "
+                             "(layouts = 0)")
     if plus_training:
-        if layouts:
-            raise ValueError(f"layouts = {layouts} with plus_training is not allowed: the paper's scene is mixed "
-                             "into unlimited layouts only (layouts = 0)")
         return RANDOMISED + PLUS_TRAINING_SUFFIX
+    if boxes:
+        return RANDOMISED + BOXES_SUFFIX
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
 
 
@@ -64,51 +79,54 @@ def seed_suffix(seed: int) -> str:
     return f"_seed{seed}" if seed else ""
 
 
-def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0) -> str:
+def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training)}{seed_suffix(seed)}"
+    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes)}{seed_suffix(seed)}"
 
 
-def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0) -> Path:
+def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed)}")
+    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes)}")
 
 
 MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
 
 
-def other_seeds(layouts: int = 0, plus_training: bool = False) -> dict[int, Path]:
+def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False) -> dict[int, Path]:
     """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
-    found = {k: shipped_dir(layouts, plus_training, k) for k in range(1, MAX_SEEDS + 1)}
+    found = {k: shipped_dir(layouts, plus_training, k, boxes) for k in range(1, MAX_SEEDS + 1)}
     return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
 
 
-def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, **overrides: Any) -> HLTrainConfig:
+def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, boxes: bool = False,
+                 **overrides: Any) -> HLTrainConfig:
     """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
     RLPD seed ``seed``."""
     suffix = seed_suffix(seed)
     base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    name = scenes(layouts, plus_training)
+    name = scenes(layouts, plus_training, boxes)
     env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
     return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
 
-def demo_config(layouts: int = 0, **overrides: Any) -> DemoConfig:
-    """``make demos``' config at this scale, on the randomised layouts."""
-    return DemoConfig.for_scale(scenario=RANDOMISED, layouts=layouts, **overrides)
+def demo_config(layouts: int = 0, boxes: bool = False, **overrides: Any) -> DemoConfig:
+    """``make demos``' config at this scale, on the randomised layouts (of boxes and cones with ``boxes``)."""
+    return DemoConfig.for_scale(scenario=scenes(layouts, boxes=boxes) if boxes else RANDOMISED, layouts=layouts,
+                                **overrides)
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
-        seed: int = 0, demo_env=None, env=None, allow_random_trunk: bool = False,
+        seed: int = 0, boxes: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
         progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
-    ``plus_training``, on unlimited layouts and the paper's scene), RLPD seed ``seed``; the
-    training summary.
+    ``plus_training``, on unlimited layouts and the paper's scene; with ``boxes``, on unlimited
+    layouts of boxes and cones), RLPD seed ``seed``; the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
-    Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's.
+    Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's. The boxes'
+    run records its own demos and borrows the unlimited layouts' trunk.
 
     ``demo_env`` / ``env`` replace the recording and training envs and ``allow_random_trunk`` skips
     pretraining (tests)."""
@@ -116,15 +134,19 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.agents.high_level.train import train
     from paper_repro.demos import dataset as ds
 
-    name = scenes(layouts, plus_training)  # a bad value: an error before any work
-    hl = train_config(layouts, plus_training, seed)
+    name = scenes(layouts, plus_training, boxes)  # a bad value: an error before any work
+    hl = train_config(layouts, plus_training, seed, boxes)
     if fresh_trunk and seed:
         raise ValueError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
                          "seed; pretrain it again with seed 0's run")
+    if fresh_trunk and boxes:
+        raise ValueError("fresh_trunk with boxes is not allowed: the boxes' run borrows the unlimited layouts' "
+                         "trunk; pretrain it again with train-hl-randomised --fresh-trunk")
     layouts_name = scenes(layouts)
+    demos_name = scenes(layouts, boxes=boxes)
     # The plus-training run and other seeds borrow seed 0's demos: --fresh restarts their run, never
     # re-records those.
-    demos = [_record(demo_config(layouts), paths.demos_dir() / f"expert_demos_{layouts_name}",
+    demos = [_record(demo_config(layouts, boxes), paths.demos_dir() / f"expert_demos_{demos_name}",
                      fresh and not plus_training and not seed, demo_env, progress)]
     if plus_training:
         demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
@@ -133,7 +155,7 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
         pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
     summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
                     env=env, allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes)
     ship_lib.ship(paths.run_dir(hl.run_name), target=target)
     print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
           f"to {target}")

@@ -4,7 +4,9 @@ Beyond the paper, whose generalisation "is currently tied to the diversity of th
 The policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on randomised layouts,
 ``data/checkpoints/hl_rlpd_randomised``, ``make train-hl-randomised``; the one trained on randomised
 layouts with the paper's scene mixed in, ``data/checkpoints/hl_rlpd_randomised_plus_training``,
-``make train-hl-randomised ARGS=--plus-training``; a missing one is a row saying "not trained") fly,
+``make train-hl-randomised ARGS=--plus-training``; the one trained on layouts of boxes and cones,
+``data/checkpoints/hl_rlpd_randomised_boxes``, ``ARGS=--boxes``; a missing one is a row saying "not
+trained") fly,
 in the training conditions (fog 0.03, no noise):
 
   (a) the paper's scene: its three seen and three unseen areas, and the occluded variants of
@@ -48,8 +50,8 @@ from paper_repro import atomic, paths
 from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import parallel, results
 from paper_repro.report import tables
-from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, OCCLUDED_AREAS, TRAINING_SCENE_SHARE,
-                                  get_scenario, random_layout, randomised_scenes)
+from paper_repro.scenario import (BOX_HEIGHT, BOX_LENGTH, BOX_WIDTH, HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS,
+                                  OCCLUDED_AREAS, TRAINING_SCENE_SHARE, get_scenario, randomised_scenes)
 
 STEM = "table_generalisation"
 HEADER = ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*", "Course vs subgoal (deg)"]
@@ -93,6 +95,8 @@ def episodes(per_area: int, layouts: int) -> dict[str, list[Episode]]:
 
 
 PLUS_TRAINING = "randomised + paper scene"  # the policy trained on layouts with the paper's scene mixed in
+BOXES = "randomised boxes + cones"  # the policy trained on layouts of boxes (stretched cubes) and cones
+VARIANTS = {"randomised": {}, PLUS_TRAINING: {"plus_training": True}, BOXES: {"boxes": True}}  # randomised_hl's flags
 
 
 def policy_dirs() -> dict[str, Path | None]:
@@ -103,10 +107,10 @@ def policy_dirs() -> dict[str, Path | None]:
 
     paper = next((d for d in (policy_lib.output_dir(), policy_lib.shipped_dir()) if (d / "policy.npz").exists()), None)
     out: dict[str, Path | None] = {"paper": paper}
-    for name, plus_training in (("randomised", False), (PLUS_TRAINING, True)):  # each with its other RLPD seeds
-        folder = randomised_hl.shipped_dir(0, plus_training)
+    for name, flags in VARIANTS.items():  # each with its other RLPD seeds
+        folder = randomised_hl.shipped_dir(0, **flags)
         out[name] = folder if (folder / "policy.npz").exists() else None
-        out.update({seed_label(name, k): other for k, other in randomised_hl.other_seeds(0, plus_training).items()})
+        out.update({seed_label(name, k): other for k, other in randomised_hl.other_seeds(0, **flags).items()})
     return out
 
 
@@ -425,7 +429,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     for name in LAYOUT_SETS:  # every layout drawable, up front
         scenes = randomised_scenes(SETS[name][0])
         for spec in specs[name]:
-            random_layout(spec.layout_seed, capsule=scenes.capsule, dense=scenes.dense)
+            scenes.layout(spec.layout_seed)
     protocol = protocol_of(per_area, n_layouts)
     store = Checkpoint(protocol, fresh=fresh, code=code_key())
     dirs = policy_dirs()
@@ -455,7 +459,12 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
              f"{PLUS_TRAINING} = {dirs[PLUS_TRAINING] and paths.portable(dirs[PLUS_TRAINING])}, trained on the same "
              f"layouts with the paper's scene in {TRAINING_SCENE_SHARE:.0%} of its episodes, to the seen areas, and "
              "the paper's demos beside the layouts' ('not trained': make train-hl-randomised ARGS=--plus-training). "
-             "The paper's scene holds the lying capsule, so only the randomised policy meets it first in (c).",
+             f"{BOXES} = {dirs[BOXES] and paths.portable(dirs[BOXES])}, trained on layouts whose cubes are boxes "
+             f"{BOX_LENGTH[0]:g}-{BOX_LENGTH[1]:g} m long, {BOX_WIDTH[0]:g}-{BOX_WIDTH[1]:g} m wide and "
+             f"{BOX_HEIGHT[0]:g}-{BOX_HEIGHT[1]:g} m tall, from the randomised policy's trunk ('{NOT_TRAINED}': "
+             "make train-hl-randomised ARGS=--boxes). "
+             "The paper's scene holds the lying capsule, so in (c) only the paper's policy and the plus-training "
+             "one have met it before.",
              *([f"Seed rows: the same pipeline again with another RLPD seed (initialisation, batch sampling, acting), "
                 f"on the same demos, trunk and budget (make train-hl-randomised ARGS=\"--seed K\"): "
                 + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seed_rows.items())

@@ -17,9 +17,11 @@ from paper_repro.scenario import Scenario
 
 
 def _bounding_size(obstacle) -> tuple[float, float]:
-    """Footprint extent (x, y) of an obstacle's bounding box (the cylinder lies along ``yaw``)."""
+    """Footprint extent (x, y) of an obstacle's bounding box before its ``yaw`` turns it."""
     if obstacle.kind == "cube":
         return obstacle.size[0], obstacle.size[0]
+    if obstacle.kind == "box":
+        return obstacle.size[0], obstacle.size[1]
     if obstacle.kind == "cone":
         return 2 * obstacle.size[0], 2 * obstacle.size[0]
     radius, half_length = obstacle.size
@@ -47,6 +49,8 @@ class EpisodeRecording:
             colour = [int(255 * c) for c in obstacle.rgba[:3]]
             self._stream.log(f"world/obstacles/{obstacle.name}",
                              rr.Boxes3D(centers=[[x, y, height / 2]], sizes=[[size[0], size[1], height]],
+                                        rotation_axis_angles=[rr.RotationAxisAngle(axis=[0, 0, 1],
+                                                                                   radians=obstacle.yaw)],
                                         colors=[colour], labels=[obstacle.kind]), static=True)
         for area in scenario.goal_areas:
             colour = [220, 40, 40] if area.seen else [200, 60, 200]

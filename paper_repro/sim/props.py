@@ -20,7 +20,7 @@ def cone_vertices(radius: float, height: float, segments: int = CONE_SEGMENTS) -
 
 
 class ObstacleProp(composer.Entity):
-    """A static cube, cone or lying capsule-cylinder; geometry comes from the scenario."""
+    """A static cube, box, cone or lying capsule-cylinder; geometry comes from the scenario."""
 
     def _build(self, obstacle: Obstacle) -> None:
         self.obstacle = obstacle
@@ -32,6 +32,10 @@ class ObstacleProp(composer.Entity):
             half = obstacle.size[0] / 2.0
             geom = root.worldbody.add("geom", name="shape", type="box", size=[half] * 3, pos=[x, y, half],
                                       euler=[0, 0, obstacle.yaw], **common)
+        elif obstacle.kind == "box":
+            length, width, height = obstacle.size
+            geom = root.worldbody.add("geom", name="shape", type="box", size=[length / 2, width / 2, height / 2],
+                                      pos=[x, y, height / 2], euler=[0, 0, obstacle.yaw], **common)
         elif obstacle.kind == "cone":
             radius, height = obstacle.size
             mesh = root.asset.add("mesh", name="cone", vertex=cone_vertices(radius, height).ravel().tolist())
@@ -43,7 +47,7 @@ class ObstacleProp(composer.Entity):
             geom = root.worldbody.add("geom", name="shape", type="capsule", size=[radius],
                                       fromto=[x - dx, y - dy, radius, x + dx, y + dy, radius], **common)
         else:
-            raise ValueError(f"unknown obstacle kind {obstacle.kind!r}; allowed: cube, cone, cylinder")
+            raise ValueError(f"unknown obstacle kind {obstacle.kind!r}; allowed: cube, box, cone, cylinder")
         self._geom = geom
 
     @property

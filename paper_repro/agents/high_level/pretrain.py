@@ -217,13 +217,13 @@ def generate(config: PretrainConfig, progress: bool = True) -> dict[str, np.ndar
 def block_layout(config: PretrainConfig, block: int):
     """The randomised layout of frame block ``block``: seed ``block % N`` for ``randomised_<N>``, else
     a training seed drawn from ``(config.seed, block)``."""
-    from paper_repro.scenario import HELD_OUT_LAYOUT_SEED, random_layout, randomised_scenes
+    from paper_repro.scenario import HELD_OUT_LAYOUT_SEED, randomised_scenes
 
     family = randomised_scenes(config.scenes)
     if family.layouts:
-        return random_layout(block % family.layouts)
+        return family.layout(block % family.layouts)
     rng = np.random.default_rng(np.random.SeedSequence([config.seed, block]))
-    return random_layout(int(rng.integers(HELD_OUT_LAYOUT_SEED)))
+    return family.layout(int(rng.integers(HELD_OUT_LAYOUT_SEED)))
 
 
 def dataset_path(config: PretrainConfig) -> Path:
