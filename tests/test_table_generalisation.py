@@ -133,7 +133,8 @@ def stand_in(worker, spec):
     if len(calls) == KILL_AT:
         os.kill(os.getpid(), signal.SIGKILL)
     return {**tg.dataclasses.asdict(spec), "success": spec.seed % 3 != 0, "collision": False, "path_length": 1.5,
-            "rrt_length": 1.0, "length_over_rrt": 1.5, "scene": "stand-in"}
+            "rrt_length": 1.0, "length_over_rrt": 1.5, "scene": "stand-in", "steps": 1,
+            "path": [[0.0, 0.0, 2.0], [1.5, 0.0, 2.0]]}
 
 
 if __name__ == "__main__":
@@ -250,3 +251,34 @@ def test_other_rlpd_seeds_are_rows_of_their_own_after_their_policy(monkeypatch, 
     held = [r[1] for r in rows if r[0] == "(b) held-out layouts"]
     assert held[1:] == ["randomised", "randomised, seed 2", tg.PLUS_TRAINING, f"{tg.PLUS_TRAINING}, seed 1",
                         tg.BOXES]
+
+
+def test_the_cylinder_figure_draws_each_policys_runs_behind_the_cylinder(tmp_path, monkeypatch):
+    """One panel per policy with episodes behind the cylinder: its paths in the outcome's colour,
+    from the records alone; a policy without such episodes gets none, and no episode at all none."""
+    from paper_repro import paths
+    from paper_repro.experiments import figure_generalisation_paths as fig, figures
+
+    monkeypatch.setenv(paths.ROOT_ENV_VAR, str(tmp_path))
+
+    def flown(policy, area, success, end):
+        path = np.linspace([0.0, 0.0, 2.0], end, 41)  # 8 HL steps at 10 Hz
+        return {"policy": policy, "set": "paper_scene", "goal_area": area, "success": success, "steps": 8,
+                "path": path.tolist()}
+
+    raw = {"policies": {"paper": "a", "randomised": "b", "randomised + paper scene": None},
+           "records": [flown("paper", "behind_cylinder", True, [10.0, -9.0, 2.0]),
+                       flown("paper", "behind_cylinder_occluded", False, [9.0, -4.5, 2.6]),
+                       flown("randomised", "near_cube", True, [9.5, 3.8, 2.0])]}
+    one = fig.image(raw)
+    raw["policies"]["randomised"] = raw["policies"]["paper"]
+    raw["records"].append(flown("randomised", "behind_cylinder", True, [10.0, -9.0, 2.0]))
+    two = fig.image(raw)
+    assert two.shape[1] > one.shape[1] and two.shape[0] == one.shape[0]  # a second panel beside the first
+    for colour in (fig.SUCCESS, fig.FAILURE):
+        assert np.any(np.all(one == colour, axis=-1))
+    assert fig.image({"policies": raw["policies"], "records": raw["records"][2:3]}) is None
+    saved = tg.save_cylinder_paths(raw)
+    assert saved.name == fig.FIGURE_NAME and saved.is_relative_to(tmp_path)
+    message = figures.figure_functions()["generalisation_cylinder"]()
+    assert not isinstance(message, str) or message.startswith("skipped")

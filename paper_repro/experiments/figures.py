@@ -19,6 +19,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (LL results) learning curve, reached poses | ll_learning_curve.png, ll_reached_poses.png      |
 | (ours) LL tracking re-issued subgoals     | ll_tracking.png                                   |
 | (ours) learned paths and heading per goal | learned_paths_<goal>.png                          |
+| (ours) generalisation: behind the cylinder | generalisation_cylinder_paths.png                |
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from paper_repro import paths
 from paper_repro.experiments import results
 
 INPUTS = (results.TABLE_TESTS, results.TABLE_TESTS_NOISE, results.TABLE_TESTS_FOG, results.LL_EVAL,
-          results.TRAJECTORY_RUNS, results.DEMO_PATHS)
+          results.TRAJECTORY_RUNS, results.DEMO_PATHS, results.TABLE_GENERALISATION)
 
 
 def check_inputs() -> None:
@@ -111,6 +112,15 @@ def _ll_tracking() -> Path | str:
     return save_png(table_ll_tracking.figure(raw), paths.figures_dir() / table_ll_tracking.FIGURE_NAME)
 
 
+def _generalisation_cylinder() -> Path | str:
+    from paper_repro.experiments import table_generalisation
+
+    raw = results.read(results.TABLE_GENERALISATION)
+    if raw is None:
+        return f"skipped: no data/results/{results.TABLE_GENERALISATION} (run make table-generalisation)"
+    return table_generalisation.save_cylinder_paths(raw) or "skipped: no episode behind the cylinder in the records"
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -126,6 +136,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "low_level": _ll_figures,
         "ll_tracking": _ll_tracking,
         "rrt_star": _rrt_star,
+        "generalisation_cylinder": _generalisation_cylinder,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

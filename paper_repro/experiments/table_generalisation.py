@@ -31,6 +31,7 @@ it stopped, and the checkpoint stays, so a rerun evaluates only the policies who
 
   figures/table_generalisation.md|csv|tex      the table
   figures/generalisation_curve.png             the curve
+  figures/generalisation_cylinder_paths.png    every policy's paths behind the cylinder (figure_generalisation_paths)
   data/results/table_generalisation.json       the per-episode records (paper scale only)
 """
 
@@ -479,7 +480,18 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
            "curve": points["held_out"], "curve_dense": points["held_out_dense"], "frames": frames}
+    cylinder = save_cylinder_paths(raw)
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
     print(tables.to_markdown(HEADER,
                              rows(by_policy)))
-    return {"table": written, "figure": figure, "records": results_path, "raw": raw, "curves": points}
+    return {"table": written, "figure": figure, "cylinder_figure": cylinder, "records": results_path, "raw": raw,
+            "curves": points}
+
+
+def save_cylinder_paths(raw: Mapping[str, Any]) -> Path | None:
+    """``figures/generalisation_cylinder_paths.png`` from the records (None: no episode behind the cylinder)."""
+    from paper_repro.experiments import figure_generalisation_paths as figure
+    from paper_repro.report.images import save_png
+
+    picture = figure.image(raw)
+    return None if picture is None else save_png(picture, paths.figures_dir() / figure.FIGURE_NAME)
