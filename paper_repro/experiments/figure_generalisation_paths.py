@@ -15,6 +15,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from paper_repro.experiments.success_tables import FAILURE_BGR as FAILURE, SUCCESS_BGR as SUCCESS
 from paper_repro.report import plots
 from paper_repro.report.topdown import TopDown
 from paper_repro.scenario import CYLINDER, get_scenario
@@ -24,8 +25,7 @@ AREAS = ("behind_cylinder", "behind_cylinder_occluded")
 SCENE = "training_occluded"  # the paper's scene with the occluded variants (table_generalisation.SETS)
 BOUNDS = (-1.0, 20.5, -11.5, 2.0)  # m: the start, the cylinder and both areas
 PIXELS_PER_METRE = 20.0
-HL_STEP_S = 0.5
-SUCCESS, FAILURE = (60, 160, 40), (40, 40, 220)  # BGR, as the other trajectory figures
+HL_STEP_S = 0.5  # the HL env's 2 Hz: a record's path spans steps x 0.5 s
 
 
 def episodes(records: Sequence[Mapping[str, Any]], policy: str) -> list[Mapping[str, Any]]:
