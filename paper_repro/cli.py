@@ -212,6 +212,10 @@ COMMANDS: dict[str, Command] = {
                 help="train on unlimited layouts of boxes (stretched cubes, up to the cylinder's length) and "
                      "cones, from their own demos and the unlimited layouts' trunk: "
                      "data/checkpoints/hl_rlpd_randomised_boxes"),
+         option("--capsule", action="store_true",
+                help="train on unlimited layouts that also hold the lying capsule (benchmark (c)'s family, its "
+                     "training seeds), from their own demos and the unlimited layouts' trunk: "
+                     "data/checkpoints/hl_rlpd_randomised_capsule"),
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),

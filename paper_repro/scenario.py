@@ -376,7 +376,11 @@ BOX_LENGTH, BOX_WIDTH, BOX_HEIGHT = (3.0, 9.0), (2.0, 3.5), (2.6, 4.0)  # m
 # draws, here a quarter of the resets, flying to the paper's seen areas (never its unseen ones).
 PLUS_TRAINING_SUFFIX = "_plus_training"
 BOXES_SUFFIX = "_boxes"
-DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX)  # the families demos are recorded in
+# ``randomised_capsule``: layouts that also hold the lying capsule, the benchmark set (c)'s family. Its
+# training seeds (below HELD_OUT_LAYOUT_SEED) train a policy on the cylinder's shape: every policy
+# trained without it flew into the paper's cylinder on the way to the occluded area behind it.
+CAPSULE_SUFFIX = "_capsule"
+DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX, RANDOMISED + CAPSULE_SUFFIX)  # demos' families
 TRAINING_SCENE_SHARE = 0.25
 
 
@@ -413,7 +417,7 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes()
     if rest == PLUS_TRAINING_SUFFIX:
         return RandomisedScenes(training_share=TRAINING_SCENE_SHARE)
-    if rest == "_capsule":
+    if rest == CAPSULE_SUFFIX:
         return RandomisedScenes(capsule=True)
     if rest == "_dense":
         return RandomisedScenes(dense=True)
@@ -497,7 +501,7 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense
         obstacles.append(Obstacle(f"{kind}_{index}", kind, (float(centre[0]), float(centre[1])), size, yaw,
                                   _LAYOUT_RGBA[kind]))
     seen = layout_seed < HELD_OUT_LAYOUT_SEED
-    family = f"{RANDOMISED}{'_capsule' if capsule else ''}{'_dense' if dense else ''}{BOXES_SUFFIX if boxes else ''}"
+    family = f"{RANDOMISED}{CAPSULE_SUFFIX if capsule else ''}{'_dense' if dense else ''}{BOXES_SUFFIX if boxes else ''}"
     base = Scenario(name=f"{family}_{layout_seed}", obstacles=tuple(obstacles),
                     start_position=(float(start[0]), float(start[1]), TRAVEL_ALTITUDE), start_yaw=start_yaw)
     areas: list[GoalArea] = []

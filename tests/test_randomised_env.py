@@ -128,6 +128,9 @@ def test_the_capsule_family_and_held_out_layouts():
         layout = env.unwrapped.scenario
         assert layout == sc.random_layout(sc.HELD_OUT_LAYOUT_SEED + 3, capsule=True)
         assert "cylinder" in [o.kind for o in layout.obstacles] and not layout.goal_areas[0].seen
+        _, info = env.reset(seed=5)  # no layout_seed: a training layout of the family, as `--capsule` trains on
+        assert info["layout_seed"] < sc.HELD_OUT_LAYOUT_SEED and env.unwrapped.scenario.goal_areas[0].seen
+        assert env.unwrapped.scenario == sc.random_layout(info["layout_seed"], capsule=True)
     finally:
         env.close()
 

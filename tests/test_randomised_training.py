@@ -29,8 +29,8 @@ def _pretrained_trunk_at(trunk):
 
 def test_demo_config_scenes_and_held_out_seeds():
     assert DemoConfig().scenario == "training" and DemoConfig().layouts == 0
-    with pytest.raises(ConfigError, match=r"DemoConfig.scenario = 'randomised_capsule' is not allowed"):
-        DemoConfig(scenario="randomised_capsule")
+    with pytest.raises(ConfigError, match=r"DemoConfig.scenario = 'randomised_dense' is not allowed"):
+        DemoConfig(scenario="randomised_dense")  # a benchmark family only
     with pytest.raises(ConfigError, match=r"DemoConfig.layouts = 1000001 is not allowed: its largest layout seed = "
                                           r"1000000 is a held-out benchmark layout; training uses layout seeds "
                                           r"0..999999 only"):
@@ -208,25 +208,36 @@ def test_another_rlpd_seed_trains_beside_the_shipped_run_on_its_demos_and_trunk(
     assert summary["seed"] == 2
 
 
-def test_boxes_train_on_their_own_demos_and_the_layouts_trunk(monkeypatch):
-    """``--boxes``: unlimited layouts of boxes and cones, from demos recorded in them and the unlimited
-    cube-and-cone layouts' trunk (never pretrained again by this run)."""
+# The variants that fly layouts of their own: flag -> (scenario, why unlimited layouts only, who borrows the trunk).
+OWN_DEMO_VARIANTS = {"boxes": ("randomised_boxes", "boxes are trained on unlimited", "the boxes' run borrows"),
+                     "capsule": ("randomised_capsule", "capsule layouts are trained on unlimited",
+                                 "the capsule layouts' run borrows")}
+
+
+@pytest.mark.parametrize("flag", OWN_DEMO_VARIANTS)
+def test_layout_variants_train_on_their_own_demos_and_the_layouts_trunk(monkeypatch, flag):
+    """``--boxes`` (layouts of boxes and cones) and ``--capsule`` (layouts that hold the capsule):
+    unlimited layouts, from demos recorded in them and the unlimited cube-and-cone layouts' trunk
+    (never pretrained again by this run)."""
     from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
     from paper_repro.experiments import randomised_hl
 
-    assert randomised_hl.scenes(0, boxes=True) == "randomised_boxes"
-    assert randomised_hl.shipped_name(0, boxes=True, seed=2) == "hl_rlpd_randomised_boxes_seed2"
-    hl = randomised_hl.train_config(0, boxes=True)
-    assert hl.env.scenario == "randomised_boxes" and hl.env.goal_areas == sc.LAYOUT_GOAL_AREAS
-    demo_cfg = randomised_hl.demo_config(0, boxes=True)
-    assert demo_cfg.scenario == "randomised_boxes" and demo_cfg.layouts == 0
-    assert recorder.demo_env_config(demo_cfg).scenario == "randomised_boxes"
+    scenario, unlimited, borrows = OWN_DEMO_VARIANTS[flag]
+    variant = {flag: True}
+    assert randomised_hl.scenes(0, **variant) == scenario
+    assert randomised_hl.shipped_name(0, seed=2, **variant) == f"hl_rlpd_{scenario}_seed2"
+    hl = randomised_hl.train_config(0, **variant)
+    assert hl.env.scenario == scenario and hl.env.goal_areas == sc.LAYOUT_GOAL_AREAS
+    demo_cfg = randomised_hl.demo_config(0, **variant)
+    assert demo_cfg.scenario == scenario and demo_cfg.layouts == 0
+    assert recorder.demo_env_config(demo_cfg).scenario == scenario
     assert recorder.demo_layout_seed(demo_cfg, 5) == 5
-    assert pretrain.block_layout(pretrain.config_for_scenes("randomised_boxes"), 0).name.startswith("randomised_boxes_")
-    with pytest.raises(ValueError, match=r"layouts = 16 with boxes is not allowed: boxes are trained on unlimited"):
-        randomised_hl.scenes(16, boxes=True)
-    with pytest.raises(ValueError, match=r"plus_training with boxes is not allowed"):
-        randomised_hl.scenes(0, plus_training=True, boxes=True)
+    with pytest.raises(ValueError, match=rf"layouts = 16 with {flag} is not allowed: {unlimited}"):
+        randomised_hl.scenes(16, **variant)
+    with pytest.raises(ValueError, match=rf"plus_training with {flag} is not allowed"):
+        randomised_hl.scenes(0, plus_training=True, **variant)
+    with pytest.raises(ValueError, match=r"boxes with capsule is not allowed: train one of the variants at a time"):
+        randomised_hl.scenes(0, boxes=True, capsule=True)
 
     calls = []
     monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
@@ -235,25 +246,33 @@ def test_boxes_train_on_their_own_demos_and_the_layouts_trunk(monkeypatch):
     monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
         ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
     monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
-    with pytest.raises(ValueError, match=r"fresh_trunk with boxes is not allowed: the boxes' run borrows"):
-        randomised_hl.run(0, boxes=True, fresh_trunk=True, demo_env=object(), env=object(), progress=False)
+    with pytest.raises(ValueError, match=rf"fresh_trunk with {flag} is not allowed: {borrows}"):
+        randomised_hl.run(0, fresh_trunk=True, demo_env=object(), env=object(), progress=False, **variant)
     assert calls == []  # refused before any work
     trunk = pretrain.randomised_output_path("randomised")
     with _pretrained_trunk_at(trunk):
-        randomised_hl.run(0, boxes=True, fresh=True, demo_env=object(), env=object(), progress=False)
-    demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_boxes"
-    assert calls == [("demos", "randomised_boxes", demos, True), ("train", "randomised_boxes", True, demos, trunk),
-                     ("ship", "hl_rlpd_randomised_boxes")]
+        randomised_hl.run(0, fresh=True, demo_env=object(), env=object(), progress=False, **variant)
+    demos = randomised_hl.paths.demos_dir() / f"expert_demos_{scenario}"
+    assert calls == [("demos", scenario, demos, True), ("train", scenario, True, demos, trunk),
+                     ("ship", f"hl_rlpd_{scenario}")]
 
 
-def test_expert_demos_on_box_layouts(tmp_path):
-    cfg = DemoConfig(n_episodes=2, scenario="randomised_boxes", layouts=1, controller="pd", nearby_every=0)
+def test_the_trunk_can_be_pretrained_on_box_layouts():
+    from paper_repro.agents.high_level import pretrain
+
+    assert pretrain.block_layout(pretrain.config_for_scenes("randomised_boxes"), 0).name.startswith("randomised_boxes_")
+
+
+@pytest.mark.parametrize("flag", OWN_DEMO_VARIANTS)
+def test_expert_demos_on_the_variants_layouts(tmp_path, flag):
+    scenario = OWN_DEMO_VARIANTS[flag][0]
+    cfg = DemoConfig(n_episodes=2, scenario=scenario, layouts=1, controller="pd", nearby_every=0)
     summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
     assert summary["demos"] == 2 and summary["demos_missing"] == []
-    layout = sc.random_layout(0, boxes=True)
+    layout = sc.random_layout(0, **{flag: True})
     for episode in ds.load_dataset(tmp_path / "demos"):
-        assert episode.metadata["scenario"] == layout.name == "randomised_boxes_0" and episode.metadata["success"]
-    with pytest.raises(ValueError, match=r"DemoConfig.scenario = 'randomised_boxes' but the env flies scenario "
+        assert episode.metadata["scenario"] == layout.name == f"{scenario}_0" and episode.metadata["success"]
+    with pytest.raises(ValueError, match=rf"DemoConfig.scenario = '{scenario}' but the env flies scenario "
                                          r"'randomised'"):
         recorder.record_demos(cfg, tmp_path / "other", env=recorder.make_env(
             "pd", cfg.fog_density, cfg.noise, recorder.demo_env_config(DemoConfig(scenario="randomised"))),

@@ -237,20 +237,20 @@ def test_other_rlpd_seeds_are_rows_of_their_own_after_their_policy(monkeypatch, 
         made[(layouts_plus[1], seed)] = folder
     (tmp_path / randomised_hl.shipped_name(0, seed=3)).mkdir()  # no policy.npz: not trained, no row
     monkeypatch.setattr(randomised_hl, "shipped_dir",
-                        lambda layouts, plus_training=False, seed=0, boxes=False: tmp_path / randomised_hl.shipped_name(
-                            layouts, plus_training, seed, boxes))
+                        lambda layouts, plus_training=False, seed=0, boxes=False, capsule=False:
+                        tmp_path / randomised_hl.shipped_name(layouts, plus_training, seed, boxes, capsule))
     (tmp_path / randomised_hl.shipped_name(0)).mkdir()
     (tmp_path / randomised_hl.shipped_name(0) / "policy.npz").write_bytes(b"seed 0")
     dirs = tg.policy_dirs()
     assert list(dirs)[1:] == ["randomised", "randomised, seed 2", tg.PLUS_TRAINING, f"{tg.PLUS_TRAINING}, seed 1",
-                              tg.BOXES]
+                              tg.BOXES, tg.CAPSULES]
     assert dirs["randomised, seed 2"] == made[(False, 2)] and dirs[f"{tg.PLUS_TRAINING}, seed 1"] == made[(True, 1)]
     assert dirs[tg.PLUS_TRAINING] is None  # its seed 0 is not trained here: a 'not trained' row
     records = [_record("held_out", "behind_first", True, ratio=1.0)]
     rows = tg.rows({name: (None if folder is None else records) for name, folder in dirs.items()})
     held = [r[1] for r in rows if r[0] == "(b) held-out layouts"]
     assert held[1:] == ["randomised", "randomised, seed 2", tg.PLUS_TRAINING, f"{tg.PLUS_TRAINING}, seed 1",
-                        tg.BOXES]
+                        tg.BOXES, tg.CAPSULES]
 
 
 def test_the_cylinder_figure_draws_each_policys_runs_behind_the_cylinder(tmp_path, monkeypatch):

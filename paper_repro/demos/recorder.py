@@ -267,7 +267,8 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
         return env.scenario, None
     from paper_repro.planning import layouts
 
-    return layouts.solvable_layout(layout_seed, boxes=_family(config).boxes).scenario, layout_seed
+    family = _family(config)
+    return layouts.solvable_layout(layout_seed, capsule=family.capsule, boxes=family.boxes).scenario, layout_seed
 
 
 def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:

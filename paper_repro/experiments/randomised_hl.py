@@ -26,6 +26,13 @@ layouts' trunk: every policy trained on cubes and cones clipped the cylinder on 
 behind it, and this asks whether obstacles of its shape in training fix that. The trunk is shared
 because its pretext labels (distances, obstacle pixels, sonar ranges) are geometry of any shape.
 
+``--capsule`` trains a fifth, ``hl_rlpd_randomised_capsule``, on the training layouts of benchmark set
+(c)'s family (``scenario.random_layout(capsule=True)``: 3-5 cubes and cones, one of them the lying
+capsule, a goal area behind it), from its own demos (``expert_demos_randomised_capsule``) and the
+same trunk as the boxes' run: the paper blames its unseen-area misses on its training data, and this
+asks whether the cylinder's shape among the training primitives fixes the misses behind it. Its (c)
+layouts are held-out seeds of a family it trained on, not a new shape.
+
 ``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
 sampling and acting keys; the demos and the trunk are seed 0's, shared), into
 ``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
@@ -46,29 +53,33 @@ from typing import Any
 
 from paper_repro import paths
 from paper_repro.config import DemoConfig, HLTrainConfig
-from paper_repro.scenario import (BOXES_SUFFIX, LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX, RANDOMISED,
-                                  check_training_layout_seed)
+from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX,
+                                  RANDOMISED, check_training_layout_seed)
+
+# The variants of unlimited layouts, by flag: (scenario suffix, what is trained on unlimited layouts).
+VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed into"),
+            "boxes": (BOXES_SUFFIX, "boxes are trained on"),
+            "capsule": (CAPSULE_SUFFIX, "capsule layouts are trained on")}
+# The variants whose layouts differ, so they record demos of their own (and borrow the layouts' trunk).
+OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run"}
 
 
-def scenes(layouts: int, plus_training: bool = False, boxes: bool = False) -> str:
+def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsule: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
-    ``plus_training`` (unlimited layouts only) ``randomised_plus_training``, or with ``boxes``
-    (unlimited layouts only) ``randomised_boxes``."""
+    one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes`` or
+    ``randomised_capsule``."""
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ValueError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
         check_training_layout_seed(layouts - 1, f"layouts = {layouts}: its largest layout seed")
-    if plus_training and boxes:
-        raise ValueError("plus_training with boxes is not allowed: train one of the two variants at a time")
-    for flag, value, why in (("plus_training", plus_training, "the paper's scene is mixed into"),
-                             ("boxes", boxes, "boxes are trained on")):
-        if value and layouts:
-            raise ValueError(f"layouts = {layouts} with {flag} is not allowed: {why} unlimited layouts only "
-                             "(layouts = 0)")
-    if plus_training:
-        return RANDOMISED + PLUS_TRAINING_SUFFIX
-    if boxes:
-        return RANDOMISED + BOXES_SUFFIX
+    chosen = [flag for flag, value in zip(VARIANTS, (plus_training, boxes, capsule)) if value]
+    if len(chosen) > 1:
+        raise ValueError(f"{' with '.join(chosen)} is not allowed: train one of the variants at a time")
+    if chosen and layouts:
+        raise ValueError(f"layouts = {layouts} with {chosen[0]} is not allowed: {VARIANTS[chosen[0]][1]} unlimited "
+                         "layouts only (layouts = 0)")
+    if chosen:
+        return RANDOMISED + VARIANTS[chosen[0]][0]
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
 
 
@@ -79,54 +90,60 @@ def seed_suffix(seed: int) -> str:
     return f"_seed{seed}" if seed else ""
 
 
-def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False) -> str:
+def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
+                 capsule: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes)}{seed_suffix(seed)}"
+    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes, capsule)}{seed_suffix(seed)}"
 
 
-def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False) -> Path:
+def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
+                capsule: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes)}")
+    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes, capsule)}")
 
 
 MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
 
 
-def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False) -> dict[int, Path]:
+def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False,
+                capsule: bool = False) -> dict[int, Path]:
     """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
-    found = {k: shipped_dir(layouts, plus_training, k, boxes) for k in range(1, MAX_SEEDS + 1)}
+    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule) for k in range(1, MAX_SEEDS + 1)}
     return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
 
 
 def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 **overrides: Any) -> HLTrainConfig:
+                 capsule: bool = False, **overrides: Any) -> HLTrainConfig:
     """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
     RLPD seed ``seed``."""
     suffix = seed_suffix(seed)
     base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    name = scenes(layouts, plus_training, boxes)
+    name = scenes(layouts, plus_training, boxes, capsule)
     env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
     return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
 
-def demo_config(layouts: int = 0, boxes: bool = False, **overrides: Any) -> DemoConfig:
-    """``make demos``' config at this scale, on the randomised layouts (of boxes and cones with ``boxes``)."""
-    return DemoConfig.for_scale(scenario=scenes(layouts, boxes=boxes) if boxes else RANDOMISED, layouts=layouts,
-                                **overrides)
+def demo_config(layouts: int = 0, boxes: bool = False, capsule: bool = False, **overrides: Any) -> DemoConfig:
+    """``make demos``' config at this scale, on the randomised layouts (of boxes and cones with ``boxes``,
+    with the capsule with ``capsule``)."""
+    own = boxes or capsule
+    return DemoConfig.for_scale(scenario=scenes(layouts, boxes=boxes, capsule=capsule) if own else RANDOMISED,
+                                layouts=layouts, **overrides)
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
-        seed: int = 0, boxes: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
-        progress: bool = True) -> dict[str, Any]:
+        seed: int = 0, boxes: bool = False, capsule: bool = False, demo_env=None, env=None,
+        allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
     ``plus_training``, on unlimited layouts and the paper's scene; with ``boxes``, on unlimited
-    layouts of boxes and cones), RLPD seed ``seed``; the training summary.
+    layouts of boxes and cones; with ``capsule``, on unlimited layouts that hold the capsule), RLPD
+    seed ``seed``; the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
     Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's. The boxes'
-    run records its own demos and borrows the unlimited layouts' trunk.
+    and the capsule layouts' runs record their own demos and borrow the unlimited layouts' trunk.
 
     ``demo_env`` / ``env`` replace the recording and training envs and ``allow_random_trunk`` skips
     pretraining (tests)."""
@@ -134,19 +151,20 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.agents.high_level.train import train
     from paper_repro.demos import dataset as ds
 
-    name = scenes(layouts, plus_training, boxes)  # a bad value: an error before any work
-    hl = train_config(layouts, plus_training, seed, boxes)
+    name = scenes(layouts, plus_training, boxes, capsule)  # a bad value: an error before any work
+    hl = train_config(layouts, plus_training, seed, boxes, capsule)
     if fresh_trunk and seed:
         raise ValueError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
                          "seed; pretrain it again with seed 0's run")
-    if fresh_trunk and boxes:
-        raise ValueError("fresh_trunk with boxes is not allowed: the boxes' run borrows the unlimited layouts' "
-                         "trunk; pretrain it again with train-hl-randomised --fresh-trunk")
+    own = [flag for flag, value in (("boxes", boxes), ("capsule", capsule)) if value]
+    if fresh_trunk and own:
+        raise ValueError(f"fresh_trunk with {own[0]} is not allowed: {OWN_DEMOS[own[0]]} borrows the unlimited "
+                         "layouts' trunk; pretrain it again with train-hl-randomised --fresh-trunk")
     layouts_name = scenes(layouts)
-    demos_name = scenes(layouts, boxes=boxes)
+    demos_name = scenes(layouts, boxes=boxes, capsule=capsule)
     # The plus-training run and other seeds borrow seed 0's demos: --fresh restarts their run, never
     # re-records those.
-    demos = [_record(demo_config(layouts, boxes), paths.demos_dir() / f"expert_demos_{demos_name}",
+    demos = [_record(demo_config(layouts, boxes, capsule), paths.demos_dir() / f"expert_demos_{demos_name}",
                      fresh and not plus_training and not seed, demo_env, progress)]
     if plus_training:
         demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
@@ -155,7 +173,7 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
         pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
     summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
                     env=env, allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes, capsule)
     ship_lib.ship(paths.run_dir(hl.run_name), target=target)
     print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
           f"to {target}")

@@ -5,15 +5,17 @@ The policies (the paper's, ``data/checkpoints/hl_rlpd``; the one trained on rand
 ``data/checkpoints/hl_rlpd_randomised``, ``make train-hl-randomised``; the one trained on randomised
 layouts with the paper's scene mixed in, ``data/checkpoints/hl_rlpd_randomised_plus_training``,
 ``make train-hl-randomised ARGS=--plus-training``; the one trained on layouts of boxes and cones,
-``data/checkpoints/hl_rlpd_randomised_boxes``, ``ARGS=--boxes``; a missing one is a row saying "not
-trained") fly,
+``data/checkpoints/hl_rlpd_randomised_boxes``, ``ARGS=--boxes``; the one trained on the training
+layouts of (c)'s family, ``data/checkpoints/hl_rlpd_randomised_capsule``, ``ARGS=--capsule``; a missing
+one is a row saying "not trained") fly,
 in the training conditions (fog 0.03, no noise):
 
   (a) the paper's scene: its three seen and three unseen areas, and the occluded variants of
       behind the cube and behind the cylinder (``scenario.OCCLUDED_AREAS``), 20 episodes each;
   (b) 100 held-out layouts of cubes and cones (seeds from ``scenario.HELD_OUT_LAYOUT_SEED``);
   (c) 100 held-out layouts that also hold the lying capsule, a shape no layout of cubes and cones
-      holds (the paper's scene has one: the paper's policy and the plus-training one have seen it);
+      holds (the paper's scene has one: the paper's policy and the plus-training one have seen it;
+      the capsule policy trained on this family's training seeds);
   (d) 100 held-out dense layouts, 6-8 cubes and cones instead of 3-5 (``random_layout(dense=True)``,
       a layout family no policy trained on): beyond the issue's sets, because on (b) a policy
       trained on one layout does as well as one trained on unlimited layouts, so (b) cannot show
@@ -97,7 +99,9 @@ def episodes(per_area: int, layouts: int) -> dict[str, list[Episode]]:
 
 PLUS_TRAINING = "randomised + paper scene"  # the policy trained on layouts with the paper's scene mixed in
 BOXES = "randomised boxes + cones"  # the policy trained on layouts of boxes (stretched cubes) and cones
-VARIANTS = {"randomised": {}, PLUS_TRAINING: {"plus_training": True}, BOXES: {"boxes": True}}  # randomised_hl's flags
+CAPSULES = "randomised + capsule"  # the policy trained on the training layouts of (c)'s family
+VARIANTS = {"randomised": {}, PLUS_TRAINING: {"plus_training": True}, BOXES: {"boxes": True},
+            CAPSULES: {"capsule": True}}  # randomised_hl's flags
 
 
 def policy_dirs() -> dict[str, Path | None]:
@@ -464,8 +468,12 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
              f"{BOX_LENGTH[0]:g}-{BOX_LENGTH[1]:g} m long, {BOX_WIDTH[0]:g}-{BOX_WIDTH[1]:g} m wide and "
              f"{BOX_HEIGHT[0]:g}-{BOX_HEIGHT[1]:g} m tall, from the randomised policy's trunk ('{NOT_TRAINED}': "
              "make train-hl-randomised ARGS=--boxes). "
-             "The paper's scene holds the lying capsule, so in (c) only the paper's policy and the plus-training "
-             "one have met it before.",
+             f"{CAPSULES} = {dirs[CAPSULES] and paths.portable(dirs[CAPSULES])}, trained on the training layouts "
+             "of (c)'s family (one obstacle the lying capsule, a goal area behind it), from the same trunk "
+             f"('{NOT_TRAINED}': make train-hl-randomised ARGS=--capsule). "
+             "The paper's scene holds the lying capsule, so in (c) the paper's policy and the plus-training one "
+             f"have met it before, and (c) is {CAPSULES}'s own family (held-out seeds): a new shape for the others "
+             "only.",
              *([f"Seed rows: the same pipeline again with another RLPD seed (initialisation, batch sampling, acting), "
                 f"on the same demos, trunk and budget (make train-hl-randomised ARGS=\"--seed K\"): "
                 + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seed_rows.items())
