@@ -177,6 +177,19 @@ def test_a_killed_benchmark_resumes_from_its_checkpoint_and_gives_the_same_recor
     assert namespace["calls"] == []
     assert json.dumps(again["raw"]["records"]) == json.dumps(resumed["raw"]["records"])
 
+    # a fresh clone: no build/, the committed results file (monkeypatched: smoke writes none) holds them all
+    store.path.unlink()
+    monkeypatch.setattr(tg.results, "read", lambda name: json.loads(json.dumps(again["raw"])))
+    cloned = tg.run(workers=1, episodes_per_area=1, layouts=2)
+    assert namespace["calls"] == []
+    assert json.dumps(cloned["raw"]["records"]) == json.dumps(resumed["raw"]["records"])
+    assert cloned["raw"]["curve_records"] == again["raw"]["curve_records"] != []
+    other_protocol = {**again["raw"], "fingerprint": "another protocol's or code's"}
+    monkeypatch.setattr(tg.results, "read", lambda name: other_protocol)
+    store.path.unlink()
+    tg.run(workers=1, episodes_per_area=1, layouts=2)
+    assert len(namespace["calls"]) == every  # not its records: every episode again
+
     namespace["calls"].clear()
     fresh = tg.run(workers=1, episodes_per_area=1, layouts=2, fresh=True)
     assert len(namespace["calls"]) == every
@@ -203,20 +216,28 @@ def test_a_checkpoint_skips_a_cut_line_and_is_not_resumed_by_another_protocol(tm
     assert tg.Checkpoint({"layouts": 2}, path, code="b").records == {}  # other code: not reused
 
 
-def test_the_code_key_follows_the_sources_and_the_ll(tmp_path, monkeypatch):
+def test_the_code_key_follows_the_sources_an_episode_imports_and_the_ll(tmp_path, monkeypatch):
+    import shutil
+
     from paper_repro import paths
     from paper_repro.control import learned
 
     key = tg.code_key()
     assert key == tg.code_key() and len(key) == 16
-    package = tmp_path / "package"
-    package.mkdir()
-    (package / "module.py").write_text("x = 1\n")
+    package = tmp_path / "paper_repro"
+    shutil.copytree(paths.PACKAGE_DIR, package, ignore=shutil.ignore_patterns("__pycache__"))
     monkeypatch.setattr(paths, "PACKAGE_DIR", package)
     monkeypatch.setattr(learned, "shipped_checkpoint_dir", lambda dynamics=None: tmp_path / "no_ll")
     first = tg.code_key()
-    (package / "module.py").write_text("x = 2\n")
-    assert tg.code_key() != first  # an edited source
+    for unrelated in ("experiments/readme_results.py", "cli.py", "experiments/sweep_report.py"):
+        with open(package / unrelated, "a") as handle:
+            handle.write("\n# an edit no episode can see\n")
+        assert tg.code_key() == first, unrelated  # records survive it
+    for source in ("sim/sonar.py", "envs/high_level.py", "experiments/table_generalisation.py"):
+        before = tg.code_key()
+        with open(package / source, "a") as handle:
+            handle.write("\nEDITED = True\n")
+        assert tg.code_key() != before, source  # an edited source an episode runs
     ll = tmp_path / "ll"
     ll.mkdir()
     (ll / "policy.npz").write_bytes(b"weights")

@@ -20,6 +20,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) LL tracking re-issued subgoals     | ll_tracking.png                                   |
 | (ours) learned paths and heading per goal | learned_paths_<goal>.png                          |
 | (ours) generalisation: behind the cylinder | generalisation_cylinder_paths.png                |
+| (ours) generalisation over RLPD seeds     | table_seeds_generalisation.md (a table)           |
 """
 
 from __future__ import annotations
@@ -121,6 +122,14 @@ def _generalisation_cylinder() -> Path | str:
     return table_generalisation.save_cylinder_paths(raw) or "skipped: no episode behind the cylinder in the records"
 
 
+def _generalisation_seeds() -> list[Path] | str:
+    """The generalisation table over RLPD seeds: drawn from the records, like the figures."""
+    from paper_repro.experiments import generalisation_seeds
+
+    written = generalisation_seeds.from_results()
+    return written if isinstance(written, str) else list(written.values())
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -137,6 +146,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "ll_tracking": _ll_tracking,
         "rrt_star": _rrt_star,
         "generalisation_cylinder": _generalisation_cylinder,
+        "generalisation_seeds_table": _generalisation_seeds,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

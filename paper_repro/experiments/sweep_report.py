@@ -57,25 +57,12 @@ def read_trials() -> dict[str, list[dict[str, Any]]]:
     return out
 
 
-def _seed_cells(values: Sequence[float | None], tasks: Sequence[Sequence[float]] | None = None,
-                scale: float = 1.0) -> list[Any]:
-    """[seeds, per seed, mean, IQM, interval] of per-seed values (None: the seed has no value)."""
-    present = [v for v in values if v is not None]
-    shown = stats.format_values([None if v is None else scale * v for v in values])
-    if not present:
-        return [len(values), shown or None, None, None, None]
-    summary = stats.summarize(present, tasks if tasks is not None and len(present) == len(values) else None)
-    interval = tuple(scale * x for x in summary.interval)
-    return [len(values), shown, scale * summary.mean, None if summary.iqm is None else scale * summary.iqm,
-            stats.format_interval(interval)]
-
-
 # ---------------------------------------------------------------------- the tables over seeds
 
 
 def ll_rows(trials: Sequence[Mapping[str, Any]]) -> list[list[Any]]:
     def row(label, paper, values, scale=1.0):
-        return [label, paper, *_seed_cells(values, scale=scale)]
+        return [label, paper, *stats.seed_cells(values, scale=scale)]
 
     return [
         row("Goals reached (final pose, of 20)", f"{paper_numbers.LOW_LEVEL[0]}/{paper_numbers.LOW_LEVEL[1]}",
@@ -101,10 +88,10 @@ def tests_rows(trials: Sequence[Mapping[str, Any]]) -> list[list[Any]]:
             s, n = paper[kind][column]
             values = [_rate(t["hl"]["conditions"][condition]["counts"][area]) for t in trials]
             rows.append([CONDITION_LABELS[condition], area, f"{s}/{n} ({100 * s / n:.0f} %)",
-                         *_seed_cells(values, scale=100.0)])
+                         *stats.seed_cells(values, scale=100.0)])
         for label, areas in (("seen (3 areas)", SEEN), ("unseen (3 areas)", UNSEEN)):
             rows.append([CONDITION_LABELS[condition], label, f"{100 * _paper_rate(condition, areas):.0f} %",
-                         *_seed_cells(*_group(trials, condition, areas), scale=100.0)])
+                         *stats.seed_cells(*_group(trials, condition, areas), scale=100.0)])
     return rows
 
 
@@ -138,11 +125,11 @@ def trajectory_rows(trials: Sequence[Mapping[str, Any]], rrt: Mapping[str, float
     for goal, label in table_trajectory.GOAL_LABELS.items():
         lengths = [_mean_length(t["hl"]["trajectory"].get(goal, [])) for t in trials]
         rows.append([label, "length (m)", paper_numbers.TRAJECTORY_LEARNED[goal][0],
-                     paper_numbers.TRAJECTORY_RRT_STAR[goal][0], rrt.get(goal), *_seed_cells(lengths)])
+                     paper_numbers.TRAJECTORY_RRT_STAR[goal][0], rrt.get(goal), *stats.seed_cells(lengths)])
         base = rrt.get(goal)
         excess = [None if v is None or not base else 100.0 * (v / base - 1.0) for v in lengths]
         paper_excess = 100.0 * (paper_numbers.TRAJECTORY_LEARNED[goal][0] / paper_numbers.TRAJECTORY_RRT_STAR[goal][0] - 1)
-        rows.append([label, "vs RRT* + PD (%)", paper_excess, None, None, *_seed_cells(excess)])
+        rows.append([label, "vs RRT* + PD (%)", paper_excess, None, None, *stats.seed_cells(excess)])
     return rows
 
 

@@ -25,16 +25,19 @@ in (b)-(d) one episode per layout, to its areas in turn (in (c) the first area i
 capsule). Cells: successes with 95 % Wilson intervals, collisions, and the mean over successful
 episodes of the path flown over the RRT* path to the same goal (the paper's 1 m map). The curve:
 held-out success on (b) and on (d) against the number of distinct training layouts, for every
-``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About half
-an hour at paper scale on two cores, so every finished episode is checkpointed in ``build/`` (keyed
-by the protocol, the kit's code, the shipped LL and each policy's files): a killed run resumes where
-it stopped, and the checkpoint stays, so a rerun evaluates only the policies whose files changed
-(a newly trained one, say) and ``--fresh`` evaluates every one again. Writes
+``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About nine
+minutes per policy at paper scale on two cores, so every finished episode is checkpointed in
+``build/`` (keyed by the protocol, the code an episode imports (``code_key``), the shipped LL and each
+policy's files): a killed run resumes where it stopped, and the checkpoint stays, so a rerun
+evaluates only the policies whose files changed (a newly trained one, say) and ``--fresh`` evaluates
+every one again. The results file carries the same keys, so a fresh clone, with no ``build/``,
+reuses the committed records in the same way. Writes
 
   figures/table_generalisation.md|csv|tex      the table
+  figures/table_seeds_generalisation.md|csv|tex  each variant's RLPD seeds side by side (generalisation_seeds)
   figures/generalisation_curve.png             the curve
   figures/generalisation_cylinder_paths.png    every policy's paths behind the cylinder (figure_generalisation_paths)
-  data/results/table_generalisation.json       the per-episode records (paper scale only)
+  data/results/table_generalisation.json       the per-episode records and their keys (paper scale only)
 """
 
 from __future__ import annotations
@@ -125,6 +128,11 @@ SEED_MARK = ", seed "  # in a row name: another RLPD seed of the policy named be
 def seed_label(policy: str, seed: int) -> str:
     """A policy's row name for RLPD seed ``seed`` (``make train-hl-randomised ARGS="--seed K"``)."""
     return f"{policy}{SEED_MARK}{seed}"
+
+
+def curve_label(layouts: int) -> str:
+    """A curve policy's name in the results file (its records are ``curve_records``)."""
+    return f"curve {layouts or 'unlimited'}"
 
 
 def curve_dirs() -> dict[int, Path]:
@@ -235,19 +243,20 @@ def policy_key(folder: Path) -> str:
     return hashlib.sha256("".join(sha256(f) for f in files).encode()).hexdigest()[:16]
 
 
-def episode_key(spec: Episode) -> str:
-    return f"{spec.set}/{spec.goal_area}/{spec.index}"
+def episode_key(spec: Episode | Mapping[str, Any]) -> str:
+    """An episode's key in the checkpoint, of its spec or of its record (which holds the spec's fields)."""
+    fields = dataclasses.asdict(spec) if isinstance(spec, Episode) else spec
+    return f"{fields['set']}/{fields['goal_area']}/{fields['index']}"
 
 
 def code_key() -> str:
-    """A short hash of the kit's Python sources and the shipped LL policy: what besides the protocol
-    and the HL policy decides an episode, so records are reused only by the code and LL that made them."""
+    """A short hash of this module's sources (its import closure, ``paper_repro.sources``) and the
+    shipped LL policy: what besides the protocol and the HL policy decides an episode, so records
+    are reused only by the code and LL that made them."""
+    from paper_repro import sources
     from paper_repro.control import learned
 
-    digest = hashlib.sha256()
-    for file in sorted(paths.PACKAGE_DIR.rglob("*.py")):
-        digest.update(file.relative_to(paths.PACKAGE_DIR).as_posix().encode())
-        digest.update(file.read_bytes())
+    digest = hashlib.sha256(sources.digest(paths.PACKAGE_DIR / "experiments" / "table_generalisation.py").encode())
     ll = learned.shipped_checkpoint_dir()
     digest.update((policy_key(ll) if ll.is_dir() else "no LL").encode())
     return digest.hexdigest()[:16]
@@ -257,9 +266,14 @@ class Checkpoint:
     """Finished episodes per policy in ``build/``, one JSON line appended as each ends (a kill loses at
     most the line being written, which a resume skips), reused only under the same protocol and code
     (the first line's ``fingerprint``) and, per policy, for the same files (``policy_key``); ``fresh``
-    starts it over. It stays after the table is written, so a rerun evaluates only changed policies."""
+    starts it over. It stays after the table is written, so a rerun evaluates only changed policies.
 
-    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None, fresh: bool = False, code: str = ""):
+    ``committed``, the table's results file (``data/results``, committed with the table), adds the
+    episodes it records under the same fingerprint and policy keys: a fresh clone, which has no
+    ``build/``, then evaluates only the policies that are new or changed since the table was made."""
+
+    def __init__(self, protocol: Mapping[str, Any], path: Path | None = None, fresh: bool = False, code: str = "",
+                 committed: Mapping[str, Any] | None = None):
         self.path = path or paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl"
         keyed = {"protocol": protocol, "code": code}
         self.fingerprint = hashlib.sha256(json.dumps(keyed, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -276,6 +290,17 @@ class Checkpoint:
                     handle.write("\n")
         else:  # none yet, another protocol's or code's, or fresh: start over
             atomic.write_json(self.path, {"fingerprint": self.fingerprint})
+        if committed and not fresh and committed.get("fingerprint") == self.fingerprint:
+            self._add_committed(committed)
+
+    def _add_committed(self, committed: Mapping[str, Any]) -> None:
+        """The results file's records, by their policy's key (those of a policy without one are skipped)."""
+        keys = committed.get("policy_keys") or {}
+        for record in [*committed.get("records", []), *committed.get("curve_records", [])]:
+            key = keys.get(record.get("policy"))
+            if key:
+                episode = {k: v for k, v in record.items() if k != "policy"}
+                self.done(key).setdefault(episode_key(episode), episode)
 
     def done(self, policy: str) -> dict[str, dict]:
         """The finished episodes of one policy (by ``policy_key``): {episode key: record}."""
@@ -422,6 +447,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     """Evaluate the policies (and the curve's), write the table and the curve (and, at paper scale,
     the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's);
     ``fresh``: evaluate every policy again instead of reusing the checkpoint's episodes."""
+    from paper_repro.experiments import generalisation_seeds  # imports this module: not at the top
     from paper_repro.report.images import save_png
 
     parallel.check_workers(workers)
@@ -436,7 +462,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         for spec in specs[name]:
             scenes.layout(spec.layout_seed)
     protocol = protocol_of(per_area, n_layouts)
-    store = Checkpoint(protocol, fresh=fresh, code=code_key())
+    store = Checkpoint(protocol, fresh=fresh, code=code_key(),
+                       committed=None if fresh else results.read(results.TABLE_GENERALISATION))
     dirs = policy_dirs()
     by_policy = {name: None if folder is None else evaluate_policy(folder, specs, workers, store)
                  for name, folder in dirs.items()}
@@ -449,7 +476,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     points = {name: curve_points(curve, name) for name in CURVE_SETS}
     frames = {name: policy_frame(folder) for name, folder in dirs.items() if folder is not None}
     seed_rows = {name: folder for name, folder in dirs.items() if SEED_MARK in name}
-    frames.update({f"curve {n or 'unlimited'}": policy_frame(folder) for n, folder in curve_dirs().items()})
+    frames.update({curve_label(n): policy_frame(folder) for n, folder in curve_dirs().items()})
     notes = [f"{per_area} episode(s) per area of the paper's scene (with the occluded variants), {n_layouts} held-out "
              f"layouts per layout set (seeds from {HELD_OUT_LAYOUT_SEED}; training uses seeds below it), one episode "
              "each; training conditions (fog 0.03, no noise). (d): 6-8 cubes and cones per layout instead of 3-5, a "
@@ -484,16 +511,20 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
                                  rows(by_policy),
                                  caption="HL generalisation: the paper's policy and the randomised ones", notes=notes)
     figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
-    raw = {"protocol": protocol,
+    curve_folders = {curve_label(n): folder for n, folder in curve_dirs().items() if n}
+    raw = {"protocol": protocol, "fingerprint": store.fingerprint,
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
+           "policy_keys": {name: policy_key(folder) for name, folder in {**dirs, **curve_folders}.items() if folder},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
+           "curve_records": [{**r, "policy": curve_label(n)} for n, recs in curve.items() if n for r in recs],
            "curve": points["held_out"], "curve_dense": points["held_out_dense"], "frames": frames}
     cylinder = save_cylinder_paths(raw)
+    over_seeds = generalisation_seeds.write(by_policy)
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
     print(tables.to_markdown(HEADER,
                              rows(by_policy)))
-    return {"table": written, "figure": figure, "cylinder_figure": cylinder, "records": results_path, "raw": raw,
-            "curves": points}
+    return {"table": written, "figure": figure, "cylinder_figure": cylinder, "seeds_table": over_seeds,
+            "records": results_path, "raw": raw, "curves": points}
 
 
 def save_cylinder_paths(raw: Mapping[str, Any]) -> Path | None:

@@ -137,3 +137,17 @@ def format_interval(interval: tuple[float, float] | None, digits: int = 3) -> st
 def format_values(values: Sequence[float | None], digits: int = 3) -> str:
     """Per-seed values in seed order, ``"20, 19, 20"`` (a seed without a value: an em dash)."""
     return ", ".join(format_number(v, digits) for v in values)
+
+
+def seed_cells(values: Sequence[float | None], tasks: Sequence[Sequence[float]] | None = None,
+               scale: float = 1.0) -> list:
+    """A table's [seeds, per seed, mean, IQM, interval] cells of per-seed ``values`` (None: the seed
+    has no value), each number times ``scale``; ``tasks`` as for :func:`summarize`."""
+    present = [v for v in values if v is not None]
+    shown = format_values([None if v is None else scale * v for v in values])
+    if not present:
+        return [len(values), shown or None, None, None, None]
+    summary = summarize(present, tasks if tasks is not None and len(present) == len(values) else None)
+    interval = tuple(scale * x for x in summary.interval)
+    return [len(values), shown, scale * summary.mean, None if summary.iqm is None else scale * summary.iqm,
+            format_interval(interval)]

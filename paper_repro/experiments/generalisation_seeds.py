@@ -1,0 +1,142 @@
+"""Table-generalisation over RLPD seeds: each randomised policy trained with more than one seed.
+
+One training run of a randomised policy says little: two seeds of the capsule policy, on the same
+demos, trunk and budget, differ on the paper's unseen areas by 20/20 against 0/20. This table puts
+each variant's seeds side by side, per area of the paper's scene and per layout set, as success
+rates over seeds (mean, stratified bootstrap interval, as the sweep's tables), and counts the seeds
+that meet issue 16's targets for a randomised policy. It is drawn from table-generalisation's
+records (``table_generalisation.run``, or ``make figures`` from ``data/results``): no episode is run.
+
+    figures/table_seeds_generalisation.{md,csv,tex}
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+from paper_repro.experiments import results
+from paper_repro.experiments.table_generalisation import (LAYOUT_SETS, PAPER_SCENE_AREAS, SEED_MARK, VARIANTS,
+                                                         groups, row_label)
+from paper_repro.report import seeds as stats
+from paper_repro.report import tables
+
+STEM = "table_seeds_generalisation"
+SEEN_GROUP = "seen (3 areas)"
+HEADER = ["Set / area", "Policy", "Target", "Seeds", "Per seed (%)", "Mean (%)", "IQM (%)", "95 % interval (%)",
+          "Seeds at target"]
+# Issue 16's targets for a randomised policy, as success fractions: >= 59/60 on the seen areas
+# together, >= 18/20 on every unseen area of the paper's scene (the occluded ones too), >= 85 % on
+# (b), >= 75 % on (c). (d) is beyond the issue and has none.
+UNSEEN_TARGET = 18 / 20
+TARGETS = {SEEN_GROUP: 59 / 60, "held_out": 0.85, "held_out_capsule": 0.75}
+
+
+def seed_of(name: str, variant: str) -> int | None:
+    """The RLPD seed of a table row's policy name if it is ``variant`` (seed 0) or one of its seed
+    rows (``table_generalisation.seed_label``), else None."""
+    if name == variant:
+        return 0
+    prefix = f"{variant}{SEED_MARK}"
+    tail = name[len(prefix):] if name.startswith(prefix) else ""
+    return int(tail) if tail.isdigit() else None
+
+
+def by_variant(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> dict[str, list[tuple[int, list]]]:
+    """{variant: [(seed, records), ...] in seed order} for each variant with records of two or more seeds."""
+    out = {}
+    for variant in VARIANTS:
+        found = [(seed, list(records)) for name, records in by_policy.items() if records
+                 for seed in [seed_of(name, variant)] if seed is not None]
+        if len(found) >= 2:
+            out[variant] = sorted(found, key=lambda pair: pair[0])
+    return out
+
+
+def keys() -> list[str]:
+    """The rows' keys in order: every area of the paper's scene, the seen areas together, each layout set."""
+    return list(PAPER_SCENE_AREAS[:3]) + [SEEN_GROUP] + list(PAPER_SCENE_AREAS[3:]) + list(LAYOUT_SETS)
+
+
+def _records_of(key: str, records: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    grouped = groups(records)
+    if key == SEEN_GROUP:
+        return [r for area in PAPER_SCENE_AREAS[:3] for r in grouped.get(area, [])]
+    return grouped.get(key, [])
+
+
+def target_of(key: str) -> float | None:
+    """The success fraction issue 16 asks of a randomised policy on a row (None: no target)."""
+    if key in TARGETS:
+        return TARGETS[key]
+    return UNSEEN_TARGET if key in PAPER_SCENE_AREAS[3:] else None
+
+
+def _label(key: str) -> str:
+    return f"(a) {SEEN_GROUP}" if key == SEEN_GROUP else row_label(key)
+
+
+EVERY_TARGET = "every target (% of targets met)"
+
+
+def rows(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> list[list[Any]]:
+    """One row per key and variant with several seeds: its target, per-seed success (%), the seeds'
+    summary and how many seeds meet the target; then per variant the share of targets each seed meets."""
+    out = []
+    variants = by_variant(by_policy)
+    met_by: dict[str, list[list[bool]]] = {variant: [[] for _ in runs] for variant, runs in variants.items()}
+    for key in keys():
+        target = target_of(key)
+        for variant, runs in variants.items():
+            counts = []
+            for _, records in runs:
+                chosen = _records_of(key, records)
+                counts.append((sum(bool(r["success"]) for r in chosen), len(chosen)))
+            if not any(n for _, n in counts):
+                continue
+            rates = [s / n if n else None for s, n in counts]
+            hits = [n > 0 and s / n >= target - 1e-12 for s, n in counts] if target is not None else None
+            for seed_hits, hit in zip(met_by[variant], hits or []):
+                seed_hits.append(hit)
+            out.append([_label(key), variant, None if target is None else f">= {100 * target:.3g} %",
+                        *stats.seed_cells(rates, scale=100.0),
+                        None if hits is None else f"{sum(hits)} of {len(hits)}"])
+    for variant, per_seed in met_by.items():
+        if per_seed and per_seed[0]:
+            shares = [sum(hits) / len(hits) for hits in per_seed]
+            out.append([EVERY_TARGET, variant, f"all {len(per_seed[0])}", *stats.seed_cells(shares, scale=100.0),
+                        f"{sum(all(hits) for hits in per_seed)} of {len(per_seed)}"])
+    return out
+
+
+def notes(variants: Mapping[str, Sequence[tuple[int, list]]]) -> list[str]:
+    seeds = "; ".join(f"{variant}: seeds {', '.join(str(s) for s, _ in runs)}" for variant, runs in variants.items())
+    return [f"Each variant's RLPD seeds on the same demos, trunk and budget (make train-hl-randomised "
+            f"ARGS=\"--seed K\"), seed 0 the shipped policy; per seed in seed order ({seeds or 'none with two seeds'}). "
+            "Per seed: successes / episodes of its table-generalisation row, in %; (a) seen (3 areas): the three "
+            "seen areas together.",
+            "Target: issue 16's for a randomised policy (>= 59/60 seen, >= 18/20 on every unseen and occluded area "
+            "of the paper's scene, >= 85 % on (b), >= 75 % on (c)); for randomised + capsule, (c) is its own "
+            "family's held-out seeds, not a new shape.",
+            "IQM: interquartile mean, shown with >= 5 seeds. 95 % interval: stratified bootstrap over seeds "
+            "(Agarwal et al. 2021; 2000 resamples, fixed RNG seed), of the IQM where shown, else of the mean. "
+            "Episodes and protocol: table_generalisation's."]
+
+
+def write(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> dict[str, Any] | None:
+    """Write the table from table-generalisation's records per policy (None: no variant has two seeds)."""
+    variants = by_variant(by_policy)
+    if not variants:
+        return None
+    return tables.write_table(STEM, HEADER, rows(by_policy), notes=notes(variants),
+                              caption="HL generalisation over RLPD seeds: the randomised policies trained more than once")
+
+
+def from_results() -> dict[str, Any] | str:
+    """The table from ``data/results``' table-generalisation records (or why it was skipped)."""
+    raw = results.read(results.TABLE_GENERALISATION)
+    if raw is None:
+        return f"skipped: no data/results/{results.TABLE_GENERALISATION} (run make table-generalisation)"
+    by_policy: dict[str, list] = {}
+    for record in raw["records"]:
+        by_policy.setdefault(record["policy"], []).append(record)
+    return write(by_policy) or "skipped: no randomised policy with two or more seeds in the records"
