@@ -261,8 +261,9 @@ COMMANDS: dict[str, Command] = {
         "held-out layouts (+ the curve over training layouts); reuses the finished episodes of unchanged policies",
         (workers_option(),
          option("--fresh", action="store_true",
-                help="evaluate every policy again (default: reuse the episodes build/ holds for the same protocol, "
-                     "code, LL and policy files)")),
+                help="evaluate every policy again (default: reuse the episodes that build/ or the committed "
+                     "data/results/table_generalisation.json hold for the same protocol, episode code, LL and "
+                     "policy files)")),
     ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",
