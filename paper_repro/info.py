@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib.metadata
 import os
 import platform
+import re
 from pathlib import Path
 
 from paper_repro import config, paths
@@ -30,6 +31,32 @@ def versions() -> dict[str, str]:
         except importlib.metadata.PackageNotFoundError:
             found[name] = "not installed"
     return found
+
+
+# CPU flags that choose the vector code numpy, XLA, oneDNN and MuJoCo run: two machines that differ
+# in them round differently, and a closed-loop episode amplifies the difference.
+_VECTOR_FLAG = re.compile(r"^(sse|ssse|avx|fma|f16c|amx|bmi|asimd|sve|neon)")
+
+
+def vector_flags(cpuinfo: str | None = None) -> list[str]:
+    """The CPU's vector-instruction flags (Linux: ``/proc/cpuinfo``), sorted; [] where unknown."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            return []
+    for line in cpuinfo.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip().lower() in ("flags", "features"):
+            return sorted({flag for flag in value.split() if _VECTOR_FLAG.match(flag)})
+    return []
+
+
+def numerics() -> dict[str, object]:
+    """What decides a run's floating-point results besides the kit's code and seeds: the Python and
+    dependency versions and the CPU's architecture and vector instructions. Same seed, same numbers
+    holds on one machine; records are reused only where this is unchanged."""
+    return {"versions": versions(), "machine": platform.machine(), "vector_flags": vector_flags()}
 
 
 def output_paths() -> dict[str, Path]:

@@ -238,6 +238,11 @@ def test_the_code_key_follows_the_sources_an_episode_imports_and_the_ll(tmp_path
         with open(package / source, "a") as handle:
             handle.write("\nEDITED = True\n")
         assert tg.code_key() != before, source  # an edited source an episode runs
+    from paper_repro import info
+
+    before, numerics = tg.code_key(), info.numerics()
+    monkeypatch.setattr(info, "numerics", lambda: {**numerics, "vector_flags": ["sse2"]})
+    assert tg.code_key() != before  # another machine's vector code: its records are not these
     ll = tmp_path / "ll"
     ll.mkdir()
     (ll / "policy.npz").write_bytes(b"weights")

@@ -124,9 +124,9 @@ def _generalisation_cylinder() -> Path | str:
 
 def _generalisation_seeds() -> list[Path] | str:
     """The generalisation table over RLPD seeds: drawn from the records, like the figures."""
-    from paper_repro.experiments import generalisation_seeds
+    from paper_repro.experiments import generalisation_seeds, table_generalisation
 
-    written = generalisation_seeds.from_results()
+    written = generalisation_seeds.from_results(table_generalisation.seeds_layout())
     return written if isinstance(written, str) else list(written.values())
 
 

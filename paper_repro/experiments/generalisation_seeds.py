@@ -12,13 +12,28 @@ records (``table_generalisation.run``, or ``make figures`` from ``data/results``
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+import dataclasses
+from typing import Any, Callable, Mapping, Sequence
 
 from paper_repro.experiments import results
-from paper_repro.experiments.table_generalisation import (LAYOUT_SETS, PAPER_SCENE_AREAS, SEED_MARK, VARIANTS,
-                                                         groups, row_label)
 from paper_repro.report import seeds as stats
 from paper_repro.report import tables
+
+Records = Sequence[Mapping[str, Any]]
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    """What this table takes from table-generalisation's (``table_generalisation.seeds_layout``), passed
+    in so that the imports point one way: its variants, its row keys, and how records group into rows."""
+
+    variants: Sequence[str]  # the randomised policies' row names (seed 0)
+    seed_mark: str  # between a policy's name and its RLPD seed in another seed's row name
+    seen: Sequence[str]  # row keys of the paper scene's seen areas
+    unseen: Sequence[str]  # row keys of its unseen and occluded areas
+    layout_sets: Sequence[str]  # row keys of the held-out layout sets
+    label: Callable[[str], str]  # a row key's label
+    group: Callable[[Records], Mapping[str, Records]]  # records by row key
 
 STEM = "table_seeds_generalisation"
 SEEN_GROUP = "seen (3 areas)"
@@ -31,65 +46,63 @@ UNSEEN_TARGET = 18 / 20
 TARGETS = {SEEN_GROUP: 59 / 60, "held_out": 0.85, "held_out_capsule": 0.75}
 
 
-def seed_of(name: str, variant: str) -> int | None:
+def seed_of(name: str, variant: str, seed_mark: str) -> int | None:
     """The RLPD seed of a table row's policy name if it is ``variant`` (seed 0) or one of its seed
     rows (``table_generalisation.seed_label``), else None."""
     if name == variant:
         return 0
-    prefix = f"{variant}{SEED_MARK}"
+    prefix = f"{variant}{seed_mark}"
     tail = name[len(prefix):] if name.startswith(prefix) else ""
     return int(tail) if tail.isdigit() else None
 
 
-def by_variant(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> dict[str, list[tuple[int, list]]]:
+def by_variant(by_policy: Mapping[str, Records | None], layout: Layout) -> dict[str, list[tuple[int, Records]]]:
     """{variant: [(seed, records), ...] in seed order} for each variant with records of two or more seeds."""
     out = {}
-    for variant in VARIANTS:
-        found = [(seed, list(records)) for name, records in by_policy.items() if records
-                 for seed in [seed_of(name, variant)] if seed is not None]
+    for variant in layout.variants:
+        found = [(seed, records) for name, records in by_policy.items() if records
+                 for seed in [seed_of(name, variant, layout.seed_mark)] if seed is not None]
         if len(found) >= 2:
             out[variant] = sorted(found, key=lambda pair: pair[0])
     return out
 
 
-def keys() -> list[str]:
-    """The rows' keys in order: every area of the paper's scene, the seen areas together, each layout set."""
-    return list(PAPER_SCENE_AREAS[:3]) + [SEEN_GROUP] + list(PAPER_SCENE_AREAS[3:]) + list(LAYOUT_SETS)
+def keys(layout: Layout) -> list[str]:
+    """The rows' keys in order: every area of the paper's scene, the seen areas together after them,
+    each layout set."""
+    return [*layout.seen, SEEN_GROUP, *layout.unseen, *layout.layout_sets]
 
 
-def _records_of(key: str, records: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
-    grouped = groups(records)
+def _records_of(key: str, records: Records, layout: Layout) -> list[Mapping[str, Any]]:
+    grouped = layout.group(records)
     if key == SEEN_GROUP:
-        return [r for area in PAPER_SCENE_AREAS[:3] for r in grouped.get(area, [])]
-    return grouped.get(key, [])
+        return [r for area in layout.seen for r in grouped.get(area, [])]
+    return list(grouped.get(key, []))
 
 
-def target_of(key: str) -> float | None:
+def target_of(key: str, layout: Layout) -> float | None:
     """The success fraction issue 16 asks of a randomised policy on a row (None: no target)."""
     if key in TARGETS:
         return TARGETS[key]
-    return UNSEEN_TARGET if key in PAPER_SCENE_AREAS[3:] else None
-
-
-def _label(key: str) -> str:
-    return f"(a) {SEEN_GROUP}" if key == SEEN_GROUP else row_label(key)
+    return UNSEEN_TARGET if key in layout.unseen else None
 
 
 EVERY_TARGET = "every target (% of targets met)"
 
 
-def rows(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> list[list[Any]]:
+def rows(by_policy: Mapping[str, Records | None], layout: Layout) -> list[list[Any]]:
     """One row per key and variant with several seeds: its target, per-seed success (%), the seeds'
     summary and how many seeds meet the target; then per variant the share of targets each seed meets."""
     out = []
-    variants = by_variant(by_policy)
+    variants = by_variant(by_policy, layout)
     met_by: dict[str, list[list[bool]]] = {variant: [[] for _ in runs] for variant, runs in variants.items()}
-    for key in keys():
-        target = target_of(key)
+    for key in keys(layout):
+        target = target_of(key, layout)
+        label = f"(a) {SEEN_GROUP}" if key == SEEN_GROUP else layout.label(key)
         for variant, runs in variants.items():
             counts = []
             for _, records in runs:
-                chosen = _records_of(key, records)
+                chosen = _records_of(key, records, layout)
                 counts.append((sum(bool(r["success"]) for r in chosen), len(chosen)))
             if not any(n for _, n in counts):
                 continue
@@ -97,7 +110,7 @@ def rows(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> list[li
             hits = [n > 0 and s / n >= target - 1e-12 for s, n in counts] if target is not None else None
             for seed_hits, hit in zip(met_by[variant], hits or []):
                 seed_hits.append(hit)
-            out.append([_label(key), variant, None if target is None else f">= {100 * target:.3g} %",
+            out.append([label, variant, None if target is None else f">= {100 * target:.3g} %",
                         *stats.seed_cells(rates, scale=100.0),
                         None if hits is None else f"{sum(hits)} of {len(hits)}"])
     for variant, per_seed in met_by.items():
@@ -108,7 +121,7 @@ def rows(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> list[li
     return out
 
 
-def notes(variants: Mapping[str, Sequence[tuple[int, list]]]) -> list[str]:
+def notes(variants: Mapping[str, Sequence[tuple[int, Records]]]) -> list[str]:
     seeds = "; ".join(f"{variant}: seeds {', '.join(str(s) for s, _ in runs)}" for variant, runs in variants.items())
     return [f"Each variant's RLPD seeds on the same demos, trunk and budget (make train-hl-randomised "
             f"ARGS=\"--seed K\"), seed 0 the shipped policy; per seed in seed order ({seeds or 'none with two seeds'}). "
@@ -122,16 +135,16 @@ def notes(variants: Mapping[str, Sequence[tuple[int, list]]]) -> list[str]:
             "Episodes and protocol: table_generalisation's."]
 
 
-def write(by_policy: Mapping[str, Sequence[Mapping[str, Any]] | None]) -> dict[str, Any] | None:
+def write(by_policy: Mapping[str, Records | None], layout: Layout) -> dict[str, Any] | None:
     """Write the table from table-generalisation's records per policy (None: no variant has two seeds)."""
-    variants = by_variant(by_policy)
+    variants = by_variant(by_policy, layout)
     if not variants:
         return None
-    return tables.write_table(STEM, HEADER, rows(by_policy), notes=notes(variants),
+    return tables.write_table(STEM, HEADER, rows(by_policy, layout), notes=notes(variants),
                               caption="HL generalisation over RLPD seeds: the randomised policies trained more than once")
 
 
-def from_results() -> dict[str, Any] | str:
+def from_results(layout: Layout) -> dict[str, Any] | str:
     """The table from ``data/results``' table-generalisation records (or why it was skipped)."""
     raw = results.read(results.TABLE_GENERALISATION)
     if raw is None:
@@ -139,4 +152,4 @@ def from_results() -> dict[str, Any] | str:
     by_policy: dict[str, list] = {}
     for record in raw["records"]:
         by_policy.setdefault(record["policy"], []).append(record)
-    return write(by_policy) or "skipped: no randomised policy with two or more seeds in the records"
+    return write(by_policy, layout) or "skipped: no randomised policy with two or more seeds in the records"

@@ -27,11 +27,11 @@ episodes of the path flown over the RRT* path to the same goal (the paper's 1 m 
 held-out success on (b) and on (d) against the number of distinct training layouts, for every
 ``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About nine
 minutes per policy at paper scale on two cores, so every finished episode is checkpointed in
-``build/`` (keyed by the protocol, the code an episode imports (``code_key``), the shipped LL and each
-policy's files): a killed run resumes where it stopped, and the checkpoint stays, so a rerun
+``build/`` (keyed by the protocol, the code an episode imports and the machine's numerics
+(``code_key``), the shipped LL and each policy's files): a killed run resumes where it stopped, and the checkpoint stays, so a rerun
 evaluates only the policies whose files changed (a newly trained one, say) and ``--fresh`` evaluates
 every one again. The results file carries the same keys, so a fresh clone, with no ``build/``,
-reuses the committed records in the same way. Writes
+reuses the committed records in the same way on a machine of the same numerics. Writes
 
   figures/table_generalisation.md|csv|tex      the table
   figures/table_seeds_generalisation.md|csv|tex  each variant's RLPD seeds side by side (generalisation_seeds)
@@ -54,7 +54,7 @@ import numpy as np
 
 from paper_repro import atomic, paths
 from paper_repro.config import by_scale, is_smoke, scale
-from paper_repro.experiments import parallel, results
+from paper_repro.experiments import generalisation_seeds, parallel, results
 from paper_repro.report import tables
 from paper_repro.scenario import (BOX_HEIGHT, BOX_LENGTH, BOX_WIDTH, HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS,
                                   OCCLUDED_AREAS, TRAINING_SCENE_SHARE, get_scenario, randomised_scenes)
@@ -250,13 +250,15 @@ def episode_key(spec: Episode | Mapping[str, Any]) -> str:
 
 
 def code_key() -> str:
-    """A short hash of this module's sources (its import closure, ``paper_repro.sources``) and the
-    shipped LL policy: what besides the protocol and the HL policy decides an episode, so records
-    are reused only by the code and LL that made them."""
-    from paper_repro import sources
+    """A short hash of this module's sources (its import closure, ``paper_repro.sources``), the
+    machine's numerics (``info.numerics``: versions, CPU vector flags) and the shipped LL policy:
+    what besides the protocol and the HL policy decides an episode, so records are reused only by
+    the code, machine and LL that made them (another machine's records agree only statistically)."""
+    from paper_repro import info, sources
     from paper_repro.control import learned
 
     digest = hashlib.sha256(sources.digest(paths.PACKAGE_DIR / "experiments" / "table_generalisation.py").encode())
+    digest.update(json.dumps(info.numerics(), sort_keys=True).encode())
     ll = learned.shipped_checkpoint_dir()
     digest.update((policy_key(ll) if ll.is_dir() else "no LL").encode())
     return digest.hexdigest()[:16]
@@ -447,7 +449,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     """Evaluate the policies (and the curve's), write the table and the curve (and, at paper scale,
     the records). ``episodes_per_area`` / ``layouts``: smaller protocols (default: the scale's);
     ``fresh``: evaluate every policy again instead of reusing the checkpoint's episodes."""
-    from paper_repro.experiments import generalisation_seeds  # imports this module: not at the top
+    from paper_repro import info
     from paper_repro.report.images import save_png
 
     parallel.check_workers(workers)
@@ -512,19 +514,27 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
                                  caption="HL generalisation: the paper's policy and the randomised ones", notes=notes)
     figure = save_png(curve_image(points), paths.figures_dir() / CURVE)
     curve_folders = {curve_label(n): folder for n, folder in curve_dirs().items() if n}
-    raw = {"protocol": protocol, "fingerprint": store.fingerprint,
+    raw = {"protocol": protocol, "fingerprint": store.fingerprint, "numerics": info.numerics(),
            "policies": {k: v and paths.portable(v) for k, v in dirs.items()},
            "policy_keys": {name: policy_key(folder) for name, folder in {**dirs, **curve_folders}.items() if folder},
            "records": [{**r, "policy": p} for p, recs in by_policy.items() for r in (recs or [])],
            "curve_records": [{**r, "policy": curve_label(n)} for n, recs in curve.items() if n for r in recs],
            "curve": points["held_out"], "curve_dense": points["held_out_dense"], "frames": frames}
     cylinder = save_cylinder_paths(raw)
-    over_seeds = generalisation_seeds.write(by_policy)
+    over_seeds = generalisation_seeds.write(by_policy, seeds_layout())
     results_path = None if is_smoke() else results.write(results.TABLE_GENERALISATION, raw, default=str)
     print(tables.to_markdown(HEADER,
                              rows(by_policy)))
     return {"table": written, "figure": figure, "cylinder_figure": cylinder, "seeds_table": over_seeds,
             "records": results_path, "raw": raw, "curves": points}
+
+
+def seeds_layout() -> generalisation_seeds.Layout:
+    """This table's variants, rows and grouping, for the table over RLPD seeds."""
+    unseen = [a for a in PAPER_SCENE_AREAS if not get_scenario("training_occluded").goal_area(a).seen]
+    return generalisation_seeds.Layout(
+        variants=tuple(VARIANTS), seed_mark=SEED_MARK, seen=[a for a in PAPER_SCENE_AREAS if a not in unseen],
+        unseen=unseen, layout_sets=tuple(LAYOUT_SETS), label=row_label, group=groups)
 
 
 def save_cylinder_paths(raw: Mapping[str, Any]) -> Path | None:
