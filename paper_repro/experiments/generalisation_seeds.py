@@ -1,10 +1,10 @@
 """Table-generalisation over RLPD seeds: each randomised policy trained with more than one seed.
 
 One training run of a randomised policy says little: two seeds of the capsule policy, on the same
-demos, trunk and budget, differ on the paper's unseen areas by 20/20 against 0/20. This table puts
-each variant's seeds side by side, per area of the paper's scene and per layout set, as success
-rates over seeds (mean, stratified bootstrap interval, as the sweep's tables), and counts the seeds
-that meet issue 16's targets for a randomised policy. It is drawn from table-generalisation's
+demos, trunk and budget, differ behind the paper's cylinder by every run against nearly none. This
+table puts each variant's seeds side by side, per area of the paper's scene and per layout set, as
+success rates over seeds (mean, stratified bootstrap interval, as the sweep's tables), and counts
+the seeds that meet issue 16's targets for a randomised policy. It is drawn from table-generalisation's
 records (``table_generalisation.run``, or ``make figures`` from ``data/results``): no episode is run.
 
     figures/table_seeds_generalisation.{md,csv,tex}
