@@ -35,6 +35,7 @@ class Layout:
     label: Callable[[str], str]  # a row key's label
     group: Callable[[Records], Mapping[str, Records]]  # records by row key
 
+
 STEM = "table_seeds_generalisation"
 SEEN_GROUP = "seen (3 areas)"
 HEADER = ["Set / area", "Policy", "Target", "Seeds", "Per seed (%)", "Mean (%)", "IQM (%)", "95 % interval (%)",
@@ -73,8 +74,8 @@ def keys(layout: Layout) -> list[str]:
     return [*layout.seen, SEEN_GROUP, *layout.unseen, *layout.layout_sets]
 
 
-def _records_of(key: str, records: Records, layout: Layout) -> list[Mapping[str, Any]]:
-    grouped = layout.group(records)
+def _records_of(key: str, grouped: Mapping[str, Records], layout: Layout) -> list[Mapping[str, Any]]:
+    """A row's records from one seed's records grouped by row key (the seen areas together for SEEN_GROUP)."""
     if key == SEEN_GROUP:
         return [r for area in layout.seen for r in grouped.get(area, [])]
     return list(grouped.get(key, []))
@@ -96,13 +97,14 @@ def rows(by_policy: Mapping[str, Records | None], layout: Layout) -> list[list[A
     out = []
     variants = by_variant(by_policy, layout)
     met_by: dict[str, list[list[bool]]] = {variant: [[] for _ in runs] for variant, runs in variants.items()}
+    grouped = {variant: [layout.group(records) for _, records in runs] for variant, runs in variants.items()}
     for key in keys(layout):
         target = target_of(key, layout)
         label = f"(a) {SEEN_GROUP}" if key == SEEN_GROUP else layout.label(key)
-        for variant, runs in variants.items():
+        for variant in variants:
             counts = []
-            for _, records in runs:
-                chosen = _records_of(key, records, layout)
+            for by_key in grouped[variant]:
+                chosen = _records_of(key, by_key, layout)
                 counts.append((sum(bool(r["success"]) for r in chosen), len(chosen)))
             if not any(n for _, n in counts):
                 continue
@@ -124,7 +126,8 @@ def rows(by_policy: Mapping[str, Records | None], layout: Layout) -> list[list[A
 def notes(variants: Mapping[str, Sequence[tuple[int, Records]]]) -> list[str]:
     seeds = "; ".join(f"{variant}: seeds {', '.join(str(s) for s, _ in runs)}" for variant, runs in variants.items())
     return [f"Each variant's RLPD seeds on the same demos, trunk and budget (make train-hl-randomised "
-            f"ARGS=\"--seed K\"), seed 0 the shipped policy; per seed in seed order ({seeds or 'none with two seeds'}). "
+            f"ARGS=\"--seed K\"), seed 0 the shipped policy; per seed in seed order "
+            f"({seeds or 'none with two seeds'}). "
             "Per seed: successes / episodes of its table-generalisation row, in %; (a) seen (3 areas): the three "
             "seen areas together.",
             "Target: issue 16's for a randomised policy (>= 59/60 seen, >= 18/20 on every unseen and occluded area "
@@ -140,8 +143,8 @@ def write(by_policy: Mapping[str, Records | None], layout: Layout) -> dict[str, 
     variants = by_variant(by_policy, layout)
     if not variants:
         return None
-    return tables.write_table(STEM, HEADER, rows(by_policy, layout), notes=notes(variants),
-                              caption="HL generalisation over RLPD seeds: the randomised policies trained more than once")
+    caption = "HL generalisation over RLPD seeds: the randomised policies trained more than once"
+    return tables.write_table(STEM, HEADER, rows(by_policy, layout), notes=notes(variants), caption=caption)
 
 
 def from_results(layout: Layout) -> dict[str, Any] | str:

@@ -28,10 +28,11 @@ held-out success on (b) and on (d) against the number of distinct training layou
 ``hl_rlpd_randomised_<N>`` policy that exists (``make train-hl-randomised LAYOUTS=N``). About nine
 minutes per policy at paper scale on two cores, so every finished episode is checkpointed in
 ``build/`` (keyed by the protocol, the code an episode imports and the machine's numerics
-(``code_key``), the shipped LL and each policy's files): a killed run resumes where it stopped, and the checkpoint stays, so a rerun
-evaluates only the policies whose files changed (a newly trained one, say) and ``--fresh`` evaluates
-every one again. The results file carries the same keys, so a fresh clone, with no ``build/``,
-reuses the committed records in the same way on a machine of the same numerics. Writes
+(``code_key``), the shipped LL and each policy's files): a killed run resumes where it stopped,
+and the checkpoint stays, so a rerun evaluates only the policies whose files changed (a newly
+trained one, say) and ``--fresh`` evaluates every one again. The results file carries the same
+keys, so a fresh clone, with no ``build/``, reuses the committed records in the same way on a
+machine of the same numerics. Writes
 
   figures/table_generalisation.md|csv|tex      the table
   figures/table_seeds_generalisation.md|csv|tex  each variant's RLPD seeds side by side (generalisation_seeds)

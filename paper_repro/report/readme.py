@@ -34,7 +34,8 @@ SECTIONS = (
      ("trajectories_seen_fog.png", "camera_fog.png")),
     ("Beyond the paper: cross-currents", ("table_currents",), ("trajectories_currents.png",)),
     ("Which vehicle the tables use: the two dynamics presets", ("table_vehicles",), ()),
-    ("Beyond the paper: generalisation to unseen geometry (randomised training scenes)", ("table_generalisation", "table_seeds_generalisation"),
+    ("Beyond the paper: generalisation to unseen geometry (randomised training scenes)",
+     ("table_generalisation", "table_seeds_generalisation"),
      ("generalisation_curve.png", "generalisation_cylinder_paths.png")),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
     ("The paper's claims over training seeds (make sweep)",
