@@ -8,7 +8,8 @@ placed here, or the test names it.
 
 1. ``base``: the world layout and values every layer reads (``scenario``, ``config``, ``paths``,
    ``geometry``, ``version``) and small utilities with no kit logic (``atomic``, ``validate``,
-   ``manifest``, ``runlock``, ``info``, ``rendering``, ``layers``, ``targets``, ``sources``). ``benchmarks``
+   ``manifest``, ``runlock``, ``info``, ``rendering``, ``layers``, ``targets``, ``sources``,
+   ``compile_cache``). ``benchmarks``
    is here too: it holds the ``Row`` type that every layer's benchmark module returns, and it
    reaches those modules only through "module:function" strings at run time.
 2. ``report``: tables, OpenCV drawing, rerun recordings, statistics (``stats``; over seeds: ``seeds``). DESIGN.md draws the data flow
@@ -50,7 +51,8 @@ PACKAGE = "paper_repro"
 # "" is the package root, ``paper_repro/__init__.py``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("scenario", "config", "paths", "geometry", "version", "atomic", "validate", "manifest",
-              "runlock", "info", "rendering", "layers", "targets", "benchmarks", "sources")),
+              "runlock", "info", "rendering", "layers", "targets", "benchmarks", "sources",
+              "compile_cache")),
     ("report", ("report",)),
     ("sim", ("sim",)),
     ("control", ("control",)),

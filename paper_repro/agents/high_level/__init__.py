@@ -12,4 +12,12 @@ Modules, one job each:
   train       ``make train-hl``: the training loop (progress CSV, evaluation, checkpoints, resume)
   evaluate    episodes to goal areas under given fog / noise -> per-episode records
   benchmarks  ``make bench``: updates/s and env steps/s
+
+Importing the package turns on JAX's persistent compilation cache (``paper_repro.compile_cache``),
+before any of these modules compiles: a second process loads RLPD's update and the policy instead
+of compiling them again.
 """
+
+from paper_repro import compile_cache
+
+compile_cache.enable()

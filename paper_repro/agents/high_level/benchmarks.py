@@ -128,6 +128,68 @@ def encoder_rate() -> list[Row]:
     return rows
 
 
+# A new process's first RLPD update and first act of the shipped policy, timed from inside it
+# (imports excluded): what every start or resume of train-hl, each evaluation worker and each test
+# pays before its first step.
+_FIRST_CALLS = """
+import json, time
+import jax, numpy as np
+from paper_repro.agents.high_level import benchmarks, encoder, policy, rlpd
+from paper_repro.config import RLPDConfig
+
+start = time.perf_counter()
+config = RLPDConfig.preset("cpu")
+shapes = encoder.feature_shapes(config.trunk)
+example = {k: v[0] for k, v in benchmarks._batch(config, shapes, 1)["observations"].items()}
+agent = rlpd.RLPDAgent.create(config, example)
+agent, metrics = rlpd.RLPDAgent.update(agent, jax.device_put(benchmarks._batch(config, shapes, config.utd * config.batch_size)))
+jax.block_until_ready(metrics)
+update = time.perf_counter() - start
+start = time.perf_counter()
+hl = policy.load_policy(None)
+r = np.random.default_rng(0)
+observation = {"camera": r.integers(0, 256, encoder.IMAGE_SHAPES["camera"], dtype=np.uint8),
+               "sonar": r.random(encoder.IMAGE_SHAPES["sonar"], dtype=np.float32),
+               "state": np.zeros(policy.STATE_SIZE, np.float32)}
+hl.act(observation)
+act = time.perf_counter() - start
+print(json.dumps({"update": update, "act": act}))
+"""
+
+
+def _first_calls(cache: str) -> dict[str, float]:
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from paper_repro import compile_cache
+
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    env[compile_cache.ENV_VAR] = cache
+    done = subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def compile_cache_timings() -> list[Row]:
+    """Seconds to a new process's first RLPD update (cpu preset, batch 256, utd 4: create, compile,
+    one update) and to the shipped policy's first act (load, compile, act): without the persistent
+    compilation cache, with an empty one (it is filled), and with the filled one (loaded)."""
+    import tempfile
+
+    from paper_repro import compile_cache
+
+    rows = []
+    with tempfile.TemporaryDirectory() as folder:
+        runs = {"cache off": _first_calls(compile_cache.OFF), "empty cache": _first_calls(folder),
+                "filled cache": _first_calls(folder)}
+    for key, what in (("update", "first RLPD update (create, compile, 1 update)"),
+                      ("act", "first act of the shipped HL policy (load, compile, act)")):
+        for mode, seconds in runs.items():
+            rows.append(Row(f"New process: {what}, {mode}", seconds[key], "s"))
+    return rows
+
+
 def matmul_gflops(size: int = 1024, calls: int = 20) -> float:
     """This machine's float32 matrix-product rate through XLA (GFLOP/s): the ceiling a dense update
     could reach here, to read the critic step's rate against."""
