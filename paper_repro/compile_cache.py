@@ -22,6 +22,7 @@ user's own cache folder, not in a shared one.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -35,10 +36,6 @@ ENV_VAR = "PAPER_REPRO_JAX_CACHE"
 OFF = "off"
 MAX_BYTES = 2 * 1024**3  # least recently used entries go first beyond this (JAX's LRU, file-locked)
 MIN_COMPILE_SECONDS = 0.1  # programs that compile faster than this are not worth a file
-
-_decided = False
-_enabled: Path | None = None  # the folder enable() chose, once per process
-
 
 def machine_key() -> str:
     """A short digest of what a compiled program depends on besides its own code."""
@@ -91,15 +88,12 @@ def point_jax_at(folder: Path | None, update: Callable[[str, Any], None]) -> Pat
     return folder
 
 
+@functools.cache
 def enable() -> Path | None:
     """Point JAX's persistent cache at this machine's folder, before the kit's first compile.
 
     Once per process; returns the folder in use, or None when the kit left JAX's cache alone
     (:func:`chosen_folder`, :func:`point_jax_at`)."""
-    global _decided, _enabled
-    if not _decided:
-        import jax
+    import jax
 
-        _enabled = point_jax_at(chosen_folder(jax.config.jax_compilation_cache_dir), jax.config.update)
-        _decided = True
-    return _enabled
+    return point_jax_at(chosen_folder(jax.config.jax_compilation_cache_dir), jax.config.update)

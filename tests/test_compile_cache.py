@@ -4,50 +4,10 @@ gives the numbers a fresh compile gives, bit for bit, in fresh processes."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import pytest
 
 from paper_repro import compile_cache, info
-
-# One RLPD update (encoder heads, 10 critics, actor, temperature, Adam) on a fixed batch, in a
-# fresh process: a digest of every array of the updated agent, and how many programs JAX loaded
-# from its persistent cache.
-PROBE = """
-import hashlib, json
-import jax, numpy as np
-from paper_repro import compile_cache
-from paper_repro.agents.high_level import benchmarks, encoder, rlpd
-from paper_repro.config import RLPDConfig
-
-hits = []
-jax.monitoring.register_event_listener(
-    lambda event, **kwargs: hits.append(event) if event == "/jax/compilation_cache/cache_hits" else None)
-config = RLPDConfig.preset("cpu", batch_size=16, utd=2)
-shapes = encoder.feature_shapes(config.trunk)
-example = {k: v[0] for k, v in benchmarks._batch(config, shapes, 1)["observations"].items()}
-agent = rlpd.RLPDAgent.create(config, example)
-batch = jax.device_put(benchmarks._batch(config, shapes, config.utd * config.batch_size))
-agent, metrics = rlpd.RLPDAgent.update(agent, batch)
-digest = hashlib.sha256()
-for leaf in jax.tree_util.tree_leaves((agent, metrics)):
-    if hasattr(leaf, "dtype"):
-        digest.update(np.asarray(leaf).tobytes())
-folder = compile_cache.enable()
-print(json.dumps({"digest": digest.hexdigest(), "hits": len(hits), "folder": None if folder is None else str(folder)}))
-"""
-
-
-def _probe(cache: str) -> dict:
-    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
-    env[compile_cache.ENV_VAR] = cache
-    done = subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-3000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
+from paper_repro.agents.high_level.benchmarks import first_calls as _probe  # a digest, cache hits, timings
 
 
 def test_a_program_loaded_from_the_cache_gives_the_numbers_of_a_fresh_compile(tmp_path):
@@ -55,11 +15,10 @@ def test_a_program_loaded_from_the_cache_gives_the_numbers_of_a_fresh_compile(tm
     cold = _probe(str(tmp_path))  # compiles, and writes the cache
     entries = sorted(p.name for p in tmp_path.rglob("*-cache"))
     warm = _probe(str(tmp_path))  # loads from it
-    assert fresh["folder"] is None and fresh["hits"] == 0
-    assert cold["folder"] == str(tmp_path / compile_cache.machine_key())
+    assert fresh["cache_hits"] == 0
     assert entries, "the cold run wrote nothing to the cache"
-    assert all(Path(p).parent.name == compile_cache.machine_key() for p in map(str, tmp_path.rglob("*-cache")))
-    assert warm["hits"] >= 1, "the warm run compiled everything again instead of loading it"
+    assert {p.parent for p in tmp_path.rglob("*-cache")} == {tmp_path / compile_cache.machine_key()}
+    assert warm["cache_hits"] >= 1, "the warm run compiled everything again instead of loading it"
     assert sorted(p.name for p in tmp_path.rglob("*-cache")) == entries  # nothing new to write
     assert fresh["digest"] == cold["digest"] == warm["digest"]
 

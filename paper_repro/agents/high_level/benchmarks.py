@@ -130,13 +130,17 @@ def encoder_rate() -> list[Row]:
 
 # A new process's first RLPD update and first act of the shipped policy, timed from inside it
 # (imports excluded): what every start or resume of train-hl, each evaluation worker and each test
-# pays before its first step.
+# pays before its first step. It also prints a digest of every number they made and how many
+# programs JAX loaded from its persistent cache (tests/test_compile_cache.py reads those).
 _FIRST_CALLS = """
-import json, time
+import hashlib, json, time
 import jax, numpy as np
 from paper_repro.agents.high_level import benchmarks, encoder, policy, rlpd
 from paper_repro.config import RLPDConfig
 
+hits = []
+jax.monitoring.register_event_listener(
+    lambda event, **kwargs: hits.append(event) if event == "/jax/compilation_cache/cache_hits" else None)
 start = time.perf_counter()
 config = RLPDConfig.preset("cpu")
 shapes = encoder.feature_shapes(config.trunk)
@@ -151,13 +155,19 @@ r = np.random.default_rng(0)
 observation = {"camera": r.integers(0, 256, encoder.IMAGE_SHAPES["camera"], dtype=np.uint8),
                "sonar": r.random(encoder.IMAGE_SHAPES["sonar"], dtype=np.float32),
                "state": np.zeros(policy.STATE_SIZE, np.float32)}
-hl.act(observation)
+action = hl.act(observation)
 act = time.perf_counter() - start
-print(json.dumps({"update": update, "act": act}))
+digest = hashlib.sha256()
+for leaf in jax.tree_util.tree_leaves((agent, metrics, action)):
+    if hasattr(leaf, "dtype"):
+        digest.update(np.asarray(leaf).tobytes())
+print(json.dumps({"update": update, "act": act, "digest": digest.hexdigest(), "cache_hits": len(hits)}))
 """
 
 
-def _first_calls(cache: str) -> dict[str, float]:
+def first_calls(cache: str) -> dict:
+    """Run :data:`_FIRST_CALLS` in a new process with ``PAPER_REPRO_JAX_CACHE=cache`` (a folder, or
+    ``off``): its timings (s), digest and cache hits."""
     import json
     import os
     import subprocess
@@ -167,7 +177,9 @@ def _first_calls(cache: str) -> dict[str, float]:
 
     env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
     env[compile_cache.ENV_VAR] = cache
-    done = subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True, check=True)
+    done = subprocess.run([sys.executable, "-c", _FIRST_CALLS], env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"the first-calls process failed:\n{done.stderr[-3000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -181,8 +193,8 @@ def compile_cache_timings() -> list[Row]:
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:
-        runs = {"cache off": _first_calls(compile_cache.OFF), "empty cache": _first_calls(folder),
-                "filled cache": _first_calls(folder)}
+        runs = {"cache off": first_calls(compile_cache.OFF), "empty cache": first_calls(folder),
+                "filled cache": first_calls(folder)}
     for key, what in (("update", "first RLPD update (create, compile, 1 update)"),
                       ("act", "first act of the shipped HL policy (load, compile, act)")):
         for mode, seconds in runs.items():
