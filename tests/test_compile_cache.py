@@ -18,8 +18,10 @@ def test_a_program_loaded_from_the_cache_gives_the_numbers_of_a_fresh_compile(tm
     assert fresh["cache_hits"] == 0
     assert entries, "the cold run wrote nothing to the cache"
     assert {p.parent for p in tmp_path.rglob("*-cache")} == {tmp_path / compile_cache.machine_key()}
-    assert warm["cache_hits"] >= 1, "the warm run compiled everything again instead of loading it"
-    assert sorted(p.name for p in tmp_path.rglob("*-cache")) == entries  # nothing new to write
+    # Every program the cold run wrote is loaded, not compiled again. (The warm run may still write
+    # a program the cold run did not: one whose compile time crossed the cache's threshold this time.)
+    assert warm["cache_hits"] >= len(entries), "the warm run compiled again what the cold run cached"
+    assert set(entries) <= {p.name for p in tmp_path.rglob("*-cache")}
     assert fresh["digest"] == cold["digest"] == warm["digest"]
 
 
