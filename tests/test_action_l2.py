@@ -44,6 +44,13 @@ def test_the_kits_shortcuts_leave_sb3s_numbers_bit_for_bit():
     assert ours.log_ent_coef.item() == theirs.log_ent_coef.item()
 
 
+class _FlatCritic(th.nn.Module):
+    """A critic that prefers nothing: q = 0 for every action (one q-network, as SB3's critics return)."""
+
+    def forward(self, obs, action):
+        return (0.0 * action.sum(dim=1, keepdim=True),)
+
+
 def _actor_after_flat_critic_steps(action_l2: float, steps: int = 40):
     """The deterministic action after actor steps against a critic that prefers nothing (q = 0) and
     no entropy bonus, from an actor biased to thrust (mean head bias 1): only the penalty acts."""
@@ -54,7 +61,7 @@ def _actor_after_flat_critic_steps(action_l2: float, steps: int = 40):
                         learning_rate=1e-2, policy_kwargs=dict(net_arch=[16, 16]))  # Adam: ~lr per step
     with th.no_grad():
         model.actor.mu.bias.fill_(1.0)
-    model.critic = lambda obs, action: (0.0 * action.sum(dim=1, keepdim=True),)  # flat: q = 0 everywhere
+    model.critic = _FlatCritic()
     observations = th.as_tensor(np.random.default_rng(0).uniform(-1, 1, (64, 3)), dtype=th.float32)
     batch = SimpleNamespace(observations=observations)
     for _ in range(steps):

@@ -15,22 +15,31 @@ plain log-probabilities. Everything else is Stable-Baselines3's SAC update (its 
 restated here with the one extra term: soft Bellman targets from the target critics, the
 clipped double-Q minimum, the learned temperature, Polyak averaging.
 
-Two costs SB3 pays that change nothing here are skipped (the training numbers stay bit for
-bit those of the plain restated update, checked on a 2.6k-step run): with ``action_l2 = 0``
-the penalty's extra actor pass is not computed (its gradient would be exactly zero), and the
-policy's training mode is switched only when it changes. SB3 sets it before every gradient
-phase and again in every ``predict`` (each env step), and each switch walks every submodule
-(about 30 per switch here): 8 % of a training step, for networks without dropout or batch norm,
-whose output does not depend on the mode.
+Costs SB3 pays that change nothing here are skipped; the training numbers stay bit for bit
+SB3's (``tests/test_action_l2.py``):
+
+* with ``action_l2 = 0`` the penalty's extra actor pass is not computed (its gradient would be
+  exactly zero);
+* the policy's training mode is switched only when it changes. SB3 sets it before every gradient
+  phase and again in every ``predict`` (each env step), and each switch walks every submodule
+  (about 30 per switch here): 8 % of a training step, for networks without dropout or batch norm,
+  whose output does not depend on the mode;
+* the actor's loss is backpropagated through a frozen critic. SB3 also computes the critic's
+  weight gradients there, which its next critic step throws away (``zero_grad``); the actor's
+  gradient goes through the same input-gradient products either way. The learner is matrix
+  products for the most part, and these were a sixth of them;
+* the Polyak average is two vectorised (``foreach``) operations over the critic's tensors instead
+  of two per tensor, the same arithmetic.
 """
 
 from __future__ import annotations
+
+import contextlib
 
 import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import SAC
-from stable_baselines3.common.utils import polyak_update
 
 
 class ActionL2SAC(SAC):
@@ -72,7 +81,8 @@ class ActionL2SAC(SAC):
         return loss.item()
 
     def _actor_step(self, batch, action: th.Tensor, log_prob: th.Tensor, alpha: th.Tensor) -> tuple[float, float]:
-        q = th.min(th.cat(self.critic(batch.observations, action), dim=1), dim=1, keepdim=True).values
+        with _frozen(self.critic):
+            q = th.min(th.cat(self.critic(batch.observations, action), dim=1), dim=1, keepdim=True).values
         loss = (alpha * log_prob - q).mean()
         penalty = th.zeros(())
         if self.action_l2:
@@ -106,8 +116,8 @@ class ActionL2SAC(SAC):
             log["actor_loss"].append(actor_loss)
             log["action_l2"].append(penalty)
             if step % self.target_update_interval == 0:
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-                polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+                _polyak(list(self.critic.parameters()), list(self.critic_target.parameters()), self.tau)
+                _polyak(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         for key, values in log.items():
@@ -125,3 +135,27 @@ def _switch_only_on_change(set_training_mode):
             current["mode"] = mode
 
     return switch
+
+
+@contextlib.contextmanager
+def _frozen(module: th.nn.Module):
+    """``module``'s parameters take no gradient inside (gradients still flow through it to its inputs)."""
+    parameters = [p for p in module.parameters() if p.requires_grad]
+    for parameter in parameters:
+        parameter.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for parameter in parameters:
+            parameter.requires_grad_(True)
+
+
+def _polyak(params: list[th.Tensor], target_params: list[th.Tensor], tau: float) -> None:
+    """SB3's ``polyak_update`` (target = (1 - tau) target + tau param, in place), vectorised."""
+    if len(params) != len(target_params):
+        raise ValueError(f"{len(params)} parameters against {len(target_params)} target parameters")
+    if not params:
+        return
+    with th.no_grad():
+        th._foreach_mul_(target_params, 1.0 - tau)
+        th._foreach_add_(target_params, params, alpha=tau)
