@@ -90,7 +90,7 @@ expert-success: $(VENV_STAMP) ## Table: the scripted expert's success rate on th
 pretrain-encoder: $(VENV_STAMP) ## Pretrain the HL camera/sonar ResNet-10 trunks on simulator imagery (~20 min)
 	$(PY) -m paper_repro pretrain-encoder $(ARGS)
 
-train-hl: $(VENV_STAMP) ## Train the HL RLPD policy; a finished run ships it (ARGS="--demos human|expert|mixed"; resumes, "--fresh" restarts; "--mode actor_learner": an actor process beside the learner, as in SERL)
+train-hl: $(VENV_STAMP) ## Train the HL RLPD policy; a finished run ships it (ARGS="--demos human|expert|mixed"; resumes, "--fresh" restarts; "--mode actor_learner": an actor process beside the learner, as in SERL; "--smoothness W": CAPS' smoothness term, off by default)
 	$(PY) -m paper_repro train-hl $(ARGS)
 
 ship-hl: $(VENV_STAMP) ## Ship a train-hl run's best policy to data/checkpoints/hl_rlpd (atomic; ARGS="--run-name NAME")

@@ -34,7 +34,7 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from paper_repro import __version__, targets
 from paper_repro import config
@@ -64,12 +64,21 @@ def non_negative_int(text: str) -> int:
 
 def positive_float(text: str) -> float:
     """An ``argparse`` type: a finite number > 0 (minutes)."""
+    return _finite_number(text, "> 0", lambda value: value > 0)
+
+
+def non_negative_float(text: str) -> float:
+    """An ``argparse`` type: a finite number >= 0 (loss weights)."""
+    return _finite_number(text, ">= 0", lambda value: value >= 0)
+
+
+def _finite_number(text: str, allowed: str, admits: Callable[[float], bool]) -> float:
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    if not admits(value) or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number {allowed}")
     return value
 
 
@@ -242,7 +251,10 @@ COMMANDS: dict[str, Command] = {
                      "actor process steps the env while the learner updates"),
          option("--run-name", default=None, help="run folder under data/runs (default hl_rlpd)"),
          option("--no-ship", action="store_true",
-                help="leave data/checkpoints/hl_rlpd alone when the run finishes (ship it later with ship-hl)")),
+                help="leave data/checkpoints/hl_rlpd alone when the run finishes (ship it later with ship-hl)"),
+         option("--smoothness", type=non_negative_float, default=None,
+                help="beyond SERL: CAPS' temporal smoothness weight in the actor's loss (default 0: SERL's RLPD; "
+                     "agents/high_level/rlpd.py)")),
     ),
     "ship-hl": Command(
         "paper_repro.agents.high_level.ship:main",

@@ -147,6 +147,47 @@ def test_update_changes_parameters_and_is_deterministic():
     assert not leaves_equal(other.critic.params, a.critic.params)
 
 
+def _mean_action_jump(agent: RLPDAgent, batch: dict) -> float:
+    """Mean squared change of the deterministic action tanh(mu) from each observation to the next."""
+    from paper_repro.agents.high_level import rlpd
+
+    means = [rlpd.actor_distribution(agent, agent.actor.params,
+                                     rlpd.encode(agent, agent.critic.params["encoder"], batch[key], None))[0]
+             for key in ("observations", "next_observations")]
+    return float(jnp.mean(jnp.sum((jnp.tanh(means[0]) - jnp.tanh(means[1])) ** 2, axis=-1)))
+
+
+def test_the_smoothness_term_pulls_consecutive_actions_together_and_is_off_by_default():
+    batch = random_batch(TINY.utd * TINY.batch_size, seed=3)
+    assert TINY.smoothness == 0.0
+    trained = {}
+    for weight in (0.0, 10.0):  # a faster actor, so that 20 updates show it
+        agent = RLPDAgent.create(dataclasses.replace(TINY, smoothness=weight, actor_lr=3e-3), example_features(), seed=2)
+        for _ in range(20):
+            agent, _ = agent.update(batch)
+        trained[weight] = agent
+    plain, smooth = (_mean_action_jump(trained[w], batch) for w in (0.0, 10.0))
+    assert smooth < 0.75 * plain, (plain, smooth)
+    # the critic's update does not see the term: the first update's critic is the same either way
+    once = [RLPDAgent.create(dataclasses.replace(TINY, smoothness=w), example_features(), seed=2).update(batch)[0]
+            for w in (0.0, 10.0)]
+    assert leaves_equal(once[0].critic.params, once[1].critic.params)
+    assert not leaves_equal(once[0].actor.params, once[1].actor.params)
+    with pytest.raises(ConfigError, match="smoothness"):
+        dataclasses.replace(TINY, smoothness=-1.0)
+
+
+def test_the_smoothness_field_is_left_out_of_hashes_at_its_default():
+    # runs and checkpoints written before the field existed keep their hashes (they resume and load)
+    from paper_repro.config import describe, from_dict
+
+    assert "smoothness" not in describe(TINY)
+    assert describe(dataclasses.replace(TINY, smoothness=0.5))["smoothness"] == 0.5
+    assert encoder.config_hash(dataclasses.replace(TINY, smoothness=0.5)) != encoder.config_hash(TINY)
+    assert from_dict(RLPDConfig, describe(TINY)) == TINY
+    assert from_dict(RLPDConfig, describe(dataclasses.replace(TINY, smoothness=0.5))).smoothness == 0.5
+
+
 def test_utd_loop_counts_critic_and_actor_steps(agent):
     batch = random_batch(TINY.utd * TINY.batch_size)
     new, _ = agent.update(batch)

@@ -9,6 +9,7 @@ from typing import Any
 from paper_repro.config.checks import LL_CONTROLLERS, check_choice, check_number, check_shape, is_run_name, reject
 from paper_repro.config.environments import HighLevelEnvConfig
 from paper_repro.config.scale import ConfigError, by_scale, is_smoke
+from paper_repro.config.serialize import added_field
 
 
 def _check_widths(obj: Any, name: str) -> None:
@@ -62,6 +63,10 @@ class RLPDConfig:
     init_temperature: float = 0.01  # SERL (RLPD: 1.0)
     target_entropy: float | None = None  # None: -|A| / 2
     backup_entropy: bool = False  # SERL
+    # Beyond SERL: CAPS' temporal smoothness (Mysore et al. 2021), smoothness x mean ||tanh(mu(s)) -
+    # tanh(mu(s'))||^2 over the batch's consecutive observations, in the actor's loss; 0 = SERL's RLPD.
+    # Why: the HL's heading subgoal flips sign step to step where the critic is flat in it (rlpd.py).
+    smoothness: float = added_field(0.0)
     utd: int = 4  # critic steps per update() (SERL's critic-actor ratio)
     batch_size: int = 256  # rows per critic step; half demos, half online
     end_to_end: bool = False  # True: images in the batch, DrQ shift + frozen trunk in each update
@@ -87,6 +92,7 @@ class RLPDConfig:
         if self.target_entropy is not None:
             check_number(self, "target_entropy")
         check_choice(self, "backup_entropy", (True, False))
+        check_number(self, "smoothness", low=0.0, high=100.0)
         check_number(self, "utd", low=1, high=1000, integer=True)
         check_number(self, "batch_size", low=2, high=65536, integer=True)
         if self.batch_size % 2:

@@ -9,6 +9,7 @@ its own ``__post_init__``, as any other.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import types
 import typing
@@ -19,9 +20,31 @@ from paper_repro.config.scale import ConfigError
 C = TypeVar("C")
 
 
+# A field's metadata flag: left out of ``describe`` while it holds its default. For a field added
+# after runs and checkpoints were written, so their hashes, which ``describe`` feeds, still match.
+OMIT_AT_DEFAULT = "omit_at_default"
+
+
+def added_field(default: Any) -> Any:
+    """A dataclass field that ``describe`` leaves out at ``default`` (see ``OMIT_AT_DEFAULT``)."""
+    return dataclasses.field(default=default, metadata={OMIT_AT_DEFAULT: True})
+
+
 def describe(config: Any) -> dict[str, Any]:
-    """A plain-dict view of a (nested) config, for run directories and checkpoints."""
-    return dataclasses.asdict(config)
+    """A plain-dict view of a (nested) config, for run directories and checkpoints:
+    ``dataclasses.asdict``, less the added fields that hold their defaults."""
+    return _described(config)
+
+
+def _described(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {field.name: _described(getattr(value, field.name)) for field in dataclasses.fields(value)
+                if not (field.metadata.get(OMIT_AT_DEFAULT) and getattr(value, field.name) == field.default)}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_described(item) for item in value)
+    if isinstance(value, dict):
+        return {key: _described(item) for key, item in value.items()}
+    return copy.deepcopy(value)
 
 
 def from_dict(cls: type[C], data: Mapping[str, Any]) -> C:

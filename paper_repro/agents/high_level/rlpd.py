@@ -19,6 +19,14 @@ Choices, after SERL's DrQ/RLPD image agent (``serl_launcher``) unless said other
     replacement, which sometimes picks one critic twice); no entropy backup (SERL);
   * temperature learned in log space from ``init_temperature``, target entropy -|A|/2;
   * Adam for everything; dropout 0.1 in the image heads is active in every loss (SERL).
+
+Beyond SERL, off by default (``config.smoothness = 0``): CAPS' temporal smoothness term in the
+actor's loss (Mysore et al. 2021, "Regularizing action policies for smooth control"), the squared
+change of the deterministic action tanh(mu) from each observation to the next. Why: under the
+paper's reward the value of a far goal hardly depends on the heading subgoal of one step, so the
+critic is flat in it and nothing stops the actor's mean heading change from flipping sign from
+one step to the next, and the vehicle weaves (issue 13). The term pulls consecutive subgoals
+together where the critic has no preference; the critic and its loss are untouched.
 """
 
 from __future__ import annotations
@@ -302,12 +310,20 @@ def actor_temperature_step(agent: RLPDAgent, minibatch: dict) -> tuple[RLPDAgent
     encoding = jax.lax.stop_gradient(encode(agent, agent.critic.params["encoder"], obs, k_drop))
     temperature = agent.temperature
 
+    smoothness = agent.config.smoothness
+    if smoothness:  # the next observations' encoding, as the actor reads it (fold_in: the keys above stay)
+        next_encoding = jax.lax.stop_gradient(encode(agent, agent.critic.params["encoder"],
+                                                     minibatch["next_observations"], jax.random.fold_in(k_drop, 1)))
+
     def actor_loss_fn(actor_params):
         mean, log_std = actor_distribution(agent, actor_params, encoding)
         actions, log_probs = tanh_gaussian_sample(k_sample, mean, log_std)
         q_encoding = encode(agent, agent.critic.params["encoder"], obs, k_drop_q)
         qs = agent.modules.ensemble.apply({"params": agent.critic.params["ensemble"]}, q_encoding, actions)
         loss = jnp.mean(temperature * log_probs - jnp.mean(qs, axis=0))
+        if smoothness:
+            next_mean, _ = actor_distribution(agent, actor_params, next_encoding)
+            loss = loss + smoothness * jnp.mean(jnp.sum((jnp.tanh(mean) - jnp.tanh(next_mean)) ** 2, axis=-1))
         return loss, -jnp.mean(log_probs)
 
     (actor_loss, entropy), grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(agent.actor.params)

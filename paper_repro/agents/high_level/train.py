@@ -626,14 +626,17 @@ def _finish(run: Run, reason: str | None, shipped: bool) -> dict[str, Any]:
 
 def main(fresh: bool = False, encoder_weights: str | None = None, demos: str | None = None,
          record: bool = False, max_minutes: float | None = None, mode: str | None = None,
-         run_name: str | None = None, no_ship: bool = False) -> None:
+         run_name: str | None = None, no_ship: bool = False, smoothness: float | None = None) -> None:
     """``train-hl`` command."""
     overrides: dict[str, Any] = {"record_eval": record}
     if max_minutes is not None:
         overrides["max_wall_clock_s"] = 60.0 * max_minutes
     overrides.update({k: v for k, v in (("mode", mode), ("run_name", run_name)) if v is not None})
+    config = HLTrainConfig.for_scale(**overrides)
+    if smoothness is not None:
+        config = dataclasses.replace(config, agent=dataclasses.replace(config.agent, smoothness=smoothness))
     try:
-        summary = train(HLTrainConfig.for_scale(**overrides), encoder_weights=encoder_weights, demo_path=demos,
+        summary = train(config, encoder_weights=encoder_weights, demo_path=demos,
                         fresh=fresh, ship=False if no_ship else None)
     except (DemoError, FileNotFoundError, encoder.EncoderError, checkpoint.CheckpointError,
             buffers.BufferError) as error:
