@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-randomised table-generalisation figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -104,6 +104,12 @@ table-noise: $(VENV_STAMP) ## Tables: the paper's sensor-noise preset and HL suc
 
 table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all sensors but the sonar
 	$(PY) -m paper_repro table-fog $(W) $(ARGS)
+
+train-hl-smooth: $(VENV_STAMP) ## Beyond SERL: train-hl with CAPS' smoothness term, shipped to data/checkpoints/hl_rlpd_smooth (~20 min; ARGS=--fresh)
+	$(PY) -m paper_repro train-hl-smooth $(ARGS)
+
+table-smoothness: $(VENV_STAMP) ## Table: the paper's HL beside the smoothness variant (trajectory lengths, heading weave, success rates)
+	$(PY) -m paper_repro table-smoothness $(W) $(ARGS)
 
 table-currents: $(VENV_STAMP) ## Table: HL success rates in 0.2 and 0.5 m/s cross-currents (beyond the paper)
 	$(PY) -m paper_repro table-currents $(W) $(ARGS)

@@ -229,6 +229,18 @@ COMMANDS: dict[str, Command] = {
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),
     ),
+    "train-hl-smooth": Command(
+        "paper_repro.experiments.smooth_hl:run",
+        "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "
+        "data/checkpoints/hl_rlpd_smooth, for table-smoothness (~20 min)",
+        (option("--fresh", action="store_true", help="discard the run and start over"),),
+    ),
+    "table-smoothness": Command(
+        "paper_repro.experiments.table_smoothness:run",
+        "the paper's HL beside the smoothness variant: trajectory lengths against RRT* + PD, heading weave, "
+        "success rates (issue 13)",
+        (workers_option(),),
+    ),
     "train-hl-vehicle": Command(
         "paper_repro.experiments.vehicle_hl:run",
         "the HL pipeline (demos, RLPD, ship) on another vehicle preset, for table-vehicles' HL rows (~20 min)",

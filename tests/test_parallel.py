@@ -97,7 +97,7 @@ def test_the_cli_refuses_a_bad_workers_value_by_name(value, capsys):
 def test_every_evaluation_command_takes_workers():
     commands = cli.all_commands()
     for name in ("table-tests", "table-noise", "table-fog", "table-trajectory", "table-ll", "expert-success",
-                 "table-currents", "table-vehicles", "reproduce", "reproduce-check"):
+                 "table-currents", "table-vehicles", "table-smoothness", "reproduce", "reproduce-check"):
         flags = [flag for flags, _ in commands[name].options for flag in flags]
         assert "--workers" in flags, name
 

@@ -29,6 +29,7 @@ LL_TRACKING = "ll_tracking.json"
 EXPERT_PATHS = "expert_paths.json"
 VEHICLES = "vehicles.json"
 TABLE_GENERALISATION = "table_generalisation.json"
+TABLE_SMOOTHNESS = "table_smoothness.json"
 SWEEP_TRIAL = "sweep/{kind}_seed{seed}.json"  # one sweep trial (``experiments/sweep.py``)
 
 
@@ -53,6 +54,7 @@ SCHEMAS: dict[str, Schema | type] = {
     EXPERT_PATHS: {"route_planner": str, "controller": str, "goals": dict},
     VEHICLES: {"default": str, "presets": dict},
     TABLE_GENERALISATION: {"protocol": dict, "policies": dict, "records": list},
+    TABLE_SMOOTHNESS: {"protocol": dict, "policies": dict, "runs": list, "episodes": dict},
     sweep_trial("ll", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
     sweep_trial("hl", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
 }

@@ -32,6 +32,8 @@ SECTIONS = (
                                                                                  "sonar_noise.png")),
     ("Decreased visibility: fog 0.1 and noise on all sensors but the sonar", ("table_tests_fog",),
      ("trajectories_seen_fog.png", "camera_fog.png")),
+    ("Beyond SERL: a smoothness term against the learned paths' weave", ("table_smoothness", "table_smoothness_tests"),
+     ()),
     ("Beyond the paper: cross-currents", ("table_currents",), ("trajectories_currents.png",)),
     ("Which vehicle the tables use: the two dynamics presets", ("table_vehicles",), ()),
     ("Beyond the paper: generalisation to unseen geometry (randomised training scenes)",

@@ -1,0 +1,196 @@
+"""``table-smoothness``: the paper's HL beside the one trained with CAPS' smoothness term (issue 13).
+
+Both policies fly ``table_trajectory``'s learned runs (its goals, seeds and count) and
+``table_tests``' protocol (its goals and seeds). Per trajectory goal the table gives the runs
+reached, the mean path length against our RRT* + PD's (``table_trajectory``'s records), and two
+measures of weaving: the heading travel (the sum of |yaw change| over a run's 10 Hz poses) and
+how often the heading subgoal dpsi changes sign from one HL step to the next. Written:
+
+  figures/table_smoothness.md|csv|tex         per goal and policy
+  figures/table_smoothness_tests.md|csv|tex   successes per goal area and policy
+  data/results/table_smoothness.json          every run and episode
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from paper_repro import paths
+from paper_repro.config import TESTS_PROTOCOL
+from paper_repro.experiments import parallel, results, smooth_hl, success_tables, table_trajectory
+from paper_repro.experiments.success_tables import SEEN, UNSEEN, cell, counts
+from paper_repro.report import tables
+
+STEM = "table_smoothness"
+RESULTS_NAME = results.TABLE_SMOOTHNESS
+TARGET_EXCESS = 0.03  # issue 13: learned paths within 3 % of RRT* + PD's
+
+
+def policies() -> dict[str, Path]:
+    """The two HL policies, by the label the tables give them."""
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    return {"paper's RLPD (shipped)": policy_lib.shipped_dir(),
+            f"RLPD + smoothness {smooth_hl.SMOOTHNESS:g}": smooth_hl.shipped_dir()}
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One learned run of one policy to one trajectory goal: table_trajectory's seed for it."""
+
+    policy: str
+    folder: str
+    goal: str
+    seed: int
+    execution: int
+
+
+class Worker:
+    """One worker's HL env and policies (each loaded on first use), recording the HL actions."""
+
+    def __init__(self):
+        self._loaded: dict[str, Any] = {}
+
+    def get(self, folder: str):
+        if folder not in self._loaded:
+            from paper_repro.agents.high_level import policy as policy_lib
+            from paper_repro.experiments import learned_trajectories
+
+            policy = _Recorded(policy_lib.load_policy(folder))
+            self._loaded[folder] = (learned_trajectories.make_env(policy=policy), policy)
+        return self._loaded[folder]
+
+    def close(self) -> None:
+        for env, _ in self._loaded.values():
+            env.close()
+
+
+class _Recorded:
+    """A policy that keeps the actions it took (the heading subgoals of a run)."""
+
+    def __init__(self, policy: Any):
+        self.policy, self.actions = policy, []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.policy, name)
+
+    def act(self, obs, info=None):
+        action = self.policy.act(obs, info)
+        self.actions.append(float(np.asarray(action)[3]))
+        return action
+
+
+def run_unit(worker: Worker, unit: Run) -> dict[str, Any]:
+    from paper_repro.experiments import learned_trajectories
+    from paper_repro.planning.map2d import polyline_length
+
+    env, policy = worker.get(unit.folder)
+    policy.actions = []
+    record = learned_trajectories.learned_run(env, policy, table_trajectory.goal_point(unit.goal).tolist(),
+                                              unit.seed, unit.execution)
+    yaws = np.unwrap(np.asarray(record["yaws"], dtype=np.float64))
+    dpsi = np.asarray(policy.actions)
+    return {"policy": unit.policy, "goal": unit.goal, "seed": unit.seed, "execution": unit.execution,
+            "success": record["success"], "collided": record["collided"], "reason": record["reason"],
+            "length": float(polyline_length(record["positions"][:, :2])),
+            "heading_travel_deg": float(np.degrees(np.abs(np.diff(yaws)).sum())),
+            "dpsi": dpsi.round(4).tolist()}
+
+
+def measure(chosen: Mapping[str, Path], workers: int | None = 1) -> dict[str, Any]:
+    """Every policy's trajectory runs and table_tests episodes (``workers`` processes)."""
+    config = table_trajectory.default_config()
+    units = [Run(label, str(folder), goal, table_trajectory.run_seed(config, "learned", g, 0, 0) + e, e)
+             for label, folder in chosen.items() for g, goal in enumerate(config.goals)
+             for e in range(config.learned_runs_per_goal)]
+    runs = parallel.run_episodes(run_unit, units, Worker, workers=workers, desc="table-smoothness runs",
+                                 name=lambda u: f"{u.policy} to {u.goal} (seed {u.seed})")
+    episodes = {label: [r.as_dict() for r in success_tables.evaluate_protocol(TESTS_PROTOCOL, workers=workers,
+                                                                               policy=folder)]
+                for label, folder in chosen.items()}
+    return {"runs": runs, "episodes": episodes}
+
+
+def sign_flip_share(dpsi: Sequence[float]) -> float | None:
+    """The share of consecutive HL steps whose heading subgoals have opposite signs (None: < 2 steps)."""
+    signs = np.sign(np.asarray(dpsi, dtype=np.float64))
+    return float(np.mean(signs[1:] * signs[:-1] < 0)) if len(signs) > 1 else None
+
+
+def trajectory_rows(runs: Sequence[Mapping[str, Any]], rrt: Mapping[str, float | None]) -> list[list[Any]]:
+    """Per goal and policy: reached, mean length, its excess over RRT* + PD, heading travel, sign flips."""
+    body = []
+    for goal, label in table_trajectory.GOAL_LABELS.items():
+        for policy in dict.fromkeys(r["policy"] for r in runs):
+            chosen = [r for r in runs if r["goal"] == goal and r["policy"] == policy]
+            if not chosen:
+                continue
+            reached = [r for r in chosen if r["success"]]
+            length = float(np.mean([r["length"] for r in reached])) if reached else None
+            excess = length / rrt[goal] - 1 if length is not None and rrt.get(goal) else None
+            flips = [f for f in (sign_flip_share(r["dpsi"]) for r in chosen) if f is not None]
+            body.append([label, policy, f"{len(reached)}/{len(chosen)}", length, rrt.get(goal),
+                         None if excess is None else 100 * excess,
+                         float(np.mean([r["heading_travel_deg"] for r in chosen])),
+                         float(np.mean(flips)) if flips else None,
+                         None if excess is None else ("yes" if excess <= TARGET_EXCESS + 1e-9 and  # 3 % counts
+                                                      len(reached) == len(chosen) else "no")])
+    return body
+
+
+def tests_rows(episodes: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[list[Any]]:
+    """Per policy: the seen and unseen areas' successes (95 % Wilson intervals)."""
+    body = []
+    for policy, records in episodes.items():
+        counted = counts(records)
+        seen = [sum(counted[a][i] for a in SEEN) for i in (0, 1)]
+        body.append([policy, cell(*seen), *[cell(*counted[a]) for a in SEEN + UNSEEN]])
+    return body
+
+
+def run(workers: int | None = None) -> dict[str, Any]:
+    """Evaluate both policies (``workers`` processes, default one per core); write the tables and records."""
+    from paper_repro.experiments.sweep_report import our_rrt_star
+
+    parallel.check_workers(workers)
+    chosen = policies()
+    missing = [f"{label}: {folder}" for label, folder in chosen.items() if not folder.is_dir()]
+    if missing:
+        raise SystemExit(f"table-smoothness: no shipped policy at {'; '.join(missing)} (make train-hl, "
+                         "make train-hl-smooth)")
+    rrt = our_rrt_star()
+    if not rrt:
+        raise SystemExit("table-smoothness: no RRT* + PD records yet; run make table-trajectory first")
+    measured = measure(chosen, workers)
+    raw = {"protocol": {"trajectory": dataclasses.asdict(table_trajectory.default_config()),
+                        "tests": {"seed": TESTS_PROTOCOL.seed, **TESTS_PROTOCOL.describe()}},
+           "policies": {label: paths.portable(folder) for label, folder in chosen.items()},
+           "rrt_star_pd_mean_m": rrt, **measured}
+    written_results = results.write(RESULTS_NAME, raw, default=str)
+    header = ["Goal", "HL policy", "Reached", "Mean length (m)", "RRT* + PD (m)", "Over RRT* + PD (%)",
+              "Heading travel (deg)", "dpsi sign flips (share of steps)", "Within 3 %, all reached"]
+    notes = ["Both policies: the same demos, trunk, seed and budget (train-hl); the second adds CAPS' temporal "
+             f"smoothness term (weight {smooth_hl.SMOOTHNESS:g}) to the actor's loss (make train-hl-smooth). "
+             "The paper's tables use the first.",
+             "Runs: table_trajectory's learned runs (its goals, seeds and count); RRT* + PD: its mean (data/results/"
+             "trajectory_runs.json). Lengths 2D, 10 Hz true poses, over the runs that reached the goal.",
+             "Heading travel: the sum of |yaw change| over a run (mean over runs); sign flips: the share of "
+             "consecutive HL steps whose heading subgoals dpsi have opposite signs (mean over runs). Target "
+             "(issue 13): within 3 % of RRT* + PD, every run reached."]
+    written = tables.write_table(STEM, header, trajectory_rows(measured["runs"], rrt),
+                                 caption="Learned paths with and without the smoothness term", notes=notes)
+    tests_header = ["HL policy", "Seen (3 areas)", *SEEN, *UNSEEN]
+    tests_notes = ["table_tests' protocol (its goals and seeds, fog 0.03, no sensor noise) for both policies. Cells: "
+                   "successes/episodes (95 % Wilson score interval)."]
+    written_tests = tables.write_table(f"{STEM}_tests", tests_header, tests_rows(measured["episodes"]),
+                                       caption="HL success rates with and without the smoothness term",
+                                       notes=tests_notes)
+    for row in trajectory_rows(measured["runs"], rrt) + tests_rows(measured["episodes"]):
+        print("  " + " | ".join("" if c is None else f"{c:.3g}" if isinstance(c, float) else str(c) for c in row))
+    for path in [*written.values(), *written_tests.values(), written_results]:
+        print(f"  wrote {path}")
+    return {"records": written_results, "table": written, "tests_table": written_tests}

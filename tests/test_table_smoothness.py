@@ -1,0 +1,57 @@
+"""table-smoothness: its rows from records (excess over RRT* + PD, the 3 % verdict, the weave
+measures) and one real run of each shipped policy at smoke scale."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from paper_repro.experiments import table_smoothness
+from paper_repro.experiments.success_tables import SEEN, UNSEEN
+
+
+def _run(policy, goal, length, success=True, dpsi=(0.1, 0.2), travel=10.0):
+    return {"policy": policy, "goal": goal, "success": success, "length": length, "dpsi": list(dpsi),
+            "heading_travel_deg": travel}
+
+
+def test_sign_flips_count_opposite_signs_of_consecutive_heading_subgoals():
+    assert table_smoothness.sign_flip_share([0.3, -0.2, 0.1, 0.4]) == pytest.approx(2 / 3)
+    assert table_smoothness.sign_flip_share([0.3, 0.2, 0.1]) == 0.0
+    assert table_smoothness.sign_flip_share([0.3]) is None
+
+
+def test_trajectory_rows_give_the_excess_over_rrt_star_and_the_3_percent_verdict():
+    rrt = {"behind_cone": 10.0, "cube_cone": 10.0}
+    runs = [_run("a", "behind_cone", 10.2), _run("a", "behind_cone", 10.4),  # +3 %: within, both reached
+            _run("b", "behind_cone", 10.0), _run("b", "behind_cone", 99.0, success=False),  # one missed
+            _run("a", "cube_cone", 10.5, dpsi=(0.1, -0.1, 0.1), travel=30.0)]  # +5 %
+    rows = {(r[0], r[1]): r for r in table_smoothness.trajectory_rows(runs, rrt)}
+    a, b, c = rows[("Behind Cone", "a")], rows[("Behind Cone", "b")], rows[("Cube Cone", "a")]
+    assert a[2:6] == ["2/2", pytest.approx(10.3), 10.0, pytest.approx(3.0)] and a[8] == "yes"
+    assert b[2] == "1/2" and b[3] == pytest.approx(10.0) and b[8] == "no"  # a missed run fails the target
+    assert c[5] == pytest.approx(5.0) and c[6] == 30.0 and c[7] == 1.0 and c[8] == "no"
+    assert ("Cone Cylinder", "a") not in rows  # no runs, no row
+
+
+def test_tests_rows_sum_the_seen_areas():
+    records = [{"goal_area": area, "success": i < 3} for area in SEEN + UNSEEN for i in range(4)]
+    (row,) = table_smoothness.tests_rows({"p": records})
+    assert row[0] == "p" and row[1].startswith("9/12") and all(c.startswith("3/4") for c in row[2:])
+
+
+def test_both_shipped_policies_fly_the_runs_and_the_tests_protocol(monkeypatch):
+    from paper_repro.experiments import table_trajectory
+
+    one = table_trajectory.default_config()
+    monkeypatch.setattr(table_trajectory, "default_config",
+                        lambda: dataclasses.replace(one, goals=one.goals[:1], learned_runs_per_goal=1))
+    chosen = table_smoothness.policies()
+    measured = table_smoothness.measure(chosen, workers=1)
+    assert [(r["policy"], r["goal"], r["execution"]) for r in measured["runs"]] == [(p, one.goals[0], 0) for p in chosen]
+    for record in measured["runs"]:
+        assert record["length"] > 0 and record["heading_travel_deg"] >= 0 and record["dpsi"]
+        assert all(-3.2 < d < 3.2 for d in record["dpsi"])  # heading subgoals within [-pi, pi]
+    assert set(measured["episodes"]) == set(chosen)
+    assert all({r["goal_area"] for r in records} == set(SEEN + UNSEEN) for records in measured["episodes"].values())
