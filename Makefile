@@ -105,7 +105,7 @@ table-noise: $(VENV_STAMP) ## Tables: the paper's sensor-noise preset and HL suc
 table-fog: $(VENV_STAMP) ## Table: HL success rates in fog 0.1 with noise on all sensors but the sonar
 	$(PY) -m paper_repro table-fog $(W) $(ARGS)
 
-train-hl-smooth: $(VENV_STAMP) ## Beyond SERL: train-hl with CAPS' smoothness term, shipped to data/checkpoints/hl_rlpd_smooth (~20 min; ARGS=--fresh)
+train-hl-smooth: $(VENV_STAMP) ## Beyond SERL: train-hl with CAPS' smoothness term, shipped to data/checkpoints/hl_rlpd_smooth (~20 min; ARGS="--seed K": RLPD seed K, a row of its own; --fresh)
 	$(PY) -m paper_repro train-hl-smooth $(ARGS)
 
 table-smoothness: $(VENV_STAMP) ## Table: the paper's HL beside the smoothness variant (trajectory lengths, heading weave, success rates)

@@ -233,7 +233,9 @@ COMMANDS: dict[str, Command] = {
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "
         "data/checkpoints/hl_rlpd_smooth, for table-smoothness (~20 min)",
-        (option("--fresh", action="store_true", help="discard the run and start over"),),
+        (option("--fresh", action="store_true", help="discard the run and start over"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0, train-hl's); another seed ships to data/checkpoints/hl_rlpd_smooth_seed<K>")),
     ),
     "table-smoothness": Command(
         "paper_repro.experiments.table_smoothness:run",

@@ -55,3 +55,18 @@ def test_both_shipped_policies_fly_the_runs_and_the_tests_protocol(monkeypatch):
         assert all(-3.2 < d < 3.2 for d in record["dpsi"])  # heading subgoals within [-pi, pi]
     assert set(measured["episodes"]) == set(chosen)
     assert all({r["goal_area"] for r in records} == set(SEEN + UNSEEN) for records in measured["episodes"].values())
+
+
+def test_the_variant_is_train_hls_config_with_the_term_in_a_run_of_its_own():
+    from paper_repro.config import HLTrainConfig
+    from paper_repro.experiments import smooth_hl
+
+    base, variant = HLTrainConfig.for_scale(), smooth_hl.config()
+    assert variant.agent == dataclasses.replace(base.agent, smoothness=smooth_hl.SMOOTHNESS) and variant.seed == 0
+    assert dataclasses.replace(variant, agent=base.agent, run_name=base.run_name) == base  # nothing else differs
+    assert variant.run_name != base.run_name
+    other = smooth_hl.config(seed=2)
+    assert other.seed == 2 and other.run_name == f"{variant.run_name}_seed2"
+    assert smooth_hl.shipped_name(2) == f"{smooth_hl.shipped_name()}_seed2"
+    with pytest.raises(ValueError, match="seed = -1"):
+        smooth_hl.config(seed=-1)

@@ -1,6 +1,6 @@
 """``table-smoothness``: the paper's HL beside the one trained with CAPS' smoothness term (issue 13).
 
-Both policies fly ``table_trajectory``'s learned runs (its goals, seeds and count) and
+Both policies (and the variant's other RLPD seeds, where shipped) fly ``table_trajectory``'s learned runs (its goals, seeds and count) and
 ``table_tests``' protocol (its goals and seeds). Per trajectory goal the table gives the runs
 reached, the mean path length against our RRT* + PD's (``table_trajectory``'s records), and two
 measures of weaving: the heading travel (the sum of |yaw change| over a run's 10 Hz poses) and
@@ -31,11 +31,13 @@ TARGET_EXCESS = 0.03  # issue 13: learned paths within 3 % of RRT* + PD's
 
 
 def policies() -> dict[str, Path]:
-    """The two HL policies, by the label the tables give them."""
+    """The HL policies, by the label the tables give them: the paper's, the variant's, and the variant's
+    other RLPD seeds where shipped (``make train-hl-smooth ARGS="--seed K"``)."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return {"paper's RLPD (shipped)": policy_lib.shipped_dir(),
-            f"RLPD + smoothness {smooth_hl.SMOOTHNESS:g}": smooth_hl.shipped_dir()}
+    variant = f"RLPD + smoothness {smooth_hl.SMOOTHNESS:g}"
+    return {"paper's RLPD (shipped)": policy_lib.shipped_dir(), variant: smooth_hl.shipped_dir(),
+            **{f"{variant}, seed {k}": folder for k, folder in smooth_hl.other_seeds().items()}}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,9 +175,9 @@ def run(workers: int | None = None) -> dict[str, Any]:
     written_results = results.write(RESULTS_NAME, raw, default=str)
     header = ["Goal", "HL policy", "Reached", "Mean length (m)", "RRT* + PD (m)", "Over RRT* + PD (%)",
               "Heading travel (deg)", "dpsi sign flips (share of steps)", "Within 3 %, all reached"]
-    notes = ["Both policies: the same demos, trunk, seed and budget (train-hl); the second adds CAPS' temporal "
-             f"smoothness term (weight {smooth_hl.SMOOTHNESS:g}) to the actor's loss (make train-hl-smooth). "
-             "The paper's tables use the first.",
+    notes = ["The first two policies: the same demos, trunk, RLPD seed and budget (train-hl); the second adds CAPS' "
+             f"temporal smoothness term (weight {smooth_hl.SMOOTHNESS:g}) to the actor's loss (make train-hl-smooth). "
+             "A 'seed K' row: the second with RLPD seed K (the same demos). The paper's tables use the first.",
              "Runs: table_trajectory's learned runs (its goals, seeds and count); RRT* + PD: its mean (data/results/"
              "trajectory_runs.json). Lengths 2D, 10 Hz true poses, over the runs that reached the goal.",
              "Heading travel: the sum of |yaw change| over a run (mean over runs); sign flips: the share of "
