@@ -1,7 +1,7 @@
 """``table-smoothness``: the paper's HL beside the one trained with CAPS' smoothness term (issue 13).
 
-Both policies (and the variant's other RLPD seeds, where shipped) fly ``table_trajectory``'s learned runs (its goals, seeds and count) and
-``table_tests``' protocol (its goals and seeds). Per trajectory goal the table gives the runs
+Both policies (and the variant's other RLPD seeds, where shipped) fly ``table_trajectory``'s
+learned runs (its goals, seeds and count) and ``table_tests``' protocol (its goals and seeds). Per trajectory goal the table gives the runs
 reached, the mean path length against our RRT* + PD's (``table_trajectory``'s records), and two
 measures of weaving: the heading travel (the sum of |yaw change| over a run's 10 Hz poses) and
 how often the heading subgoal dpsi changes sign from one HL step to the next. Written:
@@ -155,7 +155,7 @@ def tests_rows(episodes: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[list
 
 
 def run(workers: int | None = None) -> dict[str, Any]:
-    """Evaluate both policies (``workers`` processes, default one per core); write the tables and records."""
+    """Evaluate every policy (``workers`` processes, default one per core); write the tables and records."""
     from paper_repro.experiments.sweep_report import our_rrt_star
 
     parallel.check_workers(workers)
@@ -183,15 +183,16 @@ def run(workers: int | None = None) -> dict[str, Any]:
              "Heading travel: the sum of |yaw change| over a run (mean over runs); sign flips: the share of "
              "consecutive HL steps whose heading subgoals dpsi have opposite signs (mean over runs). Target "
              "(issue 13): within 3 % of RRT* + PD, every run reached."]
-    written = tables.write_table(STEM, header, trajectory_rows(measured["runs"], rrt),
+    trajectory_body, tests_body = trajectory_rows(measured["runs"], rrt), tests_rows(measured["episodes"])
+    written = tables.write_table(STEM, header, trajectory_body,
                                  caption="Learned paths with and without the smoothness term", notes=notes)
     tests_header = ["HL policy", "Seen (3 areas)", *SEEN, *UNSEEN]
-    tests_notes = ["table_tests' protocol (its goals and seeds, fog 0.03, no sensor noise) for both policies. Cells: "
+    tests_notes = ["table_tests' protocol (its goals and seeds, fog 0.03, no sensor noise) for every policy. Cells: "
                    "successes/episodes (95 % Wilson score interval)."]
-    written_tests = tables.write_table(f"{STEM}_tests", tests_header, tests_rows(measured["episodes"]),
+    written_tests = tables.write_table(f"{STEM}_tests", tests_header, tests_body,
                                        caption="HL success rates with and without the smoothness term",
                                        notes=tests_notes)
-    for row in trajectory_rows(measured["runs"], rrt) + tests_rows(measured["episodes"]):
+    for row in trajectory_body + tests_body:
         print("  " + " | ".join("" if c is None else f"{c:.3g}" if isinstance(c, float) else str(c) for c in row))
     for path in [*written.values(), *written_tests.values(), written_results]:
         print(f"  wrote {path}")
