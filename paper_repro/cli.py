@@ -302,7 +302,10 @@ COMMANDS: dict[str, Command] = {
                 help="trial kinds to run: ll, hl (default: both)"),
          option("--cpus", type=positive_int, default=None,
                 help="CPUs of the local Ray instance (default: every core; ignored with RAY_ADDRESS)"),
-         option("--no-report", dest="report", action="store_false", help="skip sweep-report afterwards")),
+         option("--no-report", dest="report", action="store_false", help="skip sweep-report afterwards"),
+         option("--refresh-trajectory", dest="refresh_trajectory", action="store_true",
+                help="train nothing: measure the finished HL trials' learned trajectory runs again (on their shipped "
+                     "policies) where they ended by an older rule, then sweep-report")),
     ),
     "sweep-report": Command(
         "paper_repro.experiments.sweep_report:main",

@@ -107,12 +107,23 @@ def test_learned_trajectory_runs_end_at_the_follower_tolerance():
     assert len(runs) == 2
     for run in runs:
         assert run["success"] and not run["collided"]
-        end = np.asarray(run["positions"][-1])
-        assert np.linalg.norm(end - [4.0, 1.0, 2.0]) < 0.2 + 1e-6  # the follower's goal tolerance
+        to_goal = np.hypot(*(np.asarray(run["positions"])[:, :2] - [4.0, 1.0]).T)
+        assert to_goal[-1] < 0.2  # the follower's goal tolerance, in the plane
+        assert to_goal[:-1].min() >= 0.2  # and the run ends at the first 10 Hz pose within it, as the follower's
+        assert run["end_depth_error"] == pytest.approx(abs(run["positions"][-1][2] - 2.0), abs=1e-4)
         steps = np.linalg.norm(np.diff(run["positions"], axis=0), axis=1)
         assert steps.max() < 0.15  # 10 Hz samples of a < 1 m/s vehicle
     starts = [np.asarray(r["positions"][0]) for r in runs]
     assert not np.allclose(starts[0], starts[1])  # seeded start offsets differ between runs
+
+
+def test_a_trajectory_checkpoint_is_not_resumed_across_a_change_of_where_learned_runs_end(monkeypatch):
+    from paper_repro.experiments import table_trajectory
+
+    config = table_trajectory.default_config()
+    before = table_trajectory.fingerprint(config)
+    monkeypatch.setattr(learned_trajectories, "END_RULE", "when the HL env says so (2 Hz)")
+    assert table_trajectory.fingerprint(config) != before
 
 
 def test_trajectory_table_keeps_learned_rows_pending_without_a_policy(monkeypatch):

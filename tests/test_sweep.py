@@ -18,7 +18,7 @@ import pytest
 from paper_repro import manifest, paths
 from paper_repro.control import learned
 from paper_repro.config import ConfigError
-from paper_repro.experiments import results, sweep, sweep_report, sweep_ship, table_trajectory
+from paper_repro.experiments import results, sweep, sweep_report, sweep_ship, sweep_trials, table_trajectory
 from paper_repro.scenario import TRAJECTORY_GOALS
 
 
@@ -122,7 +122,8 @@ def _hl(seed: int, rrt: dict[str, float], noise_success: int) -> dict:
                   for goal in TRAJECTORY_GOALS}
     return {"trial": f"hl_seed{seed}", "kind": "hl", "seed": seed, "training": {"env_steps": 16},
             "hl": {"conditions": {"tests": {"counts": counts}, "noise": {"counts": noise},
-                                  "fog": {"counts": counts}}, "trajectory": trajectory}}
+                                  "fog": {"counts": counts}}, "trajectory": trajectory,
+                   "trajectory_end": sweep_trials.trajectory_end()}}
 
 
 def _verdicts() -> dict[str, str]:
@@ -160,3 +161,55 @@ def test_tables_over_seeds_and_claim_verdicts_come_from_the_results_files(root):
     for stem in ("table_seeds_trajectory", "table_claims"):
         assert (paths.tables_dir() / f"{stem}.md").exists()
     assert (paths.figures_dir() / "seeds_spread.png").exists()  # the spread over seeds, drawn with OpenCV
+
+
+def test_trajectory_runs_that_ended_by_another_rule_are_left_out_and_named(root):
+    records = results.read("trajectory_runs.json")
+    summary = table_trajectory.summarize(records)
+    rrt = {goal: summary[("rrt_star", goal)]["avg"] for goal in records["goals"]}
+    results.write("sweep/hl_seed1.json", _hl(1, rrt, noise_success=20))
+    old = _hl(2, {goal: 2 * v for goal, v in rrt.items()}, noise_success=20)  # runs twice as long, by an old rule
+    old["hl"].pop("trajectory_end")
+    results.write("sweep/hl_seed2.json", old)
+    trials = sweep_report.read_trials()
+    assert sweep_report.stale_trajectories(trials["hl"]) == ["hl_seed2"]
+    excess = [row for row in sweep_report.trajectory_rows(trials["hl"], rrt) if row[1] == "vs RRT* + PD (%)"]
+    assert len(excess) == len(TRAJECTORY_GOALS)
+    for row in excess:
+        assert row[5] == 2 and row[7] == pytest.approx(5.0)  # two seeds; the mean is seed 1's +5 %, not (5 + 100) / 2
+    sweep_report.main()
+    text = (paths.tables_dir() / "table_seeds_trajectory.md").read_text()
+    assert "Left out" in text and "hl_seed2" in text
+
+
+def test_refresh_measures_only_finished_hl_trials_whose_runs_ended_by_another_rule(root):
+    current = _hl(1, {goal: 10.0 for goal in TRAJECTORY_GOALS}, noise_success=20)
+    results.write("sweep/hl_seed1.json", current)  # measured by today's rule: nothing to do
+    old = _hl(2, {goal: 10.0 for goal in TRAJECTORY_GOALS}, noise_success=20)
+    old["hl"].pop("trajectory_end")
+    results.write("sweep/hl_seed2.json", old)  # an older rule, but no shipped policy to measure again
+    outcome = sweep.refresh_trajectories([1, 2, 3])
+    assert outcome["hl_seed1"] == "skipped"
+    assert outcome["hl_seed2"].startswith("failed: no shipped policy")
+    assert outcome["hl_seed3"].startswith("not finished")
+    assert json.loads((paths.results_dir() / sweep.result_name("hl", 2)).read_text()) == old  # left as it was
+
+
+def test_a_refreshed_result_keeps_training_and_success_results_and_names_its_rule(monkeypatch):
+    old = _hl(2, {goal: 10.0 for goal in TRAJECTORY_GOALS}, noise_success=7)
+    old["hl"].pop("trajectory_end")
+    fresh = {goal: [{"success": True, "collided": False, "seed": 1, "length": 9.0}] for goal in TRAJECTORY_GOALS}
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    monkeypatch.setattr(policy_lib, "load_policy", lambda folder: f"policy in {folder}")
+    flown = []
+    monkeypatch.setattr(sweep_trials, "trajectory_runs",
+                        lambda policy, controller: flown.append(controller) or (fresh if policy == "policy in here" else None))
+    refreshed = sweep_trials.refresh_trajectory(old, "here")
+    assert refreshed["hl"]["trajectory"] == fresh and refreshed["hl"]["trajectory_end"] == sweep_trials.trajectory_end()
+    assert flown == ["learned_as_trained"]  # a result that names no LL predates the symmetrisation: the actor as trained
+    assert refreshed["hl"]["ll_controller"] == "learned_as_trained"
+    sweep_trials.refresh_trajectory({**old, "hl": {**old["hl"], "ll_controller": "learned"}}, "here")
+    assert flown[-1] == "learned"  # a result that names its LL is flown with it
+    assert refreshed["training"] == old["training"] and refreshed["hl"]["conditions"] == old["hl"]["conditions"]
+    assert "trajectory_end" not in old["hl"]  # the input is not changed in place

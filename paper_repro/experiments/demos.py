@@ -246,10 +246,11 @@ def write_expert_paths(result: dict[str, Any]) -> dict[str, Any]:
              f"{g['reached']}/{g['runs']}", g["collisions"]] for name, g in result["goals"].items()]
     notes = [f"Scripted expert, route planner '{result['route_planner']}' keeping {result['clearance_m']} m from "
              f"every footprint, LL controller '{result['controller']}'; runs start at the scenario's start (seeded "
-             "5 cm offset) and end within 0.2 m of the goal, as the trajectory table's learned runs.",
+             "5 cm offset) and end at the first 10 Hz pose within 0.2 m of the goal, as the trajectory table's "
+             "learned runs (and its RRT* + PD runs).",
              "Shortest: the visibility-graph optimum on the footprints inflated by the clearance. Target: within 2 %. "
-             "Negative: the carrot (1.9 m ahead on the route) cuts the route's corners; the closest approach says "
-             "by how much (the hull's half-diagonal is about 0.43 m)."]
+             "Negative: a run ends up to 0.2 m short of the goal, and the carrot (1.9 m ahead on the route) cuts the "
+             "route's corners; the closest approach says by how much (the hull's half-diagonal is about 0.43 m)."]
     written = tables.write_table(PATHS_STEM, header, rows,
                                  caption="Scripted expert's path lengths to the trajectory goals", notes=notes)
     return {**written, "results": results.write(EXPERT_PATHS_NAME, result, indent=2)}

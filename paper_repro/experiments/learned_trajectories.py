@@ -2,11 +2,18 @@
 
 Like-for-like with the RRT* + PD follower: a run starts at the scenario's start, perturbed
 by the follower's seeded start offset (so repeated runs differ as the follower's do), and
-ends by the follower's rule, within ``FollowerConfig.goal_tolerance`` (0.2 m) of the exact
-goal. The HL policy flies until it is within its own success radius (1.9 m, where its
-training episodes ended); from there the goal is within one subgoal (the subgoal bound is
-also 1.9 m), so the final leg is that subgoal, executed by the same LL controller. Lengths
-are summed over the true 10 Hz positions (``info["ll_poses"]``).
+ends by the follower's rule (``END_RULE``): at the first true 10 Hz pose within
+``FollowerConfig.goal_tolerance`` (0.2 m, in the plane) of the exact goal. The HL policy flies
+until it is within its own success radius (1.9 m, where its training episodes ended); from
+there the goal is within one subgoal (the subgoal bound is also 1.9 m), so the final leg is
+that subgoal, executed by the same LL controller. Lengths are summed over the true 10 Hz
+positions (``info["ll_poses"]``) up to that pose.
+
+Why the end is checked here at 10 Hz, not by the HL env: the env decides success once per HL
+step (2 Hz). Ended that way, a run also counted what it flew in the rest of the HL step after it
+was first within 0.2 m of the goal, which the follower's runs never count: 0.05-0.11 m per goal
+for the shipped policy. (Depth does not matter here: the runs end within a centimetre of the
+goal's depth, ``end_depth_error``.)
 """
 
 from __future__ import annotations
@@ -21,6 +28,8 @@ from paper_repro.geometry import relative_pose
 from paper_repro.scenario import TRAINING
 
 HL_SUCCESS_RADIUS = HighLevelEnvConfig().success_radius
+GOAL_TOLERANCE = FollowerConfig().goal_tolerance
+END_RULE = f"first 10 Hz pose within {GOAL_TOLERANCE:g} m of the goal in the plane (the follower's rule)"
 
 
 def available() -> bool:
@@ -63,23 +72,30 @@ def learned_run(env, policy: Any, goal_xyz: Sequence[float], run_seed: int, exec
     obs, info = env.reset(seed=run_seed, options={"goal": list(goal_xyz), "start_pose": start.tolist()})
     if hasattr(policy, "reset"):
         policy.reset(info["pose"], info["goal"])
+    goal_xy = np.asarray(goal_xyz, dtype=np.float64)[:2]
     positions, yaws = [np.asarray(info["pose"][:3])], [float(info["pose"][5])]
-    reached_hl_radius, hl_steps, terminated, truncated = False, 0, False, False
-    while not (terminated or truncated):
+    reached_hl_radius, reached, hl_steps, terminated, truncated = False, False, 0, False, False
+    while not (reached or terminated or truncated):
         if info["distance"] < HL_SUCCESS_RADIUS:
             reached_hl_radius = True
         action = final_leg_action(info) if reached_hl_radius else policy.act(obs, info)
         hl_steps += 0 if reached_hl_radius else 1
         obs, _, terminated, truncated, info = env.step(action)
-        positions.extend(np.asarray(p[:3]) for p in info["ll_poses"])
-        yaws.extend(float(p[5]) for p in info["ll_poses"])
+        for pose in info["ll_poses"]:
+            positions.append(np.asarray(pose[:3]))
+            yaws.append(float(pose[5]))
+            if np.hypot(*(pose[:2] - goal_xy)) < GOAL_TOLERANCE:
+                reached = True  # the follower stops here; so does the run (a later collision is not part of it)
+                break
+    collided = bool(info["collision"]) and not reached
     return {
         "positions": np.array(positions), "yaws": np.round(yaws, 3).tolist(),
-        "success": bool(info["is_success"]),
-        "collided": bool(info["collision"]), "collision_with": info["collision_with"],
-        "reason": "success" if info["is_success"] else "collision" if info["collision"] else "time_limit",
+        "success": reached,
+        "collided": collided, "collision_with": info["collision_with"] if collided else None,
+        "reason": "success" if reached else "collision" if collided else "time_limit",
         "seed": int(run_seed), "execution": execution, "path_index": 0, "policy_hl_steps": hl_steps,
         "reached_hl_radius": reached_hl_radius,
+        "end_depth_error": round(float(abs(positions[-1][2] - goal_xyz[2])), 4),
     }
 
 

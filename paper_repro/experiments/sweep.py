@@ -116,8 +116,6 @@ def run_trials(trials: Sequence[tuple[str, int]], *, cpus: int | None = None,
     Returns {trial: "skipped" | "finished" | "failed: <why>"}. ``kill_at_step`` ({trial name: env
     step}, LL only): that trial's worker kills itself there (tests of resuming).
     """
-    import ray
-
     outcome: dict[str, str] = {}
     pending = []
     for kind, seed in trials:
@@ -129,31 +127,78 @@ def run_trials(trials: Sequence[tuple[str, int]], *, cpus: int | None = None,
             pending.append((kind, seed))
     if not pending:
         return outcome
+    kills = kill_at_step or {}
+    jobs = {name: ((kind, seed, kills.get(name)), result_name(kind, seed))
+            for kind, seed in pending for name in [sweep_trials.trial_name(kind, seed)]}
+    return {**outcome, **_on_ray(_trial_task, jobs, cpus, done="finished", event="finish")}
+
+
+def _on_ray(function: Any, jobs: dict[str, tuple[tuple, str]], cpus: int | None, done: str,
+            event: str) -> dict[str, str]:
+    """``function(*args)`` for every job {trial name: (args, results name)}, one Ray task of one CPU
+    each; each returned result is validated and written as it arrives. {trial name: ``done`` or
+    "failed: <why>"}; ``event`` names the log line of a success."""
+    import ray
+
+    outcome: dict[str, str] = {}
     started = _connect(cpus)
     try:
         env = {k: os.environ[k] for k in FORWARDED_ENV if k in os.environ}
-        task = ray.remote(num_cpus=1, max_retries=0)(_trial_task).options(runtime_env={"env_vars": env})
-        refs = {task.remote(kind, seed, (kill_at_step or {}).get(sweep_trials.trial_name(kind, seed))): (kind, seed)
-                for kind, seed in pending}
+        task = ray.remote(num_cpus=1, max_retries=0)(function).options(runtime_env={"env_vars": env})
+        refs = {task.remote(*args): (name, out) for name, (args, out) in jobs.items()}
         waiting = list(refs)
         while waiting:
-            done, waiting = ray.wait(waiting, num_returns=1)
-            kind, seed = refs[done[0]]
-            name = sweep_trials.trial_name(kind, seed)
+            ready, waiting = ray.wait(waiting, num_returns=1)
+            name, out = refs[ready[0]]
             try:
-                value = ray.get(done[0])
-                results.write(result_name(kind, seed), value, indent=2, default=str)
+                results.write(out, ray.get(ready[0]), indent=2, default=str)
             except (ray.exceptions.RayError, DataError, ValueError) as error:
                 reason = f"{type(error).__name__}: {str(error).strip().splitlines()[0] if str(error).strip() else ''}"
                 outcome[name] = f"failed: {reason}"
                 log("fail", name, reason=reason)
             else:
-                outcome[name] = "finished"
-                log("finish", name)
+                outcome[name] = done
+                log(event, name)
     finally:
         if started:
             ray.shutdown()
     return outcome
+
+
+def _refresh_task(seed: int, result: dict[str, Any], policy_dir: str) -> dict[str, Any]:
+    """What a Ray worker runs to measure a finished HL trial's trajectory runs again, logged."""
+    log("refresh", sweep_trials.trial_name("hl", seed), pid=os.getpid())
+    return sweep_trials.refresh_trajectory(result, paths.root() / policy_dir)
+
+
+def refresh_trajectories(seeds: Sequence[int], *, cpus: int | None = None) -> dict[str, str]:
+    """Measure again, on Ray, the learned trajectory runs of the finished HL trials whose runs ended by
+    another rule (``sweep_trials.trajectory_end``), on the policy each evaluated (its shipped copy in
+    ``checkpoints/sweep/``); their training and success results are kept. Why: a change of where a
+    run ends changes every length, and retraining to re-measure would cost an HL training per seed."""
+    from paper_repro.experiments import sweep_ship
+
+    outcome: dict[str, str] = {}
+    pending = []
+    for seed in seeds:
+        name = sweep_trials.trial_name("hl", seed)
+        if not finished("hl", seed):
+            outcome[name] = "not finished: run the sweep first"
+            continue
+        result = json.loads((paths.results_dir() / result_name("hl", seed)).read_text())
+        if result["hl"].get("trajectory_end") == sweep_trials.trajectory_end():
+            outcome[name] = "skipped"
+            continue
+        shipped = sweep_ship.shipped_dir("hl", seed)
+        if not (shipped / "manifest.json").is_file():
+            outcome[name] = f"failed: no shipped policy in {paths.portable(shipped)}"
+            continue
+        pending.append((seed, result, paths.portable(shipped)))
+    if not pending:
+        return outcome
+    jobs = {sweep_trials.trial_name("hl", seed): ((seed, result, policy_dir), result_name("hl", seed))
+            for seed, result, policy_dir in pending}
+    return {**outcome, **_on_ray(_refresh_task, jobs, cpus, done="refreshed", event="refreshed")}
 
 
 KINDS_LONGEST_FIRST = ("hl", "ll")  # an HL trial (demos, RLPD, three success tables) is ~3x an LL trial
@@ -186,13 +231,23 @@ def ship_finished(trials: Sequence[tuple[str, int]]) -> None:
 
 
 def main(n: int = 5, kinds: Sequence[str] = (), cpus: int | None = None, report: bool = True,
-         hl_n: int | None = None) -> dict[str, str]:
+         hl_n: int | None = None, refresh_trajectory: bool = False) -> dict[str, str]:
     """``sweep``: seeds 1..n of each kind (default: ll and hl; ``hl_n`` seeds of hl when given),
-    resuming; then ``sweep-report``."""
+    resuming; then ``sweep-report``. ``refresh_trajectory``: only measure the finished HL trials'
+    trajectory runs again where they ended by another rule (``refresh_trajectories``)."""
     trials = plan(n, kinds, hl_n)
     if cpus is not None and (isinstance(cpus, bool) or not isinstance(cpus, int) or cpus < 1):
         raise ConfigError(f"sweep: cpus = {cpus!r} is not allowed: need a whole number >= 1")
     started = time.perf_counter()
+    if refresh_trajectory:
+        outcome = refresh_trajectories([seed for kind, seed in trials if kind == "hl"], cpus=cpus)
+        for name, what in outcome.items():
+            print(f"  {name:12s} {what}")
+        if report:
+            from paper_repro.experiments import sweep_report
+
+            sweep_report.main()
+        return outcome
     outcome = run_trials(trials, cpus=cpus)
     seconds = time.perf_counter() - started
     for name, what in outcome.items():

@@ -26,7 +26,7 @@ import math
 from typing import Any, Callable, Mapping, Sequence
 
 from paper_repro import paths
-from paper_repro.experiments import paper_numbers, results, table_trajectory
+from paper_repro.experiments import paper_numbers, results, sweep_trials, table_trajectory
 from paper_repro.experiments.sweep_trials import CONDITIONS, KINDS
 from paper_repro.experiments.success_tables import COLUMN, SEEN, UNSEEN
 from paper_repro.report import plots, seeds as stats
@@ -120,10 +120,22 @@ def our_rrt_star() -> dict[str, float | None]:
     return {goal: summary[("rrt_star", goal)]["avg"] for goal in records["goals"]}
 
 
+def _trajectory(trial: Mapping[str, Any]) -> Mapping[str, Any]:
+    """A trial's learned runs per goal; none if they ended by another rule than today's (their lengths
+    would not compare with RRT* + PD's: see ``learned_trajectories``)."""
+    hl = trial["hl"]
+    return hl["trajectory"] if hl.get("trajectory_end") == sweep_trials.trajectory_end() else {}
+
+
+def stale_trajectories(trials: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The HL trials whose trajectory runs ended by another rule (left out of the trajectory rows)."""
+    return [t["trial"] for t in trials if t["hl"].get("trajectory_end") != sweep_trials.trajectory_end()]
+
+
 def trajectory_rows(trials: Sequence[Mapping[str, Any]], rrt: Mapping[str, float | None]) -> list[list[Any]]:
     rows = []
     for goal, label in table_trajectory.GOAL_LABELS.items():
-        lengths = [_mean_length(t["hl"]["trajectory"].get(goal, [])) for t in trials]
+        lengths = [_mean_length(_trajectory(t).get(goal, [])) for t in trials]
         rows.append([label, "length (m)", paper_numbers.TRAJECTORY_LEARNED[goal][0],
                      paper_numbers.TRAJECTORY_RRT_STAR[goal][0], rrt.get(goal), *stats.seed_cells(lengths)])
         base = rrt.get(goal)
@@ -187,7 +199,7 @@ def _path_excess(trials):
     for t in trials["hl"]:
         excess = []
         for goal in table_trajectory.GOAL_LABELS:
-            mean, base = _mean_length(t["hl"]["trajectory"].get(goal, [])), rrt.get(goal)
+            mean, base = _mean_length(_trajectory(t).get(goal, [])), rrt.get(goal)
             excess.append(None if mean is None or not base else 100.0 * (mean / base - 1.0))
         values.append(None if any(e is None for e in excess) else max(excess))
     return values, None
@@ -318,7 +330,10 @@ def main() -> dict[str, Any]:
         trajectory_rows(trials["hl"], rrt) if trials["hl"] else [],
         caption="Learned path length per goal, over HL training seeds",
         notes=[scale_note, SEED_NOTE, "Per seed: the mean length of its runs that reached the goal; 'vs RRT* + PD': "
-                                      "that mean over our RRT* + PD mean (data/results/trajectory_runs.json) minus 1."])
+                                      "that mean over our RRT* + PD mean (data/results/trajectory_runs.json) minus 1.",
+               f"Learned runs end at the {sweep_trials.trajectory_end()}.",
+               *([f"Left out (their runs ended by an older rule; `make sweep ARGS=--refresh-trajectory` measures "
+                  f"them again): {', '.join(stale)}."] if (stale := stale_trajectories(trials["hl"])) else [])])
     written["claims"] = tables.write_table(
         "table_claims", CLAIM_HEADER, claim_rows(trials), caption="The paper's claims, checked over training seeds",
         notes=[scale_note, "Ours: the IQM with >= 5 seeds, else the mean; the verdict compares it with the tolerance: "

@@ -116,9 +116,25 @@ def condition_protocol(condition: str) -> SuccessTableProtocol:
         raise ValueError(f"unknown condition {condition!r}; known: {', '.join(CONDITIONS)}") from None
 
 
-def trajectory_runs(policy: Any) -> dict[str, list[dict[str, Any]]]:
-    """The trajectory table's learned runs (its seeds, its count at this scale): goal -> runs with
-    length (2D, m; None when the goal was not reached), success and collision."""
+TRIAL_LL = "learned"  # the LL an HL trial flies with (the shipped SAC+HER actor, as control deploys it)
+# What the HL results written before trials recorded their LL flew with: they all predate the LL's
+# mirror symmetrisation (control.learned), so the actor as trained. A refresh must fly the same LL,
+# or its trajectory runs would not be the trial's (checked: with it, the committed lengths come back
+# exactly under the old end rule).
+LL_BEFORE_RECORDED = "learned_as_trained"
+
+
+def trajectory_end() -> str:
+    """Where the learned runs end (``learned_trajectories.END_RULE``), kept beside them in a result, so a
+    report can tell runs measured by another rule (``sweep --refresh-trajectory`` measures them again)."""
+    from paper_repro.experiments import learned_trajectories
+
+    return learned_trajectories.END_RULE
+
+
+def trajectory_runs(policy: Any, controller: str = TRIAL_LL) -> dict[str, list[dict[str, Any]]]:
+    """The trajectory table's learned runs (its seeds, its count at this scale) with the LL ``controller``:
+    goal -> runs with length (2D, m; None when the goal was not reached), success and collision."""
     from paper_repro.experiments import learned_trajectories, table_trajectory
     from paper_repro.planning.map2d import polyline_length
     from paper_repro.scenario import TRAJECTORY_GOALS
@@ -128,7 +144,8 @@ def trajectory_runs(policy: Any) -> dict[str, list[dict[str, Any]]]:
     for g, goal in enumerate(TRAJECTORY_GOALS):
         runs = learned_trajectories.learned_runs(goal, table_trajectory.goal_point(goal).tolist(),
                                                  config.learned_runs_per_goal,
-                                                 table_trajectory.run_seed(config, "learned", g, 0, 0), policy=policy)
+                                                 table_trajectory.run_seed(config, "learned", g, 0, 0), policy=policy,
+                                                 controller=controller)
         out[goal] = [{"success": r["success"], "collided": r["collided"], "seed": r["seed"],
                       "length": float(polyline_length(r["positions"][:, :2])) if r["success"] else None}
                      for r in runs]
@@ -156,6 +173,7 @@ def hl_trial(seed: int) -> dict[str, Any]:
         hl["conditions"][condition] = {"fog_density": protocol.fog_density, "noise": protocol.recorded_noise,
                                        "counts": {a: list(c) for a, c in success_tables.counts(records).items()}}
     hl["trajectory"] = trajectory_runs(policy_lib.load_policy(policy_dir))
+    hl["trajectory_end"], hl["ll_controller"] = trajectory_end(), TRIAL_LL
     return {
         "training": {"run": paths.portable(folder), "env_steps": summary.get("env_steps"),
                      "budget": config.total_env_steps, "wall_clock_s": summary.get("wall_clock_s"),
@@ -164,3 +182,14 @@ def hl_trial(seed: int) -> dict[str, Any]:
                      "demo_seed": seed, "trunk": summary.get("trunk")},
         "hl": hl,
     }
+
+
+def refresh_trajectory(result: dict[str, Any], policy_dir: Path) -> dict[str, Any]:
+    """A finished HL trial's result with its trajectory runs measured again (by today's end rule) on
+    ``policy_dir``, the policy it evaluated, with the LL it flew; its training and success conditions are kept."""
+    from paper_repro.agents.high_level import policy as policy_lib
+
+    controller = result["hl"].get("ll_controller", LL_BEFORE_RECORDED)
+    hl = {**result["hl"], "trajectory": trajectory_runs(policy_lib.load_policy(policy_dir), controller),
+          "trajectory_end": trajectory_end(), "ll_controller": controller}
+    return {**result, "hl": hl}

@@ -110,8 +110,11 @@ def run_seed(config: TrajectoryTableConfig, method: str, goal_index: int, path_i
 
 
 def fingerprint(config: TrajectoryTableConfig) -> str:
-    """A short hash of the protocol, so a checkpoint is resumed only by the same protocol."""
-    text = json.dumps(config_lib.describe(config), sort_keys=True)
+    """A short hash of the protocol (and of where a learned run ends), so a checkpoint is resumed only by
+    the same protocol."""
+    from paper_repro.experiments.learned_trajectories import END_RULE
+
+    text = json.dumps({"config": config_lib.describe(config), "learned_end": END_RULE}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -427,6 +430,9 @@ def notes(records: Mapping[str, Any]) -> list[str]:
         f"{follower['waypoint_spacing']:g} m, acceptance radius {follower['acceptance_radius']:g} m, done within "
         f"{follower['goal_tolerance']:g} m of the goal; runs differ by a seeded start offset "
         f"({follower['start_position_sigma']:g} m) and actuation noise ({follower['command_noise']:g}).",
+        "Learned runs: from the same seeded start offset, the HL + LL policy to within 1.9 m (its success radius), "
+        "then one subgoal to the goal; a run ends as the follower's do, at the first 10 Hz pose within "
+        f"{follower['goal_tolerance']:g} m of the goal.",
         "Lengths: 2D, summed over the 10 Hz true positions from the start to the goal; avg/std (population)/min/max "
         "over the runs that reached the goal. Planned = mean planned path length; shortest inflated path = "
         "visibility-graph optimum on the 1 m inflated map.",
