@@ -136,6 +136,7 @@ def test_pd_tracks_the_reissued_commands():
             assert r["progress_m"] > 3.0
             assert r["path_over_displacement"] < 1.02
             assert tracking.meets_targets(r, r)
+            assert tracking.within_lateral_drift(r)  # PD stays within the 0.3 m of the commanded line
     finally:
         env.close()
 
@@ -145,6 +146,11 @@ def test_spinning_fails_the_targets():
     spinning = {**reference, "max_abs_yaw_deg": 396.0, "progress_m": 0.3, "path_over_displacement": 17.5}
     assert not tracking.meets_targets(spinning, reference)
     assert not tracking.meets_targets({**reference, "progress_m": 6.0}, reference)  # < 90 % of PD's
+
+
+def test_drifting_off_the_commanded_line_fails_the_drift_bound():
+    assert tracking.within_lateral_drift({"max_cross_track_m": 0.3})  # the bound itself is allowed
+    assert not tracking.within_lateral_drift({"max_cross_track_m": 0.81})
 
 
 def test_unknown_command_is_a_clear_error():

@@ -135,7 +135,7 @@ def command_rows(records: dict[str, Any]) -> list[list[Any]]:
             if r is None:
                 continue
             ratio = r["progress_m"] / reference["progress_m"] if reference and reference["progress_m"] > 0 else None
-            ok = tracking.meets_targets(r, reference) if reference else None
+            ok = tracking.meets_targets(r, reference) and tracking.within_lateral_drift(r) if reference else None
             rows.append([cmd.name, label, r["max_abs_yaw_deg"], r["progress_m"], ratio, r["max_cross_track_m"],
                          r["path_length_m"], r["path_over_displacement"], r.get("max_depth_error_m"),
                          "yes" if ok else "no"])
@@ -205,7 +205,8 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
                "pose' is kit v1's frame, in which what the LL leaves undone within its tolerance builds up.",
                f"Targets: max |yaw change| <= {tracking.MAX_YAW_DEG:g} deg, progress >= "
                f"{100 * tracking.MIN_PROGRESS_VS_PD:.0f} % of PD's, path / displacement <= "
-               f"{tracking.MAX_PATH_OVER_DISPLACEMENT:g} (or PD's + 0.01)."])
+               f"{tracking.MAX_PATH_OVER_DISPLACEMENT:g} (or PD's + 0.01), max cross-track (lateral drift) <= "
+               f"{tracking.MAX_LATERAL_DRIFT_M:g} m."])
     path_tables = tables.write_table(
         PATHS_STEM, PATH_HEADER, path_rows(records), caption="LL tracking: carrot subgoals along RRT* paths",
         notes=["Every HL step the subgoal is the path point 1.9 m past the vehicle's progress along one RRT* path "

@@ -186,6 +186,7 @@ def track_path(env, waypoints: np.ndarray, lookahead: float = 1.9, end_tolerance
 MAX_YAW_DEG = 5.0
 MAX_PATH_OVER_DISPLACEMENT = 1.02
 MIN_PROGRESS_VS_PD = 0.9
+MAX_LATERAL_DRIFT_M = 0.3  # issue 13: the largest distance from the commanded line (the tracking table's verdict)
 
 
 def validation_commands(n: int, seed: int) -> tuple[Command, ...]:
@@ -206,6 +207,13 @@ def meets_targets(result: dict[str, float], reference: dict[str, float]) -> bool
                                                         reference["path_over_displacement"] + 0.01)
             and result["progress_m"] >= MIN_PROGRESS_VS_PD * reference["progress_m"]
             and not result["collided"])
+
+
+def within_lateral_drift(result: dict[str, float]) -> bool:
+    """The issue's drift bound, which the tracking table's verdict adds to :func:`meets_targets`.
+    Training's validation (``TrackingValidator``) leaves it out: the shipped LL was chosen without it,
+    and a new criterion there would change which checkpoint a run ships."""
+    return result["max_cross_track_m"] <= MAX_LATERAL_DRIFT_M
 
 
 class TrackingValidator:
