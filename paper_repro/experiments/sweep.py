@@ -179,7 +179,7 @@ def refresh_trajectories(seeds: Sequence[int], *, cpus: int | None = None) -> di
     from paper_repro.experiments import sweep_ship
 
     outcome: dict[str, str] = {}
-    pending = []
+    jobs: dict[str, tuple[tuple, str]] = {}
     for seed in seeds:
         name = sweep_trials.trial_name("hl", seed)
         if not finished("hl", seed):
@@ -193,11 +193,9 @@ def refresh_trajectories(seeds: Sequence[int], *, cpus: int | None = None) -> di
         if not (shipped / "manifest.json").is_file():
             outcome[name] = f"failed: no shipped policy in {paths.portable(shipped)}"
             continue
-        pending.append((seed, result, paths.portable(shipped)))
-    if not pending:
+        jobs[name] = ((seed, result, paths.portable(shipped)), result_name("hl", seed))
+    if not jobs:
         return outcome
-    jobs = {sweep_trials.trial_name("hl", seed): ((seed, result, policy_dir), result_name("hl", seed))
-            for seed, result, policy_dir in pending}
     return {**outcome, **_on_ray(_refresh_task, jobs, cpus, done="refreshed", event="refreshed")}
 
 

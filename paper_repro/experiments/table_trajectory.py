@@ -414,6 +414,8 @@ def plan_failures(records: Mapping[str, Any]) -> list[str]:
 
 
 def notes(records: Mapping[str, Any]) -> list[str]:
+    from paper_repro.experiments import learned_trajectories
+
     cfg = records["config"]
     follower, rrt = cfg["follower"], cfg["rrt"]
     # Planning times stay in the raw records and `make bench rrt-star-5000`: wall-clock in a
@@ -430,9 +432,9 @@ def notes(records: Mapping[str, Any]) -> list[str]:
         f"{follower['waypoint_spacing']:g} m, acceptance radius {follower['acceptance_radius']:g} m, done within "
         f"{follower['goal_tolerance']:g} m of the goal; runs differ by a seeded start offset "
         f"({follower['start_position_sigma']:g} m) and actuation noise ({follower['command_noise']:g}).",
-        "Learned runs: from the same seeded start offset, the HL + LL policy to within 1.9 m (its success radius), "
-        "then one subgoal to the goal; a run ends as the follower's do, at the first 10 Hz pose within "
-        f"{follower['goal_tolerance']:g} m of the goal.",
+        f"Learned runs: from the same seeded start offset, the HL + LL policy to within "
+        f"{learned_trajectories.HL_SUCCESS_RADIUS:g} m (its success radius), then one subgoal to the goal; a run "
+        f"ends as the follower's do, at the first 10 Hz pose within {follower['goal_tolerance']:g} m of the goal.",
         "Lengths: 2D, summed over the 10 Hz true positions from the start to the goal; avg/std (population)/min/max "
         "over the runs that reached the goal. Planned = mean planned path length; shortest inflated path = "
         "visibility-graph optimum on the 1 m inflated map.",
