@@ -41,6 +41,40 @@ def test_tests_rows_sum_the_seen_areas():
     assert row[0] == "p" and row[1].startswith("9/12") and all(c.startswith("3/4") for c in row[2:])
 
 
+def test_seeds_rows_summarise_the_variants_seeds_against_issue_13s_targets():
+    t = table_smoothness
+    rrt = {"behind_cone": 10.0, "cube_cone": 20.0}
+    runs = [_run(t.PAPER, "behind_cone", 10.5),
+            _run(t.variant_label(0), "behind_cone", 10.1), _run(t.variant_label(0), "cube_cone", 20.2),
+            _run(t.variant_label(2), "behind_cone", 10.2), _run(t.variant_label(2), "cube_cone", 20.0, success=False),
+            _run(t.variant_label(2), "cube_cone", 21.0)]  # seed 2: +5 % to the cube-cone goal, and one missed
+    seen = lambda k: [{"goal_area": a, "success": not (a == SEEN[0] and i < k)}  # noqa: E731 - k of 60 missed
+                      for a in SEEN for i in range(20)]
+    episodes = {t.PAPER: seen(0), t.variant_label(0): seen(0), t.variant_label(2): seen(2)}
+    rows = {row[0]: row for row in t.seeds_rows(runs, episodes, rrt)}
+    behind, cube = rows["Behind Cone"], rows["Cube Cone"]
+    assert behind[2] == pytest.approx(5.0) and behind[4] == 2 and behind[5] == "1, 2" and behind[6] == pytest.approx(1.5)
+    assert behind[9] == "2 of 2"
+    assert cube[2] is None and cube[5] == "1, 5" and cube[9] == "1 of 2"  # the missed run fails seed 2
+    assert "Cone Cylinder" not in rows  # no runs, no row
+    seen_row = rows[f"seen ({len(SEEN)} areas)"]
+    assert seen_row[2] == 100 and seen_row[5] == "100, 96.7" and seen_row[9] == "1 of 2"  # 58/60 misses 59/60
+    every = rows[t.EVERY_TARGET]
+    assert every[3] == "all 3" and every[5] == "100, 33.3" and every[9] == "1 of 2"
+
+
+def test_the_seeds_table_needs_two_seeds_of_the_variant():
+    from paper_repro import paths
+
+    t = table_smoothness
+    one = {"runs": [_run(t.variant_label(0), "behind_cone", 10.0)], "episodes": {}, "rrt_star_pd_mean_m": {}}
+    assert t.write_seeds_table(one) is None
+    two = {**one, "runs": one["runs"] + [_run(t.variant_label(1), "behind_cone", 10.0)],
+           "rrt_star_pd_mean_m": {"behind_cone": 10.0}}
+    written = t.write_seeds_table(two)
+    assert written and all(path.exists() and path.parent == paths.figures_dir() for path in written.values())
+
+
 def test_both_shipped_policies_fly_the_runs_and_the_tests_protocol(monkeypatch):
     from paper_repro.experiments import table_trajectory
 

@@ -21,6 +21,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) learned paths and heading per goal | learned_paths_<goal>.png                          |
 | (ours) generalisation: behind the cylinder | generalisation_cylinder_paths.png                |
 | (ours) generalisation over RLPD seeds     | table_seeds_generalisation.md (a table)           |
+| (ours) smoothness variant over RLPD seeds | table_smoothness_seeds.md (a table)               |
 """
 
 from __future__ import annotations
@@ -130,6 +131,13 @@ def _generalisation_seeds() -> list[Path] | str:
     return written if isinstance(written, str) else list(written.values())
 
 
+def _smoothness_seeds() -> list[Path] | str:
+    """The smoothness variant over its RLPD seeds: drawn from table-smoothness' records."""
+    from paper_repro.experiments import table_smoothness
+
+    return table_smoothness.seeds_table_from_results()
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -147,6 +155,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "rrt_star": _rrt_star,
         "generalisation_cylinder": _generalisation_cylinder,
         "generalisation_seeds_table": _generalisation_seeds,
+        "smoothness_seeds_table": _smoothness_seeds,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

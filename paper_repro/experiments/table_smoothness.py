@@ -8,6 +8,9 @@ how often the heading subgoal dpsi changes sign from one HL step to the next. Wr
 
   figures/table_smoothness.md|csv|tex         per goal and policy
   figures/table_smoothness_tests.md|csv|tex   successes per goal area and policy
+  figures/table_smoothness_seeds.md|csv|tex   the variant over its RLPD seeds: each goal's excess and the
+                                              seen areas' success, per seed, mean, bootstrap interval, and
+                                              how many seeds meet issue 13's targets (from the records)
   data/results/table_smoothness.json          every run and episode
 """
 
@@ -22,12 +25,22 @@ import numpy as np
 from paper_repro import paths
 from paper_repro.config import TESTS_PROTOCOL
 from paper_repro.experiments import parallel, results, smooth_hl, success_tables, table_trajectory
+from paper_repro.experiments.randomised_hl import MAX_SEEDS
 from paper_repro.experiments.success_tables import SEEN, UNSEEN, cell, counts
+from paper_repro.report import seeds as seed_stats
 from paper_repro.report import tables
 
 STEM = "table_smoothness"
 RESULTS_NAME = results.TABLE_SMOOTHNESS
 TARGET_EXCESS = 0.03  # issue 13: learned paths within 3 % of RRT* + PD's
+SEEN_TARGET = 59 / 60  # issue 13: the seen goal areas still >= 59/60
+PAPER = "paper's RLPD (shipped)"
+VARIANT = f"RLPD + smoothness {smooth_hl.SMOOTHNESS:g}"
+
+
+def variant_label(seed: int) -> str:
+    """The tables' name for the variant of RLPD seed ``seed`` (seed 0: the shipped variant)."""
+    return VARIANT if seed == 0 else f"{VARIANT}, seed {seed}"
 
 
 def policies() -> dict[str, Path]:
@@ -35,9 +48,8 @@ def policies() -> dict[str, Path]:
     other RLPD seeds where shipped (``make train-hl-smooth ARGS="--seed K"``)."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    variant = f"RLPD + smoothness {smooth_hl.SMOOTHNESS:g}"
-    return {"paper's RLPD (shipped)": policy_lib.shipped_dir(), variant: smooth_hl.shipped_dir(),
-            **{f"{variant}, seed {k}": folder for k, folder in smooth_hl.other_seeds().items()}}
+    return {PAPER: policy_lib.shipped_dir(), VARIANT: smooth_hl.shipped_dir(),
+            **{variant_label(k): folder for k, folder in smooth_hl.other_seeds().items()}}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,6 +135,30 @@ def sign_flip_share(dpsi: Sequence[float]) -> float | None:
     return float(np.mean(signs[1:] * signs[:-1] < 0)) if len(signs) > 1 else None
 
 
+@dataclasses.dataclass(frozen=True)
+class GoalResult:
+    """One policy's runs to one goal: how many reached it, their mean length and its excess."""
+
+    reached: int
+    runs: int
+    length: float | None  # mean over the runs that reached the goal
+    excess: float | None  # length / RRT* + PD's - 1
+
+    @property
+    def meets_target(self) -> bool | None:
+        """Issue 13's target: within 3 % of RRT* + PD (3 % counts), every run reached (None: no length)."""
+        if self.excess is None:
+            return None
+        return self.excess <= TARGET_EXCESS + 1e-9 and self.reached == self.runs
+
+
+def goal_result(chosen: Sequence[Mapping[str, Any]], rrt_length: float | None) -> GoalResult:
+    reached = [r for r in chosen if r["success"]]
+    length = float(np.mean([r["length"] for r in reached])) if reached else None
+    excess = length / rrt_length - 1 if length is not None and rrt_length else None
+    return GoalResult(len(reached), len(chosen), length, excess)
+
+
 def trajectory_rows(runs: Sequence[Mapping[str, Any]], rrt: Mapping[str, float | None]) -> list[list[Any]]:
     """Per goal and policy: reached, mean length, its excess over RRT* + PD, heading travel, sign flips."""
     body = []
@@ -131,17 +167,93 @@ def trajectory_rows(runs: Sequence[Mapping[str, Any]], rrt: Mapping[str, float |
             chosen = [r for r in runs if r["goal"] == goal and r["policy"] == policy]
             if not chosen:
                 continue
-            reached = [r for r in chosen if r["success"]]
-            length = float(np.mean([r["length"] for r in reached])) if reached else None
-            excess = length / rrt[goal] - 1 if length is not None and rrt.get(goal) else None
+            result = goal_result(chosen, rrt.get(goal))
             flips = [f for f in (sign_flip_share(r["dpsi"]) for r in chosen) if f is not None]
-            body.append([label, policy, f"{len(reached)}/{len(chosen)}", length, rrt.get(goal),
-                         None if excess is None else 100 * excess,
+            verdict = result.meets_target
+            body.append([label, policy, f"{result.reached}/{result.runs}", result.length, rrt.get(goal),
+                         None if result.excess is None else 100 * result.excess,
                          float(np.mean([r["heading_travel_deg"] for r in chosen])),
                          float(np.mean(flips)) if flips else None,
-                         None if excess is None else ("yes" if excess <= TARGET_EXCESS + 1e-9 and  # 3 % counts
-                                                      len(reached) == len(chosen) else "no")])
+                         None if verdict is None else ("yes" if verdict else "no")])
     return body
+
+
+SEEDS_HEADER = ["Goal / areas", "Quantity", "Paper's RLPD (shipped)", "Target", "Seeds", "Per seed", "Mean", "IQM",
+                "95 % interval", "Seeds at target"]
+EVERY_TARGET = "every target"
+
+
+def variant_seeds(policies_run: Sequence[str]) -> list[tuple[int, str]]:
+    """[(RLPD seed, label)] of the variant's policies among ``policies_run``, in seed order."""
+    present = set(policies_run)
+    return [(k, variant_label(k)) for k in range(MAX_SEEDS + 1) if variant_label(k) in present]
+
+
+def seeds_rows(runs: Sequence[Mapping[str, Any]], episodes: Mapping[str, Sequence[Mapping[str, Any]]],
+               rrt: Mapping[str, float | None]) -> list[list[Any]]:
+    """The variant over its RLPD seeds: per goal the excess over RRT* + PD (%), then the seen areas'
+    success (%), each per seed with its mean and bootstrap interval and the seeds that meet issue 13's
+    target; last, per seed the share of the targets met and the seeds that meet them all."""
+    seeds = variant_seeds([r["policy"] for r in runs])
+    met: list[list[bool]] = [[] for _ in seeds]
+    body = []
+    for goal, label in table_trajectory.GOAL_LABELS.items():
+        results_by_seed = [goal_result([r for r in runs if r["goal"] == goal and r["policy"] == name], rrt.get(goal))
+                           for _, name in seeds]
+        if not any(result.runs for result in results_by_seed):
+            continue
+        paper = goal_result([r for r in runs if r["goal"] == goal and r["policy"] == PAPER], rrt.get(goal))
+        for hits, result in zip(met, results_by_seed):
+            hits.append(bool(result.meets_target))
+        body.append([label, "over RRT* + PD (%)", None if paper.excess is None else 100 * paper.excess,
+                     f"<= {100 * TARGET_EXCESS:g} %, all reached",
+                     *seed_stats.seed_cells([None if r.excess is None else 100 * r.excess for r in results_by_seed]),
+                     f"{sum(bool(r.meets_target) for r in results_by_seed)} of {len(seeds)}"])
+    seen_rates = []
+    for hits, (_, name) in zip(met, seeds):
+        chosen = [e for e in episodes.get(name, []) if e["goal_area"] in SEEN]
+        rate = sum(bool(e["success"]) for e in chosen) / len(chosen) if chosen else None
+        seen_rates.append(rate)
+        hits.append(rate is not None and rate >= SEEN_TARGET - 1e-12)
+    paper_seen = [e for e in episodes.get(PAPER, []) if e["goal_area"] in SEEN]
+    body.append([f"seen ({len(SEEN)} areas)", "success (%)",
+                 100 * sum(bool(e["success"]) for e in paper_seen) / len(paper_seen) if paper_seen else None,
+                 f">= {100 * SEEN_TARGET:.3g} %",
+                 *seed_stats.seed_cells([None if r is None else 100 * r for r in seen_rates]),
+                 f"{sum(hits[-1] for hits in met)} of {len(seeds)}"])
+    if seeds:
+        body.append([EVERY_TARGET, "targets met (%)", None, f"all {len(met[0])}",
+                     *seed_stats.seed_cells([100 * sum(hits) / len(hits) for hits in met]),
+                     f"{sum(all(hits) for hits in met)} of {len(seeds)}"])
+    return body
+
+
+def write_seeds_table(raw: Mapping[str, Any]) -> dict[str, Path] | None:
+    """The variant-over-seeds table from table-smoothness' records (None: fewer than two variant seeds)."""
+    seeds = variant_seeds([r["policy"] for r in raw["runs"]])
+    if len(seeds) < 2:
+        return None
+    notes = [f"{VARIANT} trained with RLPD seeds {', '.join(str(k) for k, _ in seeds)} (make train-hl-smooth "
+             "ARGS=\"--seed K\"; seed 0 the shipped variant), on the same demos, trunk and budget; per seed in seed "
+             "order. The paper's RLPD column: the shipped paper HL (seed 0), for reference.",
+             "Over RRT* + PD: a seed's mean length over its runs that reached the goal, over our RRT* + PD mean, "
+             "minus 1 (table-smoothness' runs). Seen: table_tests' protocol, the three seen areas together.",
+             "Targets (issue 13): within 3 % of RRT* + PD with every run reached, per goal; >= 59/60 on the seen "
+             "areas. Every target: per seed the share of those targets it meets.",
+             "IQM: interquartile mean, shown with >= 5 seeds. 95 % interval: stratified bootstrap over seeds "
+             "(Agarwal et al. 2021; 2000 resamples, fixed RNG seed), of the IQM where shown, else of the mean."]
+    return tables.write_table(f"{STEM}_seeds", SEEDS_HEADER, seeds_rows(raw["runs"], raw["episodes"],
+                                                                         raw["rrt_star_pd_mean_m"]),
+                              caption="The smoothness variant over RLPD seeds: issue 13's targets", notes=notes)
+
+
+def seeds_table_from_results() -> list[Path] | str:
+    """The seeds table drawn from ``data/results``' records (``make figures``), or why it was skipped."""
+    raw = results.read(RESULTS_NAME)
+    if raw is None:
+        return f"skipped: no data/results/{RESULTS_NAME} (run make table-smoothness)"
+    written = write_seeds_table(raw)
+    return list(written.values()) if written else "skipped: fewer than two seeds of the variant in the records"
 
 
 def tests_rows(episodes: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[list[Any]]:
@@ -192,8 +304,9 @@ def run(workers: int | None = None) -> dict[str, Any]:
     written_tests = tables.write_table(f"{STEM}_tests", tests_header, tests_body,
                                        caption="HL success rates with and without the smoothness term",
                                        notes=tests_notes)
+    written_seeds = write_seeds_table(raw) or {}
     for row in trajectory_body + tests_body:
         print("  " + " | ".join("" if c is None else f"{c:.3g}" if isinstance(c, float) else str(c) for c in row))
-    for path in [*written.values(), *written_tests.values(), written_results]:
+    for path in [*written.values(), *written_tests.values(), *written_seeds.values(), written_results]:
         print(f"  wrote {path}")
-    return {"records": written_results, "table": written, "tests_table": written_tests}
+    return {"records": written_results, "table": written, "tests_table": written_tests, "seeds_table": written_seeds}
