@@ -228,8 +228,9 @@ def seeds_rows(runs: Sequence[Mapping[str, Any]], episodes: Mapping[str, Sequenc
     return body
 
 
-def write_seeds_table(raw: Mapping[str, Any]) -> dict[str, Path] | None:
-    """The variant-over-seeds table from table-smoothness' records (None: fewer than two variant seeds)."""
+def seeds_table(raw: Mapping[str, Any]) -> tuple[list[list[Any]], list[str]] | None:
+    """The variant-over-seeds table's rows and notes from table-smoothness' records (None: fewer
+    than two seeds of the variant in them)."""
     seeds = variant_seeds([r["policy"] for r in raw["runs"]])
     if len(seeds) < 2:
         return None
@@ -242,9 +243,17 @@ def write_seeds_table(raw: Mapping[str, Any]) -> dict[str, Path] | None:
              "areas. Every target: per seed the share of those targets it meets.",
              "IQM: interquartile mean, shown with >= 5 seeds. 95 % interval: stratified bootstrap over seeds "
              "(Agarwal et al. 2021; 2000 resamples, fixed RNG seed), of the IQM where shown, else of the mean."]
-    return tables.write_table(f"{STEM}_seeds", SEEDS_HEADER, seeds_rows(raw["runs"], raw["episodes"],
-                                                                         raw["rrt_star_pd_mean_m"]),
-                              caption="The smoothness variant over RLPD seeds: issue 13's targets", notes=notes)
+    return seeds_rows(raw["runs"], raw["episodes"], raw["rrt_star_pd_mean_m"]), notes
+
+
+def write_seeds_table(raw: Mapping[str, Any]) -> dict[str, Path] | None:
+    """Write the variant-over-seeds table (None: fewer than two seeds of the variant in the records)."""
+    table = seeds_table(raw)
+    if table is None:
+        return None
+    rows, notes = table
+    return tables.write_table(f"{STEM}_seeds", SEEDS_HEADER, rows, notes=notes,
+                              caption="The smoothness variant over RLPD seeds: issue 13's targets")
 
 
 def seeds_table_from_results() -> list[Path] | str:
