@@ -308,3 +308,21 @@ def test_the_cylinder_figure_draws_each_policys_runs_behind_the_cylinder(tmp_pat
     assert saved.name == fig.FIGURE_NAME and saved.is_relative_to(tmp_path)
     message = figures.figure_functions()["generalisation_cylinder"]()
     assert not isinstance(message, str) or message.startswith("skipped")
+
+
+def test_preview_measures_only_the_named_policies_and_refuses_unknown_ones(monkeypatch):
+    monkeypatch.setattr(tg, "PAPER_SCENE_AREAS", ("near_cube",))
+    monkeypatch.setattr(tg, "LAYOUT_SETS", {"held_out": tg.LAYOUT_SETS["held_out"]})
+    chosen = tg.preview(("paper",), episodes_per_area=1, layouts=1)
+    assert [(row[0], row[1]) for row in chosen] == [("(a) near_cube (seen)", "paper"), ("(b) held-out layouts", "paper")]
+    with pytest.raises(ValueError, match=r"policies \['nope'\] are not the table's; allowed: 'paper'"):
+        tg.preview(("nope",))
+    with pytest.raises(ValueError, match=r"episodes_per_area = 0 is not allowed"):
+        tg.preview(("paper",), episodes_per_area=0)
+
+
+def test_the_shipped_records_regroup_into_the_tables_rows_and_curves():
+    raw = {"records": [{"policy": "b", "n": 1}, {"policy": "a", "n": 2}, {"policy": "b", "n": 3}],
+           "curve": [{"layouts": 1}], "curve_dense": None}
+    assert tg.by_policy_of(raw) == {"b": [{"policy": "b", "n": 1}, {"policy": "b", "n": 3}], "a": [{"policy": "a", "n": 2}]}
+    assert tg.curves_of(raw) == {"held_out": [{"layouts": 1}], "held_out_dense": []}

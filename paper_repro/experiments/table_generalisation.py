@@ -456,9 +456,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     parallel.check_workers(workers)
     per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
     n_layouts = by_scale(smoke=2, paper=100) if layouts is None else layouts
-    for name, value in (("episodes_per_area", per_area), ("layouts", n_layouts)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} = {value!r} is not allowed: use a positive integer")
+    check_protocol(per_area, n_layouts)
     specs = episodes(per_area, n_layouts)
     for name in LAYOUT_SETS:  # every layout drawable, up front
         scenes = randomised_scenes(SETS[name][0])
@@ -528,6 +526,40 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
                              rows(by_policy)))
     return {"table": written, "figure": figure, "cylinder_figure": cylinder, "seeds_table": over_seeds,
             "records": results_path, "raw": raw, "curves": points}
+
+
+def check_protocol(per_area: Any, n_layouts: Any) -> None:
+    for name, value in (("episodes_per_area", per_area), ("layouts", n_layouts)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ValueError(f"{name} = {value!r} is not allowed: use a positive integer")
+
+
+def preview(policies: Sequence[str] = ("paper", "randomised"), episodes_per_area: int = 1, layouts: int = 1,
+            workers: int | None = 1) -> list[list[Any]]:
+    """A few of the table's policies on a small protocol, measured now: the table's rows. Nothing is
+    read from the checkpoint or written (a tutorial's look at the benchmark; ``run`` makes the table)."""
+    parallel.check_workers(workers)
+    check_protocol(episodes_per_area, layouts)
+    dirs = policy_dirs()
+    unknown = [name for name in policies if name not in dirs]
+    if unknown:
+        raise ValueError(f"policies {unknown} are not the table's; allowed: {', '.join(map(repr, dirs))}")
+    specs = episodes(episodes_per_area, layouts)
+    return rows({name: None if dirs[name] is None else evaluate_policy(dirs[name], specs, workers)
+                 for name in policies})
+
+
+def by_policy_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+    """A results file's records grouped by policy, in the order the file has them."""
+    out: dict[str, list[dict]] = {}
+    for record in raw["records"]:
+        out.setdefault(record["policy"], []).append(record)
+    return out
+
+
+def curves_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+    """A results file's curve points, as ``curve_image`` takes them."""
+    return {"held_out": raw.get("curve") or [], "held_out_dense": raw.get("curve_dense") or []}
 
 
 def seeds_layout() -> generalisation_seeds.Layout:
