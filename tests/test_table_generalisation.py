@@ -79,6 +79,14 @@ def test_curve_points_and_image():
 
 def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
     monkeypatch.setattr(tg, "PAPER_SCENE_AREAS", ("behind_cylinder_occluded",))
+    # The paper's policy and every variant's seed 0 fly, with the randomised one's seed 1 where shipped
+    # (a seed row, and the table over seeds), and one curve policy; every shipped policy is loaded at the end.
+    every = tg.policy_dirs()
+    flown = {name: folder for name, folder in every.items()
+             if tg.SEED_MARK not in name or name == tg.seed_label("randomised", 1)}
+    curve = {n: folder for n, folder in tg.curve_dirs().items() if n in (0, 1)}
+    monkeypatch.setattr(tg, "policy_dirs", lambda: flown)
+    monkeypatch.setattr(tg, "curve_dirs", lambda: curve)
     out = tg.run(workers=1, episodes_per_area=1, layouts=1)
     text = out["table"]["md"].read_text()
     assert "(a) behind_cylinder_occluded (occluded)" in text and "(c) held-out layouts + capsule" in text
@@ -100,10 +108,15 @@ def test_smoke_run_writes_the_table_and_the_curve(monkeypatch):
     assert out["figure"].exists()
     from paper_repro.agents.high_level.policy import load_policy
 
-    for name, folder in tg.policy_dirs().items():  # each policy's own subgoal frame, named in the notes
+    for name, folder in flown.items():  # each policy's own subgoal frame, named in the notes
         if folder is not None:
             frame = load_policy(folder).subgoal_reference
             assert out["raw"]["frames"][name] == frame and f"{name} {frame}" in text
+    if flown.get(tg.seed_label("randomised", 1)) is not None and flown["randomised"] is not None:
+        assert out["seeds_table"] is not None and "randomised" in out["seeds_table"]["md"].read_text()
+    for name, folder in every.items():  # every shipped policy loads, in the frame its header names
+        if folder is not None:
+            assert load_policy(folder).subgoal_reference == tg.policy_frame(folder), name
     with pytest.raises(ValueError, match=r"layouts = 0 is not allowed: use a positive integer"):
         tg.run(workers=1, episodes_per_area=1, layouts=0)
 

@@ -76,12 +76,15 @@ def test_the_seeds_table_needs_two_seeds_of_the_variant():
 
 
 def test_both_shipped_policies_fly_the_runs_and_the_tests_protocol(monkeypatch):
-    from paper_repro.experiments import table_trajectory
+    from paper_repro.experiments import smooth_hl, table_trajectory
 
     one = table_trajectory.default_config()
     monkeypatch.setattr(table_trajectory, "default_config",
                         lambda: dataclasses.replace(one, goals=one.goals[:1], learned_runs_per_goal=1))
-    chosen = table_smoothness.policies()
+    every = table_smoothness.policies()
+    assert list(every)[:2] == [table_smoothness.PAPER, table_smoothness.VARIANT]
+    assert list(every)[2:] == [table_smoothness.variant_label(k) for k in smooth_hl.other_seeds()]
+    chosen = {label: every[label] for label in list(every)[:2]}  # the variant's other seeds fly the same code
     measured = table_smoothness.measure(chosen, workers=1)
     assert [(r["policy"], r["goal"], r["execution"]) for r in measured["runs"]] == [(p, one.goals[0], 0) for p in chosen]
     for record in measured["runs"]:

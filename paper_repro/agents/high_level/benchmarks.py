@@ -103,6 +103,13 @@ def _timed(function, *args, calls: int) -> float:
 
 
 def encoder_rate() -> list[Row]:
+    """Milliseconds of trunk features per frame, the two trunks side by side and in turn.
+
+    The trunks are most of an HL step (the env itself is ~11 ms). Tried and not used, on the AVX2
+    EPYC: XLA's oneDNN and XNNPACK paths (``XLA_FLAGS=--xla_cpu_use_onednn=true`` or
+    ``--xla_cpu_use_xnnpack=true``) gave 20-21 ms per frame against 17-22 ms without; the same
+    ResNet in torch (oneDNN) 17-22 ms per trunk against ~12 ms here; batching frames, 14 ms per
+    frame at 4 frames against 21 ms at one, but not the same bits as one at a time."""
     from paper_repro.agents.high_level import encoder
 
     config = RLPDConfig.preset("cpu")
