@@ -125,6 +125,13 @@ def test_line_metrics_of_a_straight_run_and_of_a_spin():
     sideways[:, 1] = 0.5 * np.sin(math.pi * t)
     m = tracking.line_metrics(sideways, start, 0.0)
     assert m["max_cross_track_m"] == pytest.approx(0.5, abs=0.01) and m["path_over_displacement"] > 1.0
+    assert m["course_error_deg"] == pytest.approx(0.0, abs=1e-6)  # it curves, but ends on the line
+    assert tracking.line_metrics(straight, start, 0.0)["course_error_deg"] == 0.0
+    steep = straight.copy()
+    steep[:, 1] = 5 * t * math.tan(math.radians(7.0))  # straight, 7 deg to the left of the line
+    m = tracking.line_metrics(steep, start, 0.0)
+    assert m["course_error_deg"] == pytest.approx(7.0) and m["path_over_displacement"] == pytest.approx(1.0)
+    assert tracking.line_metrics(steep, start, math.radians(10.0))["course_error_deg"] == pytest.approx(-3.0)
 
 
 def test_pd_tracks_the_reissued_commands():

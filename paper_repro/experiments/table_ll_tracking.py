@@ -137,8 +137,8 @@ def command_rows(records: dict[str, Any]) -> list[list[Any]]:
             ratio = r["progress_m"] / reference["progress_m"] if reference and reference["progress_m"] > 0 else None
             ok = tracking.meets_targets(r, reference) and tracking.within_lateral_drift(r) if reference else None
             rows.append([cmd.name, label, r["max_abs_yaw_deg"], r["progress_m"], ratio, r["max_cross_track_m"],
-                         r["path_length_m"], r["path_over_displacement"], r.get("max_depth_error_m"),
-                         "yes" if ok else "no"])
+                         r.get("course_error_deg"), r["path_length_m"], r["path_over_displacement"],
+                         r.get("max_depth_error_m"), "yes" if ok else "no"])
     return rows
 
 
@@ -158,7 +158,8 @@ def path_rows(records: dict[str, Any]) -> list[list[Any]]:
 
 
 COMMAND_HEADER = ["Command", "LL controller", "Max |yaw change| (deg)", "Progress (m)", "Progress / PD's",
-                  "Max cross-track (m)", "Path (m)", "Path / displacement", "Max depth error (m)", "Meets targets"]
+                  "Max cross-track (m)", "Course error (deg)", "Path (m)", "Path / displacement", "Max depth error (m)",
+                  "Meets targets"]
 PATH_HEADER = ["RRT* path to", "LL controller", "Reached end", "Mean cross-track (m)", "Max cross-track (m)",
                "Mean heading error (deg)", "Max depth change (m)", "Planned (m)", "Flown (m)", "Time (s)"]
 
@@ -198,8 +199,10 @@ def write(records: dict[str, Any]) -> dict[str, Any]:
                "(x, y, z, yaw; open water beside the training scene), with no heading change; the ideal path is "
                "the straight line along the mean commanded direction.",
                "Max |yaw change|: unwrapped (one spin = 360 deg). Progress: along the ideal line. Cross-track: "
-               "largest distance from it. Lengths 2D, from the true 10 Hz poses. Depth error: against the start's "
-               "depth plus the dz issued so far.",
+               "largest distance from it. Course error: the angle of the net displacement from the ideal line, + to "
+               "its left (a straight run that drifts has path / displacement ~1 and its drift in this angle). "
+               "Lengths 2D, from the true 10 Hz poses. Depth error: against the start's depth plus the dz issued "
+               "so far.",
                "Subgoal frame: the env's default holds the previous subgoal's depth and heading as the next "
                "subgoal's reference (within 0.2 m and 0.2 rad of the measured ones); 're-anchored at the measured "
                "pose' is kit v1's frame, in which what the LL leaves undone within its tolerance builds up.",

@@ -109,7 +109,10 @@ def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed
 
 
 def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[str, float]:
-    """Heading excursion, progress, cross-track drift and straightness against the ideal line."""
+    """Heading excursion, progress, cross-track drift, course and straightness against the ideal line.
+
+    The course error separates the two ways to drift off the line: a straight run at the wrong
+    angle (path / displacement ~1, course error = the drift's angle) and a curving one."""
     xy = poses[:, :2] - start[:2]
     along = np.array([math.cos(bearing), math.sin(bearing)])
     across = np.array([-along[1], along[0]])
@@ -120,6 +123,9 @@ def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[s
         "max_abs_yaw_deg": float(np.degrees(np.max(np.abs(np.unwrap(poses[:, 5]) - start[3])))),
         "progress_m": float(xy[-1] @ along),
         "max_cross_track_m": float(np.max(np.abs(xy @ across))),
+        # The net course flown against the ideal line's bearing, signed: + is to its left.
+        "course_error_deg": float(np.degrees(math.atan2(xy[-1] @ across, xy[-1] @ along))) if displacement > 1e-6
+        else math.nan,
         "path_length_m": length,
         "path_over_displacement": length / displacement if displacement > 1e-6 else math.inf,
     }
