@@ -261,3 +261,23 @@ def test_vehicle_table_rows_say_what_was_not_measured():
     assert rows["LL 20-goal test from rest (reached)"] == ["no LL shipped"] * 2
     assert rows["HL reached, near_cube (seen)"] == ["3/4", "no HL trained (make train-hl-vehicle)"]
     assert rows["HL mean path length to near_cube (m)"][0] == 9.5
+
+
+def test_the_vehicle_tables_course_error_row_signs_it_and_dashes_records_made_before_it():
+    from paper_repro.experiments import table_vehicles
+
+    response = {axis: {"terminal": 1.0, "rise_time_s": 0.2} for axis in table_vehicles.AXES}
+
+    def ll(learned_course):
+        run = {"max_abs_yaw_deg": 1.0, "progress_m": 6.0, "max_cross_track_m": 0.5}
+        commands = {c: dict(run) for c in ("forward 1.9", "forward 1.0", "oblique 1.9, 0.8")}
+        tracking = {"learned": commands, "pd": {c: {**r, "course_error_deg": -0.04} for c, r in commands.items()}}
+        if learned_course is not None:
+            tracking["learned"] = {c: {**r, "course_error_deg": learned_course} for c, r in commands.items()}
+        return {"protocol": {"successes": 20, "episodes": 20}, "first_perfect_step": 5000, "tracking": tracking}
+
+    records = {"default": "fossen", "presets": {
+        "fossen": {"response": response, "roll_settling_s": 5.0, "ll": ll(6.96), "hl": None},
+        "holoocean": {"response": response, "roll_settling_s": 5.0, "ll": ll(None), "hl": None}}}
+    rows = {row[0]: row[1:] for row in table_vehicles.rows(records)}
+    assert rows["'oblique 1.9, 0.8': course error (deg), learned / PD"] == ["+7.0 / -0.0", "— / -0.0"]

@@ -156,6 +156,13 @@ def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS, workers: int | None = 1
     return {"default": SimConfig().dynamics, "presets": out}
 
 
+
+def _course(run: dict) -> str:
+    """A tracking run's course error, or a dash for records made before it was measured."""
+    value = run.get("course_error_deg")
+    return "—" if value is None else f"{value:+.1f}"
+
+
 def rows(records: dict[str, Any]) -> list[list[Any]]:
     """One row per quantity, one column per preset."""
     presets = list(records["presets"])
@@ -193,6 +200,9 @@ def rows(records: dict[str, Any]) -> list[list[Any]]:
         add(f"'{command}': lateral drift (m), learned / PD",
             ll(lambda e, c=command: f"{e['tracking']['learned'][c]['max_cross_track_m']:.2f} / "
                                     f"{e['tracking']['pd'][c]['max_cross_track_m']:.2f}"))
+    # Where the oblique command's drift comes from: a straight run at the wrong angle shows it here.
+    add("'oblique 1.9, 0.8': course error (deg), learned / PD",
+        ll(lambda e: " / ".join(_course(e["tracking"][name]["oblique 1.9, 0.8"]) for name in ("learned", "pd"))))
 
     def hl(area: str, key: str):
         def cell(r):
