@@ -337,5 +337,8 @@ def test_preview_measures_only_the_named_policies_and_refuses_unknown_ones(monke
 def test_the_shipped_records_regroup_into_the_tables_rows_and_curves():
     raw = {"records": [{"policy": "b", "n": 1}, {"policy": "a", "n": 2}, {"policy": "b", "n": 3}],
            "curve": [{"layouts": 1}], "curve_dense": None}
-    assert tg.by_policy_of(raw) == {"b": [{"policy": "b", "n": 1}, {"policy": "b", "n": 3}], "a": [{"policy": "a", "n": 2}]}
+    from paper_repro.experiments import generalisation_seeds
+
+    assert generalisation_seeds.records_by_policy(raw) == {"b": [{"policy": "b", "n": 1}, {"policy": "b", "n": 3}],
+                                                           "a": [{"policy": "a", "n": 2}]}
     assert tg.curves_of(raw) == {"held_out": [{"layouts": 1}], "held_out_dense": []}

@@ -152,7 +152,12 @@ def from_results(layout: Layout) -> dict[str, Any] | str:
     raw = results.read(results.TABLE_GENERALISATION)
     if raw is None:
         return f"skipped: no data/results/{results.TABLE_GENERALISATION} (run make table-generalisation)"
-    by_policy: dict[str, list] = {}
+    return write(records_by_policy(raw), layout) or "skipped: no randomised policy with two or more seeds in the records"
+
+
+def records_by_policy(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+    """A table-generalisation results file's records grouped by policy, in the order the file has them."""
+    out: dict[str, list[dict]] = {}
     for record in raw["records"]:
-        by_policy.setdefault(record["policy"], []).append(record)
-    return write(by_policy, layout) or "skipped: no randomised policy with two or more seeds in the records"
+        out.setdefault(record["policy"], []).append(record)
+    return out

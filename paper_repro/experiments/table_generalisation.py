@@ -549,14 +549,6 @@ def preview(policies: Sequence[str] = ("paper", "randomised"), episodes_per_area
                  for name in policies})
 
 
-def by_policy_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
-    """A results file's records grouped by policy, in the order the file has them."""
-    out: dict[str, list[dict]] = {}
-    for record in raw["records"]:
-        out.setdefault(record["policy"], []).append(record)
-    return out
-
-
 def curves_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
     """A results file's curve points, as ``curve_image`` takes them."""
     return {"held_out": raw.get("curve") or [], "held_out_dense": raw.get("curve_dense") or []}

@@ -209,15 +209,11 @@ def seeds_rows(runs: Sequence[Mapping[str, Any]], episodes: Mapping[str, Sequenc
                      f"<= {100 * TARGET_EXCESS:g} %, all reached",
                      *seed_stats.seed_cells([None if r.excess is None else 100 * r.excess for r in results_by_seed]),
                      f"{sum(bool(r.meets_target) for r in results_by_seed)} of {len(seeds)}"])
-    seen_rates = []
-    for hits, (_, name) in zip(met, seeds):
-        chosen = [e for e in episodes.get(name, []) if e["goal_area"] in SEEN]
-        rate = sum(bool(e["success"]) for e in chosen) / len(chosen) if chosen else None
-        seen_rates.append(rate)
+    seen_rates = [seen_share(episodes.get(name, [])) for _, name in seeds]
+    for hits, rate in zip(met, seen_rates):
         hits.append(rate is not None and rate >= SEEN_TARGET - 1e-12)
-    paper_seen = [e for e in episodes.get(PAPER, []) if e["goal_area"] in SEEN]
-    body.append([f"seen ({len(SEEN)} areas)", "success (%)",
-                 100 * sum(bool(e["success"]) for e in paper_seen) / len(paper_seen) if paper_seen else None,
+    paper_seen = seen_share(episodes.get(PAPER, []))
+    body.append([f"seen ({len(SEEN)} areas)", "success (%)", None if paper_seen is None else 100 * paper_seen,
                  f">= {100 * SEEN_TARGET:.3g} %",
                  *seed_stats.seed_cells([None if r is None else 100 * r for r in seen_rates]),
                  f"{sum(hits[-1] for hits in met)} of {len(seeds)}"])
@@ -226,6 +222,13 @@ def seeds_rows(runs: Sequence[Mapping[str, Any]], episodes: Mapping[str, Sequenc
                      *seed_stats.seed_cells([100 * sum(hits) / len(hits) for hits in met]),
                      f"{sum(all(hits) for hits in met)} of {len(seeds)}"])
     return body
+
+
+def seen_share(records: Sequence[Mapping[str, Any]]) -> float | None:
+    """The share of the seen areas' episodes that reached the goal (None: no such episode)."""
+    counted = counts([r for r in records if r["goal_area"] in SEEN])
+    episodes = sum(n for _, n in counted.values())
+    return sum(k for k, _ in counted.values()) / episodes if episodes else None
 
 
 def seeds_table(raw: Mapping[str, Any]) -> tuple[list[list[Any]], list[str]] | None:
@@ -239,8 +242,9 @@ def seeds_table(raw: Mapping[str, Any]) -> tuple[list[list[Any]], list[str]] | N
              "order. The paper's RLPD column: the shipped paper HL (seed 0), for reference.",
              "Over RRT* + PD: a seed's mean length over its runs that reached the goal, over our RRT* + PD mean, "
              "minus 1 (table-smoothness' runs). Seen: table_tests' protocol, the three seen areas together.",
-             "Targets (issue 13): within 3 % of RRT* + PD with every run reached, per goal; >= 59/60 on the seen "
-             "areas. Every target: per seed the share of those targets it meets.",
+             f"Targets (issue 13): within {100 * TARGET_EXCESS:g} % of RRT* + PD with every run reached, per goal; "
+             f">= {100 * SEEN_TARGET:.3g} % on the seen areas. Every target: per seed the share of those targets it "
+             "meets.",
              "IQM: interquartile mean, shown with >= 5 seeds. 95 % interval: stratified bootstrap over seeds "
              "(Agarwal et al. 2021; 2000 resamples, fixed RNG seed), of the IQM where shown, else of the mean."]
     return seeds_rows(raw["runs"], raw["episodes"], raw["rrt_star_pd_mean_m"]), notes

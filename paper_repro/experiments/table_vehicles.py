@@ -156,7 +156,6 @@ def measure(presets: tuple[str, ...] = DYNAMICS_PRESETS, workers: int | None = 1
     return {"default": SimConfig().dynamics, "presets": out}
 
 
-
 def _course(run: dict) -> str:
     """A tracking run's course error, or a dash for records made before it was measured."""
     value = run.get("course_error_deg")
