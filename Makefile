@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -120,11 +120,14 @@ train-hl-vehicle: $(VENV_STAMP) ## The HL pipeline on the other vehicle preset, 
 # Distinct training layouts for train-hl-randomised: 0 = unlimited (the shipped policy); 1 and 16 for the curve.
 LAYOUTS ?= 0
 
-train-hl-randomised: $(VENV_STAMP) ## The HL pipeline on randomised layouts, shipped beside the paper's (LAYOUTS=0|1|16; ARGS=--plus-training mixes the paper's scene in, ARGS=--boxes stretches the cubes into boxes, ARGS=--capsule adds the lying capsule; resumes)
+train-hl-randomised: $(VENV_STAMP) ## The HL pipeline on randomised layouts, shipped beside the paper's (LAYOUTS=0|1|16; ARGS=--plus-training mixes the paper's scene in, ARGS=--boxes stretches the cubes into boxes, ARGS=--capsule adds the lying capsule, ARGS=--colours paints every obstacle a random colour; resumes)
 	$(PY) -m paper_repro train-hl-randomised --layouts $(LAYOUTS) $(ARGS)
 
 table-generalisation: $(VENV_STAMP) ## Table: the HL policies (paper, randomised, randomised + paper scene, randomised boxes + cones, randomised + capsule) on the paper's areas, occluded areas and held-out layouts (+ the curve)
 	$(PY) -m paper_repro table-generalisation $(W) $(ARGS)
+
+table-colours: $(VENV_STAMP) ## Table: shape or colour? the randomised policy and its colour-randomised twin (the capsule painted orange; sets (a)-(c) of table-generalisation)
+	$(PY) -m paper_repro table-colours $(W) $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
 	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)

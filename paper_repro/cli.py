@@ -42,14 +42,23 @@ from paper_repro.config import LL_CONTROLLERS, NOISE_PRESETS, ConfigError
 from paper_repro.validate import DataError
 
 
-def _whole_number(text: str, low: int) -> int:
+def _whole_number(text: str, low: int, high: int | None = None) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
     if value < low:
         raise argparse.ArgumentTypeError(f"{text!r} must be at least {low}")
+    if high is not None and value > high:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at most {high}")
     return value
+
+
+def worker_count(text: str) -> int:
+    """An ``argparse`` type: worker processes, a whole number in [1, ``parallel.MAX_WORKERS``]."""
+    from paper_repro.experiments.parallel import MAX_WORKERS
+
+    return _whole_number(text, 1, MAX_WORKERS)
 
 
 def positive_int(text: str) -> int:
@@ -89,7 +98,7 @@ def option(*flags: str, **kwargs: Any) -> tuple[tuple[str, ...], dict[str, Any]]
 
 def workers_option() -> tuple[tuple[str, ...], dict[str, Any]]:
     """``--workers N``: processes an evaluation runs its episodes in (records do not depend on N)."""
-    return option("--workers", type=positive_int, default=None, metavar="N",
+    return option("--workers", type=worker_count, default=None, metavar="N",
                   help="worker processes for the episodes (default: one per core; 1: serial, in this process); "
                        "the records are the same for any N")
 
@@ -225,6 +234,9 @@ COMMANDS: dict[str, Command] = {
                 help="train on unlimited layouts that also hold the lying capsule (benchmark (c)'s family, its "
                      "training seeds), from their own demos and the unlimited layouts' trunk: "
                      "data/checkpoints/hl_rlpd_randomised_capsule"),
+         option("--colours", action="store_true",
+                help="train on the unlimited layouts with every obstacle in a random colour, from their own demos "
+                     "and a trunk pretrained on their imagery: data/checkpoints/hl_rlpd_randomised_colours"),
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),
@@ -290,6 +302,15 @@ COMMANDS: dict[str, Command] = {
                 help="evaluate every policy again (default: reuse the episodes that build/ or the committed "
                      "data/results/table_generalisation.json hold for the same protocol, episode code, LL and "
                      "policy files)")),
+    ),
+    "table-colours": Command(
+        "paper_repro.experiments.table_colours:run",
+        "beyond the paper: shape or colour? the randomised policy and its colour-randomised twin on the lying "
+        "capsule painted orange and on table-generalisation's sets (a)-(c), both measured here; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate both policies again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_colours.json hold for the same protocol, code, machine, LL and policy)")),
     ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",

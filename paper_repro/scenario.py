@@ -21,6 +21,7 @@ notes for its "behind cone" result. The cylinder is a capsule: a cylinder with r
 
 from __future__ import annotations
 
+import colorsys
 import dataclasses
 import math
 from typing import Literal
@@ -316,7 +317,14 @@ OCCLUDED_AREAS = (BEHIND_CUBE_OCCLUDED, BEHIND_CYLINDER_OCCLUDED)
 TRAINING_OCCLUDED = dataclasses.replace(TRAINING, name="training_occluded",
                                         goal_areas=TRAINING.goal_areas + OCCLUDED_AREAS)
 
-SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED)}
+# The same scene with the lying capsule painted the cube's orange: the colour diagnostic of
+# ``experiments/table_colours.py`` (does a policy avoid the capsule by its shape, or by its colour?).
+TRAINING_OCCLUDED_ORANGE_CAPSULE = dataclasses.replace(
+    TRAINING_OCCLUDED, name="training_occluded_orange_capsule",
+    obstacles=tuple(dataclasses.replace(o, rgba=CUBE.rgba) if o.kind == "cylinder" else o
+                    for o in TRAINING_OCCLUDED.obstacles))
+
+SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED, TRAINING_OCCLUDED_ORANGE_CAPSULE)}
 
 
 def get_scenario(name: str) -> Scenario:
@@ -333,7 +341,8 @@ def get_scenario(name: str) -> Scenario:
     except KeyError:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
                          f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
-                         f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
+                         f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
+                         f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -380,25 +389,34 @@ BOXES_SUFFIX = "_boxes"
 # training seeds (below HELD_OUT_LAYOUT_SEED) train a policy on the cylinder's shape: every policy
 # trained without it flew into the paper's cylinder on the way to the occluded area behind it.
 CAPSULE_SUFFIX = "_capsule"
-DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX, RANDOMISED + CAPSULE_SUFFIX)  # demos' families
+# ``randomised_colours``: the plain family's layouts (the same geometry, seed for seed) with every obstacle
+# in a random colour, drawn from a stream of its own. Cubes and cones always come orange and yellow, and
+# every policy trained on them flew into the paper's grey-blue capsule; the same policy avoided it
+# recoloured orange, so the colour, not the shape, was what they had learned to avoid.
+COLOURS_SUFFIX = "_colours"
+OBSTACLE_VALUE = (0.25, 0.95)  # the HSV value (brightness) of a random obstacle colour; hue and saturation: any
+DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX, RANDOMISED + CAPSULE_SUFFIX,
+                        RANDOMISED + COLOURS_SUFFIX)  # demos' families
 TRAINING_SCENE_SHARE = 0.25
 
 
 @dataclasses.dataclass(frozen=True)
 class RandomisedScenes:
     """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
-    dense or not, boxes instead of cubes or not; ``training_share``: the share of resets that fly in
-    the paper's scene instead."""
+    dense or not, boxes instead of cubes or not, in random colours or not; ``training_share``: the
+    share of resets that fly in the paper's scene instead."""
 
     capsule: bool = False
     layouts: int = 0
     dense: bool = False
     training_share: float = 0.0
     boxes: bool = False
+    colours: bool = False
 
     def layout(self, layout_seed: int) -> "Scenario":
         """Layout ``layout_seed`` of this family (:func:`random_layout`)."""
-        return random_layout(layout_seed, capsule=self.capsule, dense=self.dense, boxes=self.boxes)
+        return random_layout(layout_seed, capsule=self.capsule, dense=self.dense, boxes=self.boxes,
+                             colours=self.colours)
 
 
 def randomised_scenes(name: str) -> RandomisedScenes | None:
@@ -408,6 +426,7 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
     (seeds 0..N-1); ``randomised_capsule``: layouts that also hold the lying capsule;
     ``randomised_dense``: layouts of 6-8 cubes and cones (a benchmark set);
     ``randomised_boxes``: layouts of boxes (stretched cubes, :data:`BOX_LENGTH`) and cones;
+    ``randomised_colours``: the ``randomised`` layouts with every obstacle in a random colour;
     ``randomised_plus_training``: any training layout, or with probability
     :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
@@ -423,12 +442,15 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes(dense=True)
     if rest == BOXES_SUFFIX:
         return RandomisedScenes(boxes=True)
-    if rest.startswith("_") and rest[1:].isdigit() and not rest[1:].startswith("0") \
+    if rest == COLOURS_SUFFIX:
+        return RandomisedScenes(colours=True)
+    if rest.startswith("_") and rest[1:].isascii() and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
                      f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
-                     f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX} or {RANDOMISED}{PLUS_TRAINING_SUFFIX}")
+                     f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX} or "
+                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:
@@ -449,10 +471,11 @@ def check_training_layout_seed(seed, what: str = "layout_seed") -> int:
 
 
 def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense: bool = False,
-                  boxes: bool = False) -> Scenario:
+                  boxes: bool = False, colours: bool = False) -> Scenario:
     """Layout ``layout_seed``: 3-5 cubes and cones (6-8 if ``dense``; one of them the lying capsule
     if ``capsule``; boxes instead of cubes if ``boxes``) of random sizes, positions and yaws, a random
-    start and two goal areas behind obstacles.
+    start and two goal areas behind obstacles; with ``colours``, the same layout with every obstacle
+    in a random colour (:func:`recoloured`).
 
     Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone (``[seed, capsule, d,
     1]`` if ``dense``, then ``2`` if ``boxes``: streams of their own, so the other layouts stay as they
@@ -463,6 +486,9 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense:
     layout_seed = check_layout_seed(layout_seed)
     if isinstance(skip, bool) or not isinstance(skip, (int, np.integer)) or skip < 0:
         raise ValueError(f"skip = {skip!r} must be a non-negative integer")
+    for flag, value in (("capsule", capsule), ("dense", dense), ("boxes", boxes), ("colours", colours)):
+        if not isinstance(value, (bool, np.bool_)):
+            raise ValueError(f"{flag} = {value!r} is not allowed: use True or False")
     valid = 0
     for draw in range(MAX_LAYOUT_DRAWS):
         words = [layout_seed, int(bool(capsule)), draw] + ([1] if dense else []) + ([2] if boxes else [])
@@ -470,7 +496,8 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense:
                              bool(dense), bool(boxes))
         if layout is not None:
             if valid == skip:
-                return layout
+                return recoloured(layout, np.random.default_rng(np.random.SeedSequence(words + [3]))) if colours \
+                    else layout
             valid += 1
     raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip}, "
                        f"dense={bool(dense)}, boxes={bool(boxes)})")
@@ -519,6 +546,18 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense
 
 
 _LAYOUT_RGBA = {"cube": CUBE.rgba, "box": CUBE.rgba, "cone": CONE.rgba, "cylinder": CYLINDER.rgba}
+
+
+def recoloured(layout: Scenario, rng: np.random.Generator) -> Scenario:
+    """``layout`` with each obstacle in a colour of uniform hue and saturation and a value in
+    :data:`OBSTACLE_VALUE` (greys and the water's blues included), and its name marked."""
+    obstacles = []
+    for obstacle in layout.obstacles:
+        hue, saturation, value = rng.uniform(), rng.uniform(), rng.uniform(*OBSTACLE_VALUE)
+        rgb = colorsys.hsv_to_rgb(float(hue), float(saturation), float(value))
+        obstacles.append(dataclasses.replace(obstacle, rgba=(*map(float, rgb), 1.0)))
+    return dataclasses.replace(layout, name=layout.name.replace(RANDOMISED, RANDOMISED + COLOURS_SUFFIX, 1),
+                               obstacles=tuple(obstacles))
 
 
 def _draw_size(rng: np.random.Generator, kind: str) -> tuple[tuple[float, ...], float]:

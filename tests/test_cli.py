@@ -116,3 +116,26 @@ def test_a_smoke_run_writes_only_under_build_smoke(tmp_path):
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
     assert "build/smoke/figures/table_ll.md" in written and "build/smoke/data/results/ll_eval.json" in written
     assert all(name.startswith("build/") for name in written), written
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["table-tests", "--workers", "99999999999999999999"], "must be at most 256"),
+    (["train-hl-randomised", "--boxes", "--capsule"], "boxes with capsule is not allowed"),
+    (["train-hl-randomised", "--layouts", "4", "--colours"], "layouts = 4 with colours is not allowed"),
+    (["train-hl-randomised", "--layouts", "2000000"], "is a held-out benchmark layout"),
+    (["train-hl-randomised", "--seed", "3000000000"], "seed = 3000000000 is not allowed"),
+])
+def test_bad_option_values_are_one_line_before_any_write(tmp_path, args, message):
+    """Values argparse cannot judge alone (combinations, ranges the command knows) still fail as one
+    line naming the value, with nothing written."""
+    result = kit(*args, PAPER_REPRO_ROOT=str(tmp_path))
+    assert result.returncode == 2 and message in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args", [["--demos", "/no/such/demos"], ["--encoder-weights", "/no/such/weights.pkl"]])
+def test_train_hl_refuses_missing_sources_before_making_its_run(tmp_path, args):
+    result = kit("train-hl", *args, "--no-ship", "--run-name", "missing_sources", PAPER_REPRO_ROOT=str(tmp_path))
+    assert result.returncode != 0 and "/no/such/" in result.stderr and "Traceback" not in result.stderr
+    assert not any(tmp_path.rglob("missing_sources*")), sorted(map(str, tmp_path.rglob("*")))

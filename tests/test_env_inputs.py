@@ -26,11 +26,46 @@ from test_envs import hl_env, ll_env  # noqa: F401 - the shared module-scoped en
     ("hl", {"goal_area": "nowhere"}, "known:"),
     ("ll", {"goal": [1e300, 0.0, 0.0, 0.0]}, "outside the workspace"),
     ("ll", {"goal": [1.0, 0.0, float("inf"), 0.0]}, "4 finite numbers"),
+    ("hl", {"start_pose": [0.0, 0.0, True, 0.0]}, "must be real numbers, not bools"),
+    ("hl", {"goal": [5.0, 0.0, -1.0]}, r"below the seafloor \(z = 0\)"),
+    ("ll", {"goal": [1.0, 0.0, 0.0, 100.0]}, r"its yaw 100 must be in \[-pi, pi\]"),
 ])
 def test_bad_reset_options_are_errors_naming_what_is_allowed(ll_env, hl_env, env_name, options, message):
     env = hl_env if env_name == "hl" else ll_env
     with pytest.raises(ValueError, match=message):
         env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(("start_pose", "touching"), [
+    ([0.0, 0.0, -1.0, 0.0], "the seafloor"), ([0.0, 0.0, 0.1, 0.0], "the seafloor"),
+    ([10.0, 7.0, 1.5, 0.0], "the obstacle 'cube'"), ([10.0, 0.0, 1.0, 0.5], "the obstacle 'cone'"),
+])
+def test_a_start_against_an_obstacle_or_the_seafloor_is_refused(hl_env, start_pose, touching):
+    """MuJoCo's own contacts at the start pose decide: an episode that would end on its first step
+    with a collision is an error naming what the hull touches, and the env needs a new reset."""
+    with pytest.raises(ValueError, match=rf"puts the vehicle's hull against {touching}"):
+        hl_env.reset(seed=0, options={"start_pose": start_pose})
+    with pytest.raises(RuntimeError, match=r"the last reset failed .*call reset\(\) again"):
+        hl_env.step(np.zeros(4, np.float32))
+    hl_env.reset(seed=0, options={"start_pose": [0.0, 0.0, 2.0, 0.0]})  # open water: fine again
+    assert not hl_env.step(np.zeros(4, np.float32))[4]["collision"]
+
+
+def test_close_twice_is_fine_and_the_ll_env_takes_scenario_names():
+    import gymnasium as gym
+
+    for name in ("paper_repro/HighLevel-v0", "paper_repro/LowLevel-v0"):
+        env = gym.make(name)
+        env.reset(seed=0)
+        env.close()
+        env.close()
+    env = gym.make("paper_repro/LowLevel-v0", scenario="training")
+    assert {o.name for o in env.unwrapped._task.scenario.obstacles} == {"cube", "cone", "cylinder"}
+    env.close()
+    with pytest.raises(ValueError, match=r"scenario = 3 is not allowed: use a Scenario or a scenario's name"):
+        gym.make("paper_repro/LowLevel-v0", scenario=3)
+    with pytest.raises(ValueError, match=r"current = '0.2' is not allowed: use 3 numbers"):
+        gym.make("paper_repro/HighLevel-v0", current="0.2")
 
 
 def test_a_refused_reset_reseeds_nothing(ll_env):

@@ -135,6 +135,37 @@ def test_box_layouts_stretch_the_cubes_and_follow_the_same_rules():
     assert sc.get_scenario("randomised_boxes") == sc.random_layout(0, boxes=True)
 
 
+def test_colour_layouts_keep_the_geometry_and_draw_their_own_colours():
+    """``randomised_colours``: layout k of the plain family, seed for seed, with each obstacle in a colour
+    of its own stream (any hue, greys and blues included), so only the appearance changes."""
+    fixed = {sc.CUBE.rgba, sc.CONE.rgba}
+    values, saturations = [], []
+    for seed in list(range(12)) + [sc.HELD_OUT_LAYOUT_SEED]:
+        plain, coloured = sc.random_layout(seed), sc.random_layout(seed, colours=True)
+        assert coloured == sc.random_layout(seed, colours=True) and coloured.name == f"randomised_colours_{seed}"
+        assert coloured.goal_areas == plain.goal_areas and coloured.start_position == plain.start_position
+        assert [dataclasses.replace(o, rgba=p.rgba) for o, p in zip(coloured.obstacles, plain.obstacles)] \
+            == list(plain.obstacles)
+        for obstacle in coloured.obstacles:
+            assert obstacle.rgba not in fixed and obstacle.rgba[3] == 1.0
+            rgb = np.asarray(obstacle.rgba[:3])
+            assert np.all((0.0 <= rgb) & (rgb <= 1.0))
+            values.append(rgb.max())
+            saturations.append(0.0 if rgb.max() == 0 else 1.0 - rgb.min() / rgb.max())
+    assert sc.OBSTACLE_VALUE[0] <= min(values) and max(values) <= sc.OBSTACLE_VALUE[1]
+    assert min(saturations) < 0.2 < 0.8 < max(saturations)  # near-greys and vivid colours both drawn
+    assert sc.randomised_scenes("randomised_colours") == sc.RandomisedScenes(colours=True)
+    assert sc.get_scenario("randomised_colours") == sc.random_layout(0, colours=True)
+    # the plain, box and capsule families are the layouts they were
+    assert sc.random_layout(3).obstacles[0].rgba in fixed
+
+
+@pytest.mark.parametrize("flag", ["capsule", "dense", "boxes", "colours"])
+def test_layout_flags_must_be_bools(flag):
+    with pytest.raises(ValueError, match=rf"{flag} = 'False' is not allowed: use True or False"):
+        sc.random_layout(3, **{flag: "False"})
+
+
 def test_same_seed_same_layout_and_seeds_differ():
     assert sc.random_layout(7) == sc.random_layout(7)
     assert sc.random_layout(7, capsule=True) == sc.random_layout(7, capsule=True)
@@ -159,7 +190,7 @@ def test_randomised_scene_names():
     assert sc.randomised_scenes("randomised") == sc.RandomisedScenes()
     assert sc.randomised_scenes("randomised_16") == sc.RandomisedScenes(layouts=16)
     assert sc.randomised_scenes("randomised_capsule") == sc.RandomisedScenes(capsule=True)
-    for bad in ("randomised_0", "randomised_x", "randomised_016", "randomised_2000000"):
+    for bad in ("randomised_0", "randomised_x", "randomised_016", "randomised_2000000", "randomised_\u00b2"):
         with pytest.raises(ValueError, match=rf"scenario '{bad}' is not allowed"):
             sc.randomised_scenes(bad)
     assert sc.get_scenario("randomised") == sc.random_layout(0)

@@ -160,6 +160,38 @@ def test_drifting_off_the_commanded_line_fails_the_drift_bound():
     assert not tracking.within_lateral_drift({"max_cross_track_m": 0.81})
 
 
+def test_a_start_yaw_off_the_first_poses_branch_is_the_same_heading():
+    """A start yaw of 2 pi (or -2 pi) is a start yaw of 0: no turn reads 0 deg, not 360."""
+    t = np.linspace(0.0, 1.0, 30)
+    straight = np.column_stack([5 * t, 0 * t, 2 + 0 * t, 0 * t, 0 * t, 0 * t])
+    for yaw in (2 * math.pi, -2 * math.pi, 4 * math.pi):
+        assert tracking.line_metrics(straight, np.array([0.0, 0.0, 2.0, yaw]), 0.0)["max_abs_yaw_deg"] == \
+            pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(("fields", "message"), [
+    ({"subgoals": ()}, "subgoals is empty"),
+    ({"subgoals": ((1.0, 0.0, 0.0),)}, r"subgoal \(1.0, 0.0, 0.0\) is not allowed; each is 4 finite numbers"),
+    ({"subgoals": ((1.0, 0.0, 0.0, float("nan")),)}, "each is 4 finite numbers"),
+    ({"subgoals": ((1.0, 0.0, True, 0.0),)}, "each is 4 finite numbers"),
+    ({"subgoals": ((1.0, 0.0, 0.0, 0.0),), "hl_steps": 0}, r"hl_steps = 0 is not allowed"),
+])
+def test_bad_commands_are_clear_errors(fields, message):
+    with pytest.raises(ValueError, match=message):
+        tracking.Command("bad", **fields)
+
+
+def test_bad_starts_are_clear_errors():
+    env = tracking.make_env("pd")
+    try:
+        with pytest.raises(ValueError, match=r"start = \(0, 20, 2\) is not allowed: use 4 finite numbers"):
+            tracking.run_command(env, tracking.command("forward 1.9"), start=(0, 20, 2))
+        with pytest.raises(ValueError, match=r"puts its goal 30 m along the command's bearing, at \[65.0, 20.0, 2.0\]"):
+            tracking.run_command(env, tracking.command("forward 1.9"), start=(35.0, 20.0, 2.0, 0.0))
+    finally:
+        env.close()
+
+
 def test_unknown_command_is_a_clear_error():
     with pytest.raises(ValueError, match="allowed"):
         tracking.command("backflip")

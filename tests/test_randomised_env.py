@@ -163,6 +163,46 @@ def test_the_boxes_family_builds_its_boxes_in_the_world():
         env.close()
 
 
+def test_a_start_is_checked_against_the_layout_asked_for_and_a_failed_reset_leaves_no_episode(env):
+    """With ``layout_seed``, the start pose is judged in that layout (its workspace is around its own
+    start), not the previous one; a reset that fails later leaves an env that needs a reset."""
+    first, second = sorted(range(8), key=lambda k: sc.random_layout(k).start_position[0])[::7]
+    x_first, x_second = sc.random_layout(first).start_position[0], sc.random_layout(second).start_position[0]
+    x = (x_first + x_second) / 2 - 60.0  # within 60 m of the first layout's start, not the second's
+    env.reset(seed=0, options={"layout_seed": second})
+    _, info = env.reset(seed=0, options={"layout_seed": first, "start_pose": [x, 0.0, 2.0, 0.0]})
+    assert info["layout_seed"] == first
+    with pytest.raises(ValueError, match=r"options\['start_pose'\] = .* is outside the workspace"):
+        env.reset(seed=0, options={"layout_seed": second, "start_pose": [x, 0.0, 2.0, 0.0]})
+    assert env.unwrapped.scenario == sc.random_layout(first)  # refused before the world was rebuilt
+    # a start that only the drawn layout could refuse: refused after the rebuild, and the env says so
+    base = env.unwrapped
+    original = base._use_scene
+    base._use_scene = lambda layout_seed, goal_area: original(second, goal_area)
+    try:
+        with pytest.raises(ValueError, match="outside the workspace"):
+            env.reset(seed=0, options={"start_pose": [x, 0.0, 2.0, 0.0]})
+    finally:
+        base._use_scene = original
+    with pytest.raises(RuntimeError, match=r"the last reset failed .*call reset\(\) again"):
+        env.step(np.zeros(4, np.float32))
+    env.reset(seed=0, options={"layout_seed": first})
+    env.step(np.zeros(4, np.float32))
+
+
+def test_the_colours_family_paints_the_layouts_obstacles():
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_colours", controller="pd")
+    try:
+        _, info = env.reset(seed=0, options={"layout_seed": 4})
+        layout = env.unwrapped.scenario
+        assert layout == sc.random_layout(4, colours=True) and info["layout_seed"] == 4
+        physics = env.unwrapped._env.physics
+        for obstacle in layout.obstacles:
+            assert np.allclose(physics.model.geom(f"{obstacle.name}/shape").rgba, obstacle.rgba, atol=1e-6)
+    finally:
+        env.close()
+
+
 def test_plus_training_mixes_the_papers_scene_in():
     """``randomised_plus_training``: about a quarter of the seeded resets fly in the paper's scene, to its
     seen areas from its start; the rest in training layouts; a paper-scene ``goal_area`` picks the scene."""

@@ -263,9 +263,43 @@ def test_the_trunk_can_be_pretrained_on_box_layouts():
     assert pretrain.block_layout(pretrain.config_for_scenes("randomised_boxes"), 0).name.startswith("randomised_boxes_")
 
 
-@pytest.mark.parametrize("flag", OWN_DEMO_VARIANTS)
+def test_the_colours_variant_trains_on_its_own_demos_and_its_own_trunk(monkeypatch):
+    """``--colours``: the unlimited layouts in random colours, from demos recorded in them and a trunk
+    pretrained on their imagery (the other trunks saw orange cubes and yellow cones only)."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.experiments import randomised_hl
+
+    assert randomised_hl.scenes(0, colours=True) == "randomised_colours"
+    assert randomised_hl.shipped_name(0, seed=3, colours=True) == "hl_rlpd_randomised_colours_seed3"
+    assert randomised_hl.demo_config(0, colours=True).scenario == "randomised_colours"
+    with pytest.raises(ConfigError, match=r"colours with capsule is not allowed|capsule with colours is not allowed"):
+        randomised_hl.scenes(0, capsule=True, colours=True)
+    assert pretrain.config_for_scenes("randomised_colours").scenes == "randomised_colours"
+    assert pretrain.block_layout(pretrain.config_for_scenes("randomised_colours"), 0).name.startswith(
+        "randomised_colours_")
+
+    calls = []
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
+        ("demos", cfg.scenario, path, overwrite)) or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", cfg.scenes, output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
+        ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
+    trunk = pretrain.randomised_output_path("randomised_colours")
+    with _pretrained_trunk_at(trunk):  # a trunk there: not pretrained again unless asked
+        randomised_hl.run(0, fresh=True, colours=True, demo_env=object(), env=object(), progress=False)
+    demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_colours"
+    assert calls == [("demos", "randomised_colours", demos, True),
+                     ("train", "randomised_colours", True, demos, trunk), ("ship", "hl_rlpd_randomised_colours")]
+    calls.clear()
+    with _pretrained_trunk_at(trunk):
+        randomised_hl.run(0, fresh_trunk=True, colours=True, demo_env=object(), env=object(), progress=False)
+    assert calls[1] == ("pretrain", "randomised_colours", trunk)
+
+
+@pytest.mark.parametrize("flag", [*OWN_DEMO_VARIANTS, "colours"])
 def test_expert_demos_on_the_variants_layouts(tmp_path, flag):
-    scenario = OWN_DEMO_VARIANTS[flag][0]
+    scenario = f"randomised_{flag}"
     cfg = DemoConfig(n_episodes=2, scenario=scenario, layouts=1, controller="pd", nearby_every=0)
     summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
     assert summary["demos"] == 2 and summary["demos_missing"] == []

@@ -62,6 +62,22 @@ def test_held_frame_stays_within_the_band_of_the_measured_pose():
     env.close()
 
 
+@pytest.mark.parametrize("dpsi", [2.9, 3.1, -3.1])
+def test_a_turn_near_half_a_turn_keeps_turning_the_way_it_is_issued(dpsi):
+    """The held heading plus a subgoal's turn must not pass half a turn, or the LL (which sees the
+    goal's yaw wrapped) flies the other way round and the vehicle swings back and forth."""
+    env = _env("held")
+    try:
+        _reset(env)
+        yaws = [START[3]]
+        for _ in range(8):
+            yaws.append(env.step(np.array([0.0, 0.0, 0.0, dpsi], np.float32))[4]["pose"][5])
+        turned = np.diff(np.unwrap(yaws)) * np.sign(dpsi)
+        assert np.all(turned > 0.5), turned  # every HL step turns on, the way the subgoal says
+    finally:
+        env.close()
+
+
 def test_pose_frame_is_the_measured_pose():
     env = _env("pose")
     _reset(env)

@@ -84,7 +84,8 @@ class DemoConfig:
     ``k``, a new one per demo) to its areas ``scenario.LAYOUT_GOAL_AREAS[k % 2]``. Training layouts
     only: a layout seed of the held-out range is an error. ``scenario="randomised_boxes"``: the same
     in the layouts of boxes and cones (``random_layout(boxes=True)``); ``scenario="randomised_capsule"``:
-    in the training layouts that also hold the lying capsule (``random_layout(capsule=True)``).
+    in the training layouts that also hold the lying capsule (``random_layout(capsule=True)``);
+    ``scenario="randomised_colours"``: the ``randomised`` layouts in random obstacle colours.
     """
 
     n_episodes: int = 80  # the paper's 80 demonstrations
@@ -98,7 +99,7 @@ class DemoConfig:
     fog_density: float = 0.03  # the paper's training fog
     noise: str = "none"  # training is noise-free
     expert: ExpertConfig = ExpertConfig()
-    scenario: str = "training"  # or "randomised", "randomised_boxes", "randomised_capsule"
+    scenario: str = "training"  # or "randomised", "randomised_boxes", "randomised_capsule", "randomised_colours"
     layouts: int = 0  # randomised: distinct layouts (0 = one per demo)
 
     def __post_init__(self) -> None:

@@ -175,7 +175,7 @@ class PretrainConfig:
         except ValueError as error:
             reject(self, "scenes", str(error))
         if self.scenes != "training" and (family is None or family.capsule):
-            reject(self, "scenes", "allowed: 'training', 'randomised', 'randomised_<N>', 'randomised_boxes' (the capsule "
+            reject(self, "scenes", "allowed: 'training', 'randomised', 'randomised_<N>', 'randomised_boxes', 'randomised_colours' (the capsule "
                          "is held out)")
         check_number(self, "layout_block", low=1, integer=True)
         if self.frames * (1 - self.validation_fraction) < self.batch_size:

@@ -268,7 +268,8 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
     from paper_repro.planning import layouts
 
     family = _family(config)
-    return layouts.solvable_layout(layout_seed, capsule=family.capsule, boxes=family.boxes).scenario, layout_seed
+    return layouts.solvable_layout(layout_seed, capsule=family.capsule, boxes=family.boxes,
+                                   colours=family.colours).scenario, layout_seed
 
 
 def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:

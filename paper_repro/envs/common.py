@@ -68,7 +68,10 @@ class ComposerAdapter(gym.Env):
         return None
 
     def close(self):
-        self._env.close()
+        """Free the simulation; a second call does nothing (gymnasium allows close() more than once)."""
+        if not getattr(self, "_closed", False):
+            self._closed = True
+            self._env.close()
 
 
 def with_water(sim, dynamics: str | None = None, current: Iterable[float] | None = None):
@@ -78,6 +81,8 @@ def with_water(sim, dynamics: str | None = None, current: Iterable[float] | None
 
     if dynamics is not None:
         sim = dataclasses.replace(sim, dynamics=dynamics)
+    if isinstance(current, (str, bytes)):
+        raise ValueError(f"current = {current!r} is not allowed: use 3 numbers [x, y, z] (m/s, world frame) or None")
     if current is not None:
         values = tuple(current) if isinstance(current, (list, tuple, np.ndarray)) else current
         sim = dataclasses.replace(sim, current=values)
@@ -87,8 +92,9 @@ def with_water(sim, dynamics: str | None = None, current: Iterable[float] | None
 def real_array(value: Any, what: str) -> np.ndarray:
     """``value`` as float64, refusing what only looks numeric: bools, strings, None, objects."""
     raw = np.asarray(value)
-    if raw.dtype.kind not in "iuf":
-        kind = "bools" if raw.dtype.kind == "b" else "text or objects"
+    mixed_bool = isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value)
+    if raw.dtype.kind not in "iuf" or mixed_bool:  # [0, 0, True, 0] becomes an int array: look at the items
+        kind = "bools" if raw.dtype.kind == "b" or mixed_bool else "text or objects"
         raise ValueError(f"{what} = {value!r} must be real numbers, not {kind}")
     return raw.astype(np.float64)
 

@@ -31,7 +31,7 @@ Inputs are checked (``envs/common.py``): ``reset`` options are ``goal`` [x, y, z
 scenes only); anything else is an error.
 
 Randomised scenes (``scenario="randomised"``, ``"randomised_<N>"``, ``"randomised_capsule"``,
-``"randomised_dense"``, ``"randomised_boxes"``: see
+``"randomised_dense"``, ``"randomised_boxes"``, ``"randomised_colours"``: see
 ``scenario.randomised_scenes``): every reset flies in a layout of ``scenario.random_layout``, layout
 ``options["layout_seed"]`` or, without it, one drawn from the env's seeded RNG among the training
 layouts (the first N for ``randomised_<N>``). A new layout rebuilds the MuJoCo world (camera and
@@ -121,15 +121,32 @@ class HighLevelEnv(ComposerAdapter):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = check_options(options, RESET_OPTIONS, type(self).__name__)
         layout_seed = self._layout_option(options)
-        start_pose = self._start_pose(options)  # every option checked before anything is reseeded
-        explicit_goal = self._goal_option(options)
+        # Every option checked before anything is reseeded, against the layout asked for if one is.
+        ahead = self.scenario if self._scenes is None or layout_seed is None else self._scenes.layout(layout_seed)
+        start_pose = self._start_pose(options, ahead)
+        explicit_goal = self._goal_option(options, ahead)
         self._seed(seed)
+        try:
+            return self._reset_in_scene(options, layout_seed, start_pose, explicit_goal)
+        except Exception as error:  # e.g. a start outside a drawn layout's workspace: no half-made episode
+            self._needs_reset = f"the last reset failed ({error}); call reset() again"
+            raise
+
+    def _reset_in_scene(self, options: dict, layout_seed: int | None, start_pose: np.ndarray,
+                        explicit_goal: np.ndarray | None):
+        """The rest of ``reset`` once the options are checked and the env is seeded."""
         if self._scenes is not None:
             self._use_scene(layout_seed, options.get("goal_area"))
             start_pose = self._start_pose(options)  # the new scene's start
+            explicit_goal = self._goal_option(options)  # the goal against it, too
         self._goal, self.goal_area = self._choose_goal(options, explicit_goal)
         self._task.start_pose = start_pose
         timestep = self._env.reset()
+        touching = self._task.contact(self._env.physics) if "start_pose" in options else None
+        if touching is not None:
+            raise ValueError(f"options['start_pose'] = {options['start_pose']!r} puts the vehicle's hull against "
+                             f"{'the seafloor (z = 0)' if touching == 'seafloor' else 'the obstacle ' + repr(touching)}"
+                             ": give a start in open water")
         self._needs_reset = None
         self._raw = timestep.observation
         self._steps = 0
@@ -146,6 +163,11 @@ class HighLevelEnv(ComposerAdapter):
             raise RuntimeError(f"{type(self).__name__}.step: {self._needs_reset}")
         subgoal = validate_action(action, self.action_space)
         anchor = self._subgoal_frame()
+        measured_yaw = float(self._raw["auv/pose"][5])
+        if abs(wrap_angle(anchor[5] - measured_yaw) + float(subgoal[3])) > np.pi:
+            # The held heading plus the subgoal's turn would pass half a turn, which the LL, seeing the
+            # goal's yaw wrapped, would fly the other way round: this subgoal turns from the measured heading.
+            anchor[5] = measured_yaw
         ll_poses = []  # true poses at the 10 Hz LL rate, for trajectory lengths
         physics_error = None
         for _ in range(self.config.ll_steps_per_hl_step):
@@ -186,19 +208,26 @@ class HighLevelEnv(ComposerAdapter):
 
     # ---------------------------------------------------------------- internals
 
-    def _start_pose(self, options: dict) -> np.ndarray:
-        """The scenario's start, or ``options["start_pose"]`` = [x, y, z, yaw] (e.g. a perturbed start)."""
+    def _start_pose(self, options: dict, scene: Scenario | None = None) -> np.ndarray:
+        """The scenario's start, or ``options["start_pose"]`` = [x, y, z, yaw] (e.g. a perturbed start),
+        checked in ``scene`` (default: the current one)."""
+        scene = scene or self.scenario
         if "start_pose" not in options:
-            return np.array([*self.scenario.start_position, 0.0, 0.0, self.scenario.start_yaw])
-        start = pose_option(options, "start_pose", 4, "[x, y, z, yaw]", self.scenario.start_position)
+            return np.array([*scene.start_position, 0.0, 0.0, scene.start_yaw])
+        start = pose_option(options, "start_pose", 4, "[x, y, z, yaw]", scene.start_position)
         return np.array([start[0], start[1], start[2], 0.0, 0.0, start[3]])
 
-    def _goal_option(self, options: dict) -> np.ndarray | None:
-        """``options["goal"]`` [x, y, z] checked (None when absent); a ``goal_area`` name checked."""
+    def _goal_option(self, options: dict, scene: Scenario | None = None) -> np.ndarray | None:
+        """``options["goal"]`` [x, y, z] checked in ``scene`` (default: the current one; None when
+        absent); a ``goal_area`` name checked."""
+        scene = scene or self.scenario
         if "goal" in options:
             if options.get("goal_area") is not None:
                 raise ValueError("options 'goal' and 'goal_area' exclude each other: give one")
-            return pose_option(options, "goal", 3, "[x, y, z]", self.scenario.start_position)
+            goal = pose_option(options, "goal", 3, "[x, y, z]", scene.start_position)
+            if goal[2] < 0.0:
+                raise ValueError(f"options['goal'] = {options['goal']!r} is below the seafloor (z = 0): give z >= 0")
+            return goal
         name = options.get("goal_area")  # None: a random one of the config's areas
         if name is not None:
             if not isinstance(name, str):
@@ -231,7 +260,8 @@ class HighLevelEnv(ComposerAdapter):
             return None
         if self._scenes is None:
             raise ValueError(f"options['layout_seed'] is only for randomised scenes (scenario='randomised', "
-                             "'randomised_<N>', 'randomised_capsule', 'randomised_dense', 'randomised_boxes' or "
+                             "'randomised_<N>', 'randomised_capsule', 'randomised_dense', 'randomised_boxes', "
+                             "'randomised_colours' or "
                              f"'randomised_plus_training'); this env's scenario is {self.config.scenario!r}")
         return check_layout_seed(options["layout_seed"], "options['layout_seed']")
 

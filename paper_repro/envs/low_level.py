@@ -31,7 +31,7 @@ from dm_control.rl.control import PhysicsError
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, goal_errors, in_workspace,
                                      ll_observation, ll_spaces, pose_option, validate_action, with_water)
 from paper_repro.geometry import compose_pose, relative_pose
-from paper_repro.scenario import OPEN_WATER, Scenario
+from paper_repro.scenario import OPEN_WATER, Scenario, get_scenario
 from paper_repro.sim.task import make_environment
 
 
@@ -48,6 +48,10 @@ class LowLevelEnv(ComposerAdapter):
         # The keywords win over the config: gymnasium.make(..., dynamics="holoocean", current=(0, 0.2, 0)).
         config = dataclasses.replace(config, sim=with_water(config.sim, dynamics, current))
         self.config = config
+        if isinstance(scenario, str):  # a name, as HighLevel-v0 takes it
+            scenario = get_scenario(scenario)
+        elif not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario = {scenario!r} is not allowed: use a Scenario or a scenario's name")
         self._env = make_environment(scenario, config.sim)
         self._task = self._env.task
         self.observation_space = ll_spaces()
@@ -74,6 +78,8 @@ class LowLevelEnv(ComposerAdapter):
         options = check_options(options, self.RESET_OPTIONS, type(self).__name__)  # before any reseeding
         start = self.scenario_start[:3]
         goal = pose_option(options, "goal", 4, "[x, y, z, yaw]", start, offset=start) if "goal" in options else None
+        if goal is not None and abs(goal[3]) > np.pi:
+            raise ValueError(f"options['goal'] = {options['goal']!r}: its yaw {goal[3]:g} must be in [-pi, pi] (rad)")
         self._seed(seed)
         if goal is not None:
             self._goal_in_anchor = goal

@@ -22,6 +22,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) generalisation: behind the cylinder | generalisation_cylinder_paths.png                |
 | (ours) generalisation over RLPD seeds     | table_seeds_generalisation.md (a table)           |
 | (ours) smoothness variant over RLPD seeds | table_smoothness_seeds.md (a table)               |
+| (ours) shape or colour: the capsule       | table_colours.md (a table)                        |
 """
 
 from __future__ import annotations
@@ -138,6 +139,13 @@ def _smoothness_seeds() -> list[Path] | str:
     return table_smoothness.seeds_table_from_results()
 
 
+def _colours_table() -> dict[str, Path] | str:
+    """Shape or colour: drawn from table-colours' records."""
+    from paper_repro.experiments import table_colours
+
+    return table_colours.from_results()
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -156,6 +164,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "generalisation_cylinder": _generalisation_cylinder,
         "generalisation_seeds_table": _generalisation_seeds,
         "smoothness_seeds_table": _smoothness_seeds,
+        "colours_table": _colours_table,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

@@ -60,12 +60,16 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+MAX_WORKERS = 256  # processes; far more than any machine this kit runs on has cores
+
+
 def check_workers(workers: int | None) -> int:
     """``workers`` as a positive integer (None: one per core); a clear error for anything else."""
     if workers is None:
         return default_workers()
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-        raise ValueError(f"workers = {workers!r} is not allowed: use a positive integer (1 = serial, in this process)")
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or not 1 <= workers <= MAX_WORKERS:
+        raise ValueError(f"workers = {workers!r} is not allowed: use an integer in [1, {MAX_WORKERS}] (1 = serial, in "
+                         "this process)")
     return int(workers)
 
 

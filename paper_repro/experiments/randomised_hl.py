@@ -33,6 +33,14 @@ same trunk as the boxes' run: the paper blames its unseen-area misses on its tra
 asks whether the cylinder's shape among the training primitives fixes the misses behind it. Its (c)
 layouts are held-out seeds of a family it trained on, not a new shape.
 
+``--colours`` trains a sixth, ``hl_rlpd_randomised_colours``, on the unlimited layouts of cubes and
+cones, the same geometry seed for seed, with every obstacle in a random colour
+(``scenario.random_layout(colours=True)``), from its own demos and a trunk pretrained on their
+imagery (``encoder_randomised_colours``): the cube-and-cone policies flew into the paper's grey-blue
+capsule but avoided it recoloured orange, so this asks whether appearance randomisation (domain
+randomisation of the obstacles' colours) makes them avoid obstacles by shape. The capsule stays out
+of training, so (c) is still a new shape for it.
+
 ``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
 sampling and acting keys; the demos and the trunk are seed 0's, shared), into
 ``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
@@ -52,31 +60,37 @@ from pathlib import Path
 from typing import Any
 
 from paper_repro import paths
-from paper_repro.config import DemoConfig, HLTrainConfig
-from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, LAYOUT_GOAL_AREAS, PLUS_TRAINING_SUFFIX,
-                                  RANDOMISED, check_training_layout_seed)
+from paper_repro.config import ConfigError, DemoConfig, HLTrainConfig
+from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, COLOURS_SUFFIX, LAYOUT_GOAL_AREAS,
+                                  PLUS_TRAINING_SUFFIX, RANDOMISED, check_training_layout_seed)
 
 # The variants of unlimited layouts, by flag: (scenario suffix, what is trained on unlimited layouts).
 VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed into"),
             "boxes": (BOXES_SUFFIX, "boxes are trained on"),
-            "capsule": (CAPSULE_SUFFIX, "capsule layouts are trained on")}
-# The variants whose layouts differ, so they record demos of their own (and borrow the layouts' trunk).
-OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run"}
+            "capsule": (CAPSULE_SUFFIX, "capsule layouts are trained on"),
+            "colours": (COLOURS_SUFFIX, "colour-randomised layouts are trained on")}
+# The variants whose layouts differ, so they record demos of their own: boxes and capsule borrow the
+# unlimited layouts' trunk; colours, whose imagery differs, pretrains its own.
+OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run", "colours": "the colours' run"}
 
 
-def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsule: bool = False) -> str:
+def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsule: bool = False,
+           colours: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
-    one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes`` or
-    ``randomised_capsule``."""
+    one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes``,
+    ``randomised_capsule`` or ``randomised_colours``."""
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
-        raise ValueError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
+        raise ConfigError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
-        check_training_layout_seed(layouts - 1, f"layouts = {layouts}: its largest layout seed")
-    chosen = [flag for flag, value in zip(VARIANTS, (plus_training, boxes, capsule)) if value]
+        try:
+            check_training_layout_seed(layouts - 1, f"layouts = {layouts}: its largest layout seed")
+        except ValueError as error:
+            raise ConfigError(str(error)) from None
+    chosen = [flag for flag, value in zip(VARIANTS, (plus_training, boxes, capsule, colours)) if value]
     if len(chosen) > 1:
-        raise ValueError(f"{' with '.join(chosen)} is not allowed: train one of the variants at a time")
+        raise ConfigError(f"{' with '.join(chosen)} is not allowed: train one of the variants at a time")
     if chosen and layouts:
-        raise ValueError(f"layouts = {layouts} with {chosen[0]} is not allowed: {VARIANTS[chosen[0]][1]} unlimited "
+        raise ConfigError(f"layouts = {layouts} with {chosen[0]} is not allowed: {VARIANTS[chosen[0]][1]} unlimited "
                          "layouts only (layouts = 0)")
     if chosen:
         return RANDOMISED + VARIANTS[chosen[0]][0]
@@ -86,60 +100,62 @@ def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsu
 def seed_suffix(seed: int) -> str:
     """``""`` for seed 0 (the shipped names), ``"_seed<K>"`` for another RLPD seed."""
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**31:
-        raise ValueError(f"seed = {seed!r} is not allowed: use an integer in [0, 2^31) (0: the shipped run)")
+        raise ConfigError(f"seed = {seed!r} is not allowed: use an integer in [0, 2^31) (0: the shipped run)")
     return f"_seed{seed}" if seed else ""
 
 
 def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 capsule: bool = False) -> str:
+                 capsule: bool = False, colours: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes, capsule)}{seed_suffix(seed)}"
+    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes, capsule, colours)}{seed_suffix(seed)}"
 
 
 def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                capsule: bool = False) -> Path:
+                capsule: bool = False, colours: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes, capsule)}")
+    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes, capsule, colours)}")
 
 
 MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
 
 
 def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False,
-                capsule: bool = False) -> dict[int, Path]:
+                capsule: bool = False, colours: bool = False) -> dict[int, Path]:
     """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
-    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule) for k in range(1, MAX_SEEDS + 1)}
+    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule, colours) for k in range(1, MAX_SEEDS + 1)}
     return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
 
 
 def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 capsule: bool = False, **overrides: Any) -> HLTrainConfig:
+                 capsule: bool = False, colours: bool = False, **overrides: Any) -> HLTrainConfig:
     """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
     RLPD seed ``seed``."""
     suffix = seed_suffix(seed)
     base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    name = scenes(layouts, plus_training, boxes, capsule)
+    name = scenes(layouts, plus_training, boxes, capsule, colours)
     env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
     return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
 
-def demo_config(layouts: int = 0, boxes: bool = False, capsule: bool = False, **overrides: Any) -> DemoConfig:
+def demo_config(layouts: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False,
+                **overrides: Any) -> DemoConfig:
     """``make demos``' config at this scale, on the randomised layouts (of boxes and cones with ``boxes``,
-    with the capsule with ``capsule``)."""
-    own = boxes or capsule
-    return DemoConfig.for_scale(scenario=scenes(layouts, boxes=boxes, capsule=capsule) if own else RANDOMISED,
-                                layouts=layouts, **overrides)
+    with the capsule with ``capsule``, in random colours with ``colours``)."""
+    own = boxes or capsule or colours
+    scenario = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours) if own else RANDOMISED
+    return DemoConfig.for_scale(scenario=scenario, layouts=layouts, **overrides)
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
-        seed: int = 0, boxes: bool = False, capsule: bool = False, demo_env=None, env=None,
-        allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
+        seed: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False, demo_env=None,
+        env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
     ``plus_training``, on unlimited layouts and the paper's scene; with ``boxes``, on unlimited
-    layouts of boxes and cones; with ``capsule``, on unlimited layouts that hold the capsule), RLPD
-    seed ``seed``; the training summary.
+    layouts of boxes and cones; with ``capsule``, on unlimited layouts that hold the capsule; with
+    ``colours``, on unlimited layouts in random colours, from a trunk of their own), RLPD seed
+    ``seed``; the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
     Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's. The boxes'
@@ -151,20 +167,20 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.agents.high_level.train import train
     from paper_repro.demos import dataset as ds
 
-    name = scenes(layouts, plus_training, boxes, capsule)  # a bad value: an error before any work
-    hl = train_config(layouts, plus_training, seed, boxes, capsule)
+    name = scenes(layouts, plus_training, boxes, capsule, colours)  # a bad value: an error before any work
+    hl = train_config(layouts, plus_training, seed, boxes, capsule, colours)
     if fresh_trunk and seed:
-        raise ValueError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
+        raise ConfigError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
                          "seed; pretrain it again with seed 0's run")
-    own = [flag for flag, value in (("boxes", boxes), ("capsule", capsule)) if value]
+    own = [flag for flag, value in (("boxes", boxes), ("capsule", capsule)) if value]  # borrow the trunk
     if fresh_trunk and own:
-        raise ValueError(f"fresh_trunk with {own[0]} is not allowed: {OWN_DEMOS[own[0]]} borrows the unlimited "
+        raise ConfigError(f"fresh_trunk with {own[0]} is not allowed: {OWN_DEMOS[own[0]]} borrows the unlimited "
                          "layouts' trunk; pretrain it again with train-hl-randomised --fresh-trunk")
-    layouts_name = scenes(layouts)
-    demos_name = scenes(layouts, boxes=boxes, capsule=capsule)
+    layouts_name = scenes(layouts, colours=colours)  # the trunk's scenes: colours pretrains its own
+    demos_name = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours)
     # The plus-training run and other seeds borrow seed 0's demos: --fresh restarts their run, never
     # re-records those.
-    demos = [_record(demo_config(layouts, boxes, capsule), paths.demos_dir() / f"expert_demos_{demos_name}",
+    demos = [_record(demo_config(layouts, boxes, capsule, colours), paths.demos_dir() / f"expert_demos_{demos_name}",
                      fresh and not plus_training and not seed, demo_env, progress)]
     if plus_training:
         demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
@@ -173,7 +189,7 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
         pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
     summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
                     env=env, allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes, capsule)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes, capsule, colours)
     ship_lib.ship(paths.run_dir(hl.run_name), target=target)
     print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
           f"to {target}")

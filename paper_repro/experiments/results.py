@@ -30,6 +30,7 @@ EXPERT_PATHS = "expert_paths.json"
 VEHICLES = "vehicles.json"
 TABLE_GENERALISATION = "table_generalisation.json"
 TABLE_SMOOTHNESS = "table_smoothness.json"
+TABLE_COLOURS = "table_colours.json"
 SWEEP_TRIAL = "sweep/{kind}_seed{seed}.json"  # one sweep trial (``experiments/sweep.py``)
 
 
@@ -55,6 +56,7 @@ SCHEMAS: dict[str, Schema | type] = {
     VEHICLES: {"default": str, "presets": dict},
     TABLE_GENERALISATION: {"protocol": dict, "policies": dict, "records": list},
     TABLE_SMOOTHNESS: {"protocol": dict, "policies": dict, "runs": list, "episodes": dict},
+    TABLE_COLOURS: {"protocol": dict, "policies": dict, "records": list},
     sweep_trial("ll", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "ll": dict},
     sweep_trial("hl", "*"): {"trial": str, "kind": str, "seed": int, "training": dict, "hl": dict},
 }

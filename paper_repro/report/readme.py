@@ -39,6 +39,7 @@ SECTIONS = (
     ("Beyond the paper: generalisation to unseen geometry (randomised training scenes)",
      ("table_generalisation", "table_seeds_generalisation"),
      ("generalisation_curve.png", "generalisation_cylinder_paths.png")),
+    ("Beyond the paper: shape or colour? Appearance randomisation against the capsule", ("table_colours", "table_colours_seeds"), ()),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
     ("The paper's claims over training seeds (make sweep)",
      ("table_claims", "table_seeds_ll", "table_seeds_tests", "table_seeds_trajectory"), ("seeds_spread.png",)),

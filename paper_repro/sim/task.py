@@ -108,6 +108,11 @@ class NavigationTask(composer.Task):
             if hit is not None:
                 self.collided, self.collision_with = True, hit
 
+    def contact(self, physics) -> str | None:
+        """What the hull touches now (``"seafloor"``, an obstacle's name), or None: after a reset, the
+        start pose's contacts (``physics.forward`` has run)."""
+        return self._collision(physics)
+
     def _collision(self, physics) -> str | None:
         data = physics.data.ptr
         if data.ncon == 0:

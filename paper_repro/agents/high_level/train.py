@@ -261,8 +261,28 @@ def train(config: HLTrainConfig | None = None, **options: Any) -> dict[str, Any]
     the same run is refused at once. The options are those of :func:`_train`.
     """
     config = config or HLTrainConfig.for_scale()
+    started = (paths.output_root() / "data" / "runs" / config.run_name / "config.json").exists()  # nothing made
+    if options.get("fresh") or not started:
+        trunk = None if options.get("allow_random_trunk") else options.get("trunk_path")  # tests: a random one
+        _check_sources(options.get("encoder_weights"), trunk, options.get("demo_path"))
     with runlock.hold(paths.run_dir(config.run_name)):
         return _train(config, **options)
+
+
+def _check_sources(encoder_weights, trunk_path, demo_path) -> None:
+    """The trunk and demo sources a new run is given exist, checked before its folder and lock are made
+    (a started run has its own copies of both)."""
+    for what, value in (("encoder weights", encoder_weights), ("trunk", trunk_path)):
+        if value is not None and not Path(value).is_file():
+            raise FileNotFoundError(f"the {what} {value} do not exist (a file is needed); nothing was written")
+    from paper_repro.demos import selection
+
+    try:
+        missing = [folder for folder in selection.folders(demo_path).values() if not folder.is_dir()]
+    except selection.DemoSelectionError as error:
+        raise DemoError(str(error)) from None
+    if missing:
+        load_demos(demo_path)  # its message names the demos and how to record them
 
 
 def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,

@@ -43,6 +43,18 @@ class Command:
     hl_steps: int = 16  # 8 s
     description: str = ""
 
+    def __post_init__(self) -> None:
+        if not self.subgoals:
+            raise ValueError(f"command {self.name!r}: subgoals is empty; give at least one [dx, dy, dz, dpsi]")
+        for subgoal in self.subgoals:
+            values = np.asarray(subgoal, dtype=np.float64) if _numeric(subgoal) else None
+            if values is None or values.shape != (4,) or not np.all(np.isfinite(values)):
+                raise ValueError(f"command {self.name!r}: subgoal {subgoal!r} is not allowed; each is 4 finite numbers "
+                                 "[dx, dy, dz, dpsi]")
+        if isinstance(self.hl_steps, bool) or not isinstance(self.hl_steps, (int, np.integer)) or self.hl_steps < 1:
+            raise ValueError(f"command {self.name!r}: hl_steps = {self.hl_steps!r} is not allowed; use a whole "
+                             "number >= 1")
+
     def subgoal(self, step: int) -> np.ndarray:
         return np.asarray(self.subgoals[step % len(self.subgoals)], dtype=np.float64)
 
@@ -50,6 +62,12 @@ class Command:
         """The mean commanded direction (rad, in the start's heading frame): the ideal path's bearing."""
         mean = np.mean([self.subgoal(k)[:2] for k in range(self.hl_steps)], axis=0)
         return float(math.atan2(mean[1], mean[0]))
+
+
+def _numeric(values) -> bool:
+    """A flat sequence of real numbers (no bools, no strings)."""
+    return isinstance(values, (tuple, list, np.ndarray)) and all(
+        isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)) for v in values)
 
 
 COMMANDS = (
@@ -91,9 +109,17 @@ def _far_goal(start: np.ndarray, bearing: float) -> list[float]:
 
 def run_command(env, cmd: Command, start: Sequence[float] = TRACKING_START, seed: int = 0) -> dict[str, Any]:
     """Fly one command; the poses (10 Hz) and the straight-line metrics."""
+    if not _numeric(start) or len(start) != 4 or not np.all(np.isfinite(np.asarray(start, dtype=np.float64))):
+        raise ValueError(f"start = {start!r} is not allowed: use 4 finite numbers [x, y, z, yaw]")
     start = np.asarray(start, dtype=np.float64)
     bearing = start[3] + cmd.direction()
-    _, info = env.reset(seed=seed, options={"start_pose": start.tolist(), "goal": _far_goal(start, bearing)})
+    goal = _far_goal(start, bearing)
+    try:
+        _, info = env.reset(seed=seed, options={"start_pose": start.tolist(), "goal": goal})
+    except ValueError as error:
+        raise ValueError(f"start = {start.tolist()} is not allowed for command {cmd.name!r}: the run puts its goal "
+                         f"30 m along the command's bearing, at {np.round(goal, 2).tolist()}, and the env says: "
+                         f"{error}") from None
     poses, depths = [np.asarray(info["pose"])], [start[2]]  # depths: the commanded depth at each pose
     commanded_dz = 0.0
     for k in range(cmd.hl_steps):
@@ -118,9 +144,11 @@ def line_metrics(poses: np.ndarray, start: np.ndarray, bearing: float) -> dict[s
     across = np.array([-along[1], along[0]])
     length = float(np.sum(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)))
     displacement = float(np.linalg.norm(xy[-1]))
+    # The start yaw on the first pose's branch: a start yaw of 2 pi is one of 0.
+    start_yaw = start[3] if abs(start[3] - poses[0, 5]) <= math.pi else poses[0, 5] + wrap_angle(start[3] - poses[0, 5])
     return {
         # Unwrapped: a vehicle that spins round once reads 360 deg, not 0.
-        "max_abs_yaw_deg": float(np.degrees(np.max(np.abs(np.unwrap(poses[:, 5]) - start[3])))),
+        "max_abs_yaw_deg": float(np.degrees(np.max(np.abs(np.unwrap(poses[:, 5]) - start_yaw)))),
         "progress_m": float(xy[-1] @ along),
         "max_cross_track_m": float(np.max(np.abs(xy @ across))),
         # The net course flown against the ideal line's bearing, signed: + is to its left.
