@@ -261,12 +261,26 @@ def train(config: HLTrainConfig | None = None, **options: Any) -> dict[str, Any]
     the same run is refused at once. The options are those of :func:`_train`.
     """
     config = config or HLTrainConfig.for_scale()
-    started = (paths.output_root() / "data" / "runs" / config.run_name / "config.json").exists()  # nothing made
-    if options.get("fresh") or not started:
+    _check_mode(config, options.get("env"))
+    folder = paths.output_root() / "data" / "runs" / config.run_name  # not made yet: bad input writes nothing
+    if runlock.lock_path(folder).exists():
+        with runlock.hold(folder):  # another process training this run: refused first
+            pass
+    if options.get("fresh") or not (folder / "config.json").exists():
         trunk = None if options.get("allow_random_trunk") else options.get("trunk_path")  # tests: a random one
         _check_sources(options.get("encoder_weights"), trunk, options.get("demo_path"))
     with runlock.hold(paths.run_dir(config.run_name)):
         return _train(config, **options)
+
+
+def _check_mode(config: HLTrainConfig, env) -> None:
+    """Settings this training loop cannot run, refused first."""
+    if config.mode == "actor_learner" and env is not None:
+        raise ConfigError("train(env=...) replaces the training env of mode='sequential'; mode='actor_learner' "
+                          "builds its env in the actor process from HLTrainConfig.env and controller")
+    if config.agent.end_to_end:
+        raise ConfigError("HLTrainConfig.agent.end_to_end=True is the GPU path (images in every update); the "
+                          "training loop here caches trunk features: use end_to_end=False")
 
 
 def _check_sources(encoder_weights, trunk_path, demo_path) -> None:
@@ -298,12 +312,7 @@ def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
     to start from instead of ``make pretrain-encoder``'s (the randomised scenes' own).
     """
     ship = (not config_lib.is_smoke()) if ship is None else ship
-    if config.mode == "actor_learner" and env is not None:
-        raise ConfigError("train(env=...) replaces the training env of mode='sequential'; mode='actor_learner' "
-                          "builds its env in the actor process from HLTrainConfig.env and controller")
-    if config.agent.end_to_end:
-        raise ConfigError("HLTrainConfig.agent.end_to_end=True is the GPU path (images in every update); the "
-                          "training loop here caches trunk features: use end_to_end=False")
+    _check_mode(config, env)
     folder = paths.run_dir(config.run_name)
     if fresh:
         shutil.rmtree(folder)
