@@ -159,8 +159,9 @@ def notebooks_dir() -> Path:
     return _source_root() / "notebooks"
 
 
-def run_dir(name: str) -> Path:
-    """A named training run directory under ``data/runs`` (``sweep/ll_seed1``: one below ``sweep/``)."""
+def run_dir(name: str, make: bool = True) -> Path:
+    """A named training run directory under ``data/runs`` (``sweep/ll_seed1``: one below ``sweep/``);
+    ``make=False``: its path only, nothing created (to check inputs before a run writes anything)."""
     if not config.is_run_name(name):
         raise ValueError(f"run name {name!r} is not allowed: use a plain folder name (or plain folders joined by '/')")
-    return _ensure(runs_dir() / name)
+    return _ensure(runs_dir() / name) if make else output_root() / "data" / "runs" / name

@@ -178,7 +178,7 @@ def test_a_start_is_checked_against_the_layout_asked_for_and_a_failed_reset_leav
     # a start that only the drawn layout could refuse: refused after the rebuild, and the env says so
     base = env.unwrapped
     original = base._use_scene
-    base._use_scene = lambda layout_seed, goal_area: original(second, goal_area)
+    base._use_scene = lambda layout_seed, goal_area, layout=None: original(second, goal_area)
     try:
         with pytest.raises(ValueError, match="outside the workspace"):
             env.reset(seed=0, options={"start_pose": [x, 0.0, 2.0, 0.0]})

@@ -39,20 +39,37 @@ def folders(choice: str | Path | Sequence[str | Path] | None) -> dict[str, Path]
     return {"path": Path(choice)}
 
 
+def check_folders(choice: str | Path | Sequence[str | Path] | None) -> None:
+    """Each chosen folder exists and holds episode files (nothing is loaded); else an error naming it."""
+    for source, folder in folders(choice).items():
+        _check_folder(choice, source, folder)
+
+
+def _check_folder(choice, source: str, folder: Path) -> None:
+    if not folder.is_dir():
+        raise DemoSelectionError(f"{_named(choice, source, folder)} do not exist; record them with {_how(source)}")
+    if not ds.episode_files(folder):
+        raise DemoSelectionError(f"{_named(choice, source, folder)} are empty (no episode files); record them with "
+                                 f"{_how(source)}")
+
+
+def _named(choice, source: str, folder: Path) -> str:
+    return f"--demos {name(choice)}: the {source} demonstrations at {folder}"
+
+
+def _how(source: str) -> str:
+    return RECORDED_BY.get(source, "`make demos` or `make teleop --out`")
+
+
 def load(choice: str | Path | Sequence[str | Path] | None) -> tuple[list[ds.Episode], dict]:
     """The successful episodes of the chosen demos, and facts about them for the run's record."""
     episodes: list[ds.Episode] = []
     for source, folder in folders(choice).items():
-        how = RECORDED_BY.get(source, "`make demos` or `make teleop --out`")
-        named = f"--demos {name(choice)}: the {source} demonstrations at {folder}"
-        if not folder.is_dir():
-            raise DemoSelectionError(f"{named} do not exist; record them with {how}")
-        if not ds.episode_files(folder):
-            raise DemoSelectionError(f"{named} are empty (no episode files); record them with {how}")
+        _check_folder(choice, source, folder)
         kept = ds.load_dataset(folder, successful_only=True)
         if not kept:
-            raise DemoSelectionError(f"{named} are empty of successes (HL training learns from successful "
-                                     f"episodes only); record more with {how}")
+            raise DemoSelectionError(f"{_named(choice, source, folder)} are empty of successes (HL training learns "
+                                     f"from successful episodes only); record more with {_how(source)}")
         episodes += kept
     stats = ds.statistics(episodes)
     return episodes, {"selection": name(choice), "path": ", ".join(str(f) for f in folders(choice).values()),

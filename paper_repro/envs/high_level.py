@@ -122,21 +122,23 @@ class HighLevelEnv(ComposerAdapter):
         options = check_options(options, RESET_OPTIONS, type(self).__name__)
         layout_seed = self._layout_option(options)
         # Every option checked before anything is reseeded, against the layout asked for if one is.
-        ahead = self.scenario if self._scenes is None or layout_seed is None else self._scenes.layout(layout_seed)
-        start_pose = self._start_pose(options, ahead)
-        explicit_goal = self._goal_option(options, ahead)
+        asked = None if self._scenes is None or layout_seed in (None, self._layout_seed) \
+            else self._scenes.layout(layout_seed)
+        start_pose = self._start_pose(options, asked)
+        explicit_goal = self._goal_option(options, asked)
         self._seed(seed)
         try:
-            return self._reset_in_scene(options, layout_seed, start_pose, explicit_goal)
+            return self._reset_in_scene(options, layout_seed, asked, start_pose, explicit_goal)
         except Exception as error:  # e.g. a start outside a drawn layout's workspace: no half-made episode
             self._needs_reset = f"the last reset failed ({error}); call reset() again"
             raise
 
-    def _reset_in_scene(self, options: dict, layout_seed: int | None, start_pose: np.ndarray,
-                        explicit_goal: np.ndarray | None):
-        """The rest of ``reset`` once the options are checked and the env is seeded."""
+    def _reset_in_scene(self, options: dict, layout_seed: int | None, asked: Scenario | None,
+                        start_pose: np.ndarray, explicit_goal: np.ndarray | None):
+        """The rest of ``reset`` once the options are checked and the env is seeded (``asked``: the
+        layout ``layout_seed`` names, when it is not the current one)."""
         if self._scenes is not None:
-            self._use_scene(layout_seed, options.get("goal_area"))
+            self._use_scene(layout_seed, options.get("goal_area"), asked)
             start_pose = self._start_pose(options)  # the new scene's start
             explicit_goal = self._goal_option(options)  # the goal against it, too
         self._goal, self.goal_area = self._choose_goal(options, explicit_goal)
@@ -271,9 +273,10 @@ class HighLevelEnv(ComposerAdapter):
     def _in_training_scene(self) -> bool:
         return self._mixes_training() and self.scenario is TRAINING
 
-    def _use_scene(self, layout_seed: int | None, goal_area: str | None) -> None:
-        """Fly in layout ``layout_seed``, or (None) in a drawn one; a family that mixes the paper's scene
-        in goes there when ``goal_area`` is one of its areas, or on a draw of ``np_random``."""
+    def _use_scene(self, layout_seed: int | None, goal_area: str | None, layout: Scenario | None = None) -> None:
+        """Fly in layout ``layout_seed`` (``layout``, when already drawn), or (None) in a drawn one; a family
+        that mixes the paper's scene in goes there when ``goal_area`` is one of its areas, or on a draw of
+        ``np_random``."""
         if self._mixes_training() and layout_seed is None:
             if goal_area is not None:
                 training = goal_area not in LAYOUT_GOAL_AREAS
@@ -286,7 +289,7 @@ class HighLevelEnv(ComposerAdapter):
         if layout_seed is None:
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))
         if layout_seed != self._layout_seed:  # (None in the paper's scene)
-            self._rebuild(self._scenes.layout(layout_seed), layout_seed)
+            self._rebuild(layout or self._scenes.layout(layout_seed), layout_seed)
 
     def _rebuild(self, scene: Scenario, layout_seed: int | None) -> None:
         """Rebuild the world for ``scene``; the composer random state (the sensor noise, just seeded)

@@ -24,8 +24,6 @@ Finished episodes are kept in ``build/`` as they end, so a killed run resumes; t
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -68,19 +66,6 @@ def episodes(per_area: int, layouts: int) -> dict[str, list[tg.Episode]]:
 
 def scenario_of(set_name: str) -> str:
     return TRAINING_OCCLUDED_ORANGE_CAPSULE.name if set_name == ORANGE else tg.SETS[set_name][0]
-
-
-def code_key() -> str:
-    """What besides the protocol and the policy decides an episode: this module's sources (and their
-    import closure), the machine's numerics and the shipped LL (as ``table_generalisation.code_key``)."""
-    from paper_repro import info, sources
-    from paper_repro.control import learned
-
-    digest = hashlib.sha256(sources.digest(Path(__file__).resolve()).encode())
-    digest.update(json.dumps(info.numerics(), sort_keys=True).encode())
-    ll = learned.shipped_checkpoint_dir()
-    digest.update((tg.policy_key(ll) if ll.is_dir() else "no LL").encode())
-    return digest.hexdigest()[:16]
 
 
 def evaluate(folder: Path, specs: Mapping[str, Sequence[tg.Episode]], workers: int | None,
@@ -167,7 +152,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     protocol = {**tg.protocol_of(per_area, n_layouts), "sets": list(specs), "orange_scene": scenario_of(ORANGE)}
     committed = None if fresh else results.read(results.TABLE_COLOURS)
     store = tg.Checkpoint(protocol, path=paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
-                          code=code_key(), committed=committed)
+                          code=tg.code_key(STEM), committed=committed)
     by_policy = {name: None if folder is None else evaluate(folder, specs, workers, store)
                  for name, folder in dirs.items()}
     raw = {"protocol": protocol, "fingerprint": store.fingerprint,

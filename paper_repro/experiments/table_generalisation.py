@@ -250,15 +250,15 @@ def episode_key(spec: Episode | Mapping[str, Any]) -> str:
     return f"{fields['set']}/{fields['goal_area']}/{fields['index']}"
 
 
-def code_key() -> str:
-    """A short hash of this module's sources (its import closure, ``paper_repro.sources``), the
-    machine's numerics (``info.numerics``: versions, CPU vector flags) and the shipped LL policy:
-    what besides the protocol and the HL policy decides an episode, so records are reused only by
+def code_key(module: str = STEM) -> str:
+    """A short hash of ``experiments/<module>.py``'s sources (default: this table's; its import closure,
+    ``paper_repro.sources``), the machine's numerics (``info.numerics``: versions, CPU vector flags)
+    and the shipped LL policy: what besides the protocol and the HL policy decides an episode, so records are reused only by
     the code, machine and LL that made them (another machine's records agree only statistically)."""
     from paper_repro import info, sources
     from paper_repro.control import learned
 
-    digest = hashlib.sha256(sources.digest(paths.PACKAGE_DIR / "experiments" / "table_generalisation.py").encode())
+    digest = hashlib.sha256(sources.digest(paths.PACKAGE_DIR / "experiments" / f"{module}.py").encode())
     digest.update(json.dumps(info.numerics(), sort_keys=True).encode())
     ll = learned.shipped_checkpoint_dir()
     digest.update((policy_key(ll) if ll.is_dir() else "no LL").encode())

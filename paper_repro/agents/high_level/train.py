@@ -262,7 +262,7 @@ def train(config: HLTrainConfig | None = None, **options: Any) -> dict[str, Any]
     """
     config = config or HLTrainConfig.for_scale()
     _check_mode(config, options.get("env"))
-    folder = paths.output_root() / "data" / "runs" / config.run_name  # not made yet: bad input writes nothing
+    folder = paths.run_dir(config.run_name, make=False)  # not made yet: bad input writes nothing
     if runlock.lock_path(folder).exists():
         with runlock.hold(folder):  # another process training this run: refused first
             pass
@@ -292,11 +292,9 @@ def _check_sources(encoder_weights, trunk_path, demo_path) -> None:
     from paper_repro.demos import selection
 
     try:
-        missing = [folder for folder in selection.folders(demo_path).values() if not folder.is_dir()]
+        selection.check_folders(demo_path)
     except selection.DemoSelectionError as error:
         raise DemoError(str(error)) from None
-    if missing:
-        load_demos(demo_path)  # its message names the demos and how to record them
 
 
 def _train(config: HLTrainConfig, *, encoder_weights: str | Path | None = None,
