@@ -225,7 +225,8 @@ COMMANDS: dict[str, Command] = {
                 help="also pretrain the trunk again (its frames do not depend on the demos)"),
          option("--plus-training", action="store_true",
                 help="mix the paper's scene into unlimited layouts (a quarter of the episodes, its seen areas, "
-                     "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training"),
+                     "the paper's demos too): data/checkpoints/hl_rlpd_randomised_plus_training; with --colours, into the "
+                     "colour-randomised layouts: data/checkpoints/hl_rlpd_randomised_colours_plus_training"),
          option("--boxes", action="store_true",
                 help="train on unlimited layouts of boxes (stretched cubes, up to the cylinder's length) and "
                      "cones, from their own demos and the unlimited layouts' trunk: "

@@ -342,7 +342,7 @@ def get_scenario(name: str) -> Scenario:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
                          f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
                          f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
-                         f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}") from None
+                         f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -428,7 +428,8 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
     ``randomised_boxes``: layouts of boxes (stretched cubes, :data:`BOX_LENGTH`) and cones;
     ``randomised_colours``: the ``randomised`` layouts with every obstacle in a random colour;
     ``randomised_plus_training``: any training layout, or with probability
-    :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas."""
+    :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas;
+    ``randomised_colours_plus_training``: the colours' layouts with the paper's scene mixed in so."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
         return None
     rest = name[len(RANDOMISED):]
@@ -444,13 +445,15 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes(boxes=True)
     if rest == COLOURS_SUFFIX:
         return RandomisedScenes(colours=True)
+    if rest == COLOURS_SUFFIX + PLUS_TRAINING_SUFFIX:
+        return RandomisedScenes(colours=True, training_share=TRAINING_SCENE_SHARE)
     if rest.startswith("_") and rest[1:].isascii() and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
                      f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
-                     f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX} or "
-                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}")
+                     f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
+                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX} or {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:

@@ -203,6 +203,27 @@ def test_the_colours_family_paints_the_layouts_obstacles():
         env.close()
 
 
+def test_colours_plus_training_mixes_the_papers_scene_into_the_colour_layouts():
+    """``randomised_colours_plus_training``: the paper's scene as it is on some seeded resets, the
+    colour layouts on the others."""
+    assert sc.randomised_scenes("randomised_colours_plus_training") == sc.RandomisedScenes(
+        colours=True, training_share=sc.TRAINING_SCENE_SHARE)
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_colours_plus_training", controller="pd")
+    try:
+        base = env.unwrapped
+        scenes = set()
+        for seed in range(12):
+            _, info = env.reset(seed=seed)
+            if info["layout_seed"] is None:
+                assert base.scenario is sc.TRAINING and info["goal_area"] in sc.SEEN_AREAS
+            else:
+                assert base.scenario == sc.random_layout(info["layout_seed"], colours=True)
+            scenes.add(info["layout_seed"] is None)
+        assert scenes == {True, False}
+    finally:
+        env.close()
+
+
 def test_plus_training_mixes_the_papers_scene_in():
     """``randomised_plus_training``: about a quarter of the seeded resets fly in the paper's scene, to its
     seen areas from its start; the rest in training layouts; a paper-scene ``goal_area`` picks the scene."""

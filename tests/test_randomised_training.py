@@ -263,10 +263,24 @@ def test_the_trunk_can_be_pretrained_on_box_layouts():
     assert pretrain.block_layout(pretrain.config_for_scenes("randomised_boxes"), 0).name.startswith("randomised_boxes_")
 
 
+def _stub_pipeline(monkeypatch) -> list:
+    """Replace the pipeline's steps (demos, pretraining, training, shipping) by stubs; the list they fill."""
+    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+
+    calls = []
+    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
+        ("demos", cfg.scenario, path, overwrite)) or {"demos": 0})
+    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", cfg.scenes, output)))
+    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
+        ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
+    monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
+    return calls
+
+
 def test_the_colours_variant_trains_on_its_own_demos_and_its_own_trunk(monkeypatch):
     """``--colours``: the unlimited layouts in random colours, from demos recorded in them and a trunk
     pretrained on their imagery (the other trunks saw orange cubes and yellow cones only)."""
-    from paper_repro.agents.high_level import pretrain, ship as ship_lib, train as train_lib
+    from paper_repro.agents.high_level import pretrain
     from paper_repro.experiments import randomised_hl
 
     assert randomised_hl.scenes(0, colours=True) == "randomised_colours"
@@ -278,13 +292,7 @@ def test_the_colours_variant_trains_on_its_own_demos_and_its_own_trunk(monkeypat
     assert pretrain.block_layout(pretrain.config_for_scenes("randomised_colours"), 0).name.startswith(
         "randomised_colours_")
 
-    calls = []
-    monkeypatch.setattr(recorder, "record_demos", lambda cfg, path, overwrite, **_: calls.append(
-        ("demos", cfg.scenario, path, overwrite)) or {"demos": 0})
-    monkeypatch.setattr(pretrain, "train", lambda cfg, output, **_: calls.append(("pretrain", cfg.scenes, output)))
-    monkeypatch.setattr(train_lib, "train", lambda hl, fresh, demo_path, trunk_path, **_: calls.append(
-        ("train", hl.env.scenario, fresh, demo_path, trunk_path)) or {"env_steps": 0, "wall_clock_s": 0.0})
-    monkeypatch.setattr(ship_lib, "ship", lambda run, target: calls.append(("ship", target.name)))
+    calls = _stub_pipeline(monkeypatch)
     trunk = pretrain.randomised_output_path("randomised_colours")
     with _pretrained_trunk_at(trunk):  # a trunk there: not pretrained again unless asked
         randomised_hl.run(0, fresh=True, colours=True, demo_env=object(), env=object(), progress=False)
@@ -295,6 +303,36 @@ def test_the_colours_variant_trains_on_its_own_demos_and_its_own_trunk(monkeypat
     with _pretrained_trunk_at(trunk):
         randomised_hl.run(0, fresh_trunk=True, colours=True, demo_env=object(), env=object(), progress=False)
     assert calls[1] == ("pretrain", "randomised_colours", trunk)
+
+
+def test_colours_with_plus_training_mixes_the_papers_scene_into_the_colour_layouts(monkeypatch):
+    """``--colours --plus-training``: the colour layouts with the paper's scene mixed in, learning from the
+    colours' demos and the paper's, from the colours' trunk; its ``--fresh`` re-records neither demo set."""
+    from paper_repro.agents.high_level import pretrain
+    from paper_repro.demos import dataset as ds
+    from paper_repro.experiments import randomised_hl
+
+    assert randomised_hl.scenes(0, plus_training=True, colours=True) == "randomised_colours_plus_training"
+    assert randomised_hl.shipped_name(0, plus_training=True, colours=True, seed=1) == \
+        "hl_rlpd_randomised_colours_plus_training_seed1"
+    hl = randomised_hl.train_config(0, plus_training=True, colours=True)
+    assert hl.env.scenario == "randomised_colours_plus_training" and hl.env.goal_areas == sc.LAYOUT_GOAL_AREAS
+    with pytest.raises(ConfigError, match=r"layouts = 16 with plus_training is not allowed"):
+        randomised_hl.scenes(16, plus_training=True, colours=True)
+    with pytest.raises(ConfigError, match=r"plus_training with boxes with colours is not allowed: train one of the "
+                                          r"variants at a time, or plus_training with colours"):
+        randomised_hl.scenes(0, plus_training=True, boxes=True, colours=True)
+
+    calls = _stub_pipeline(monkeypatch)
+    trunk = pretrain.randomised_output_path("randomised_colours")  # the colours' trunk, not the plain layouts'
+    with _pretrained_trunk_at(trunk):
+        randomised_hl.run(0, fresh=True, plus_training=True, colours=True, demo_env=object(), env=object(),
+                          progress=False)
+    colours_demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_colours"
+    assert calls == [("demos", "randomised_colours", colours_demos, False),
+                     ("demos", "training", ds.default_demo_path(), False),
+                     ("train", "randomised_colours_plus_training", True, [colours_demos, ds.default_demo_path()], trunk),
+                     ("ship", "hl_rlpd_randomised_colours_plus_training")]
 
 
 @pytest.mark.parametrize("flag", [*OWN_DEMO_VARIANTS, "colours"])

@@ -94,3 +94,18 @@ def test_the_table_is_redrawn_from_its_records_alone():
     written = tc.write(raw)
     text = written["md"].read_text()
     assert "capsule painted orange" in text and "randomised colours" in text and tg.NOT_TRAINED in text
+
+
+def test_the_policies_are_the_randomised_one_and_both_colour_twins(monkeypatch, tmp_path):
+    """Each policy's folder is randomised_hl's shipped folder for its flags; one not trained reads None."""
+    from paper_repro.experiments import randomised_hl
+
+    monkeypatch.setattr(randomised_hl.paths, "shipped", lambda relative: tmp_path / relative)
+    twin = tmp_path / "checkpoints" / "hl_rlpd_randomised_colours_plus_training"
+    for folder in (twin, twin.with_name(twin.name + "_seed2")):
+        folder.mkdir(parents=True)
+        (folder / "policy.npz").write_bytes(b"")
+    dirs = tc.policy_dirs()
+    assert list(dirs) == [tc.PLAIN, tc.COLOURS, tc.COLOURS_PLUS, tg.seed_label(tc.COLOURS_PLUS, 2)]
+    assert dirs[tc.PLAIN] is None and dirs[tc.COLOURS] is None
+    assert dirs[tc.COLOURS_PLUS] == twin and dirs[tg.seed_label(tc.COLOURS_PLUS, 2)].name.endswith("_seed2")

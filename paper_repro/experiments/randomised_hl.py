@@ -71,6 +71,8 @@ VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed 
             "colours": (COLOURS_SUFFIX, "colour-randomised layouts are trained on")}
 # The variants whose layouts differ, so they record demos of their own: boxes and capsule borrow the
 # unlimited layouts' trunk; colours, whose imagery differs, pretrains its own.
+# The one pair of variants trained together: the colours' layouts with the paper's scene mixed in.
+COMBINED = ("plus_training", "colours")
 OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run", "colours": "the colours' run"}
 
 
@@ -78,7 +80,8 @@ def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsu
            colours: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
     one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes``,
-    ``randomised_capsule`` or ``randomised_colours``."""
+    ``randomised_capsule`` or ``randomised_colours``, or with both ``plus_training`` and ``colours``
+    ``randomised_colours_plus_training``."""
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ConfigError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
@@ -87,13 +90,14 @@ def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsu
         except ValueError as error:
             raise ConfigError(str(error)) from None
     chosen = [flag for flag, value in zip(VARIANTS, (plus_training, boxes, capsule, colours)) if value]
-    if len(chosen) > 1:
-        raise ConfigError(f"{' with '.join(chosen)} is not allowed: train one of the variants at a time")
+    if len(chosen) > 1 and tuple(chosen) != COMBINED:
+        raise ConfigError(f"{' with '.join(chosen)} is not allowed: train one of the variants at a time, or "
+                         f"{' with '.join(COMBINED)}")
     if chosen and layouts:
         raise ConfigError(f"layouts = {layouts} with {chosen[0]} is not allowed: {VARIANTS[chosen[0]][1]} unlimited "
                          "layouts only (layouts = 0)")
-    if chosen:
-        return RANDOMISED + VARIANTS[chosen[0]][0]
+    if chosen:  # the combined name puts the layouts' suffix first: randomised_colours_plus_training
+        return RANDOMISED + "".join(VARIANTS[flag][0] for flag in reversed(chosen))
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
 
 

@@ -11,11 +11,17 @@ the capsule is grey-blue, close to the water's colour. This table asks which cue
   (``scenario.TRAINING_OCCLUDED_ORANGE_CAPSULE``; nothing else changes);
 * **appearance randomisation**: the twin, ``make train-hl-randomised ARGS=--colours``, trained on the
   same layouts, seed for seed, with every obstacle in a random colour (``random_layout(colours=True)``),
-  from its own demos and a trunk pretrained on their imagery; both on the generalisation benchmark's
+  from its own demos and a trunk pretrained on their imagery; each on the generalisation benchmark's
   episodes (the same reset seeds and layouts as ``table-generalisation``'s sets (a)-(c)). The capsule
-  stays out of its training, so (c) is still a new shape for both.
+  stays out of its training, so (c) is still a new shape for both;
+* **appearance randomisation with the nominal scene**: a second twin, ``make train-hl-randomised
+  ARGS="--colours --plus-training"``, trained on the same colour-randomised layouts with the paper's
+  scene mixed in (``scenario.TRAINING_SCENE_SHARE`` of its episodes, to its seen areas) and the
+  paper's demos beside its own: the first twin gained behind the capsule but lost the seen areas,
+  which lie in narrow gaps that no layout trains, and mixing the scene in kept them for the plain
+  layouts' policy.
 
-Both policies are evaluated here, by this code on this machine, rather than borrowing the
+Every policy is evaluated here, by this code on this machine, rather than borrowing the
 generalisation table's records (made elsewhere: records agree across CPUs only statistically).
 Finished episodes are kept in ``build/`` as they end, so a killed run resumes; the records go to
 ``data/results/table_colours.json`` at paper scale, and the table is drawn from them.
@@ -32,11 +38,14 @@ from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import generalisation_seeds, parallel, results
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.report import tables
-from paper_repro.scenario import OBSTACLE_VALUE, TRAINING_OCCLUDED_ORANGE_CAPSULE
+from paper_repro.scenario import OBSTACLE_VALUE, TRAINING_OCCLUDED_ORANGE_CAPSULE, TRAINING_SCENE_SHARE
 
 STEM = "table_colours"
 SEEDS_STEM = "table_colours_seeds"  # written when a policy has two or more RLPD seeds
-PLAIN, COLOURS = "randomised", "randomised colours"  # the two policies' row names
+PLAIN, COLOURS = "randomised", "randomised colours"  # the policies' row names
+COLOURS_PLUS = "randomised colours + paper scene"  # the twin with the paper's scene mixed into its training
+POLICIES = {PLAIN: {}, COLOURS: {"colours": True},
+            COLOURS_PLUS: {"colours": True, "plus_training": True}}  # randomised_hl's flags
 SETS = ("paper_scene", "held_out", "held_out_capsule")  # the issue's sets (a)-(c) of table-generalisation
 ORANGE = "paper_scene_orange"  # the diagnostic's set: the paper's scene, the capsule painted orange
 CYLINDER_AREAS = ("behind_cylinder", "behind_cylinder_occluded")
@@ -44,11 +53,11 @@ HEADER = ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*", "Cou
 
 
 def policy_dirs() -> dict[str, Path | None]:
-    """The two policies' folders (None: not trained), each followed by its other RLPD seeds that exist."""
+    """The policies' folders (None: not trained), each followed by its other RLPD seeds that exist."""
     from paper_repro.experiments import randomised_hl
 
     out: dict[str, Path | None] = {}
-    for name, flags in ((PLAIN, {}), (COLOURS, {"colours": True})):
+    for name, flags in POLICIES.items():
         folder = randomised_hl.shipped_dir(0, **flags)
         out[name] = folder if (folder / "policy.npz").exists() else None
         out.update({tg.seed_label(name, k): other for k, other in randomised_hl.other_seeds(0, **flags).items()})
@@ -123,13 +132,17 @@ def notes(per_area: int, layouts: int, dirs: Mapping[str, Path | None]) -> list[
         f"{dirs[COLOURS] and paths.portable(dirs[COLOURS])}, the same pipeline on the same layouts with every "
         f"obstacle in a random colour (any hue and saturation, value {OBSTACLE_VALUE[0]:g}-{OBSTACLE_VALUE[1]:g}), from "
         "its own demos and a trunk "
-        f"pretrained on their imagery ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=--colours). Neither "
-        "trained on the capsule, so (c) is a new shape for both. Unmarked rows: RLPD seed 0, the shipped policies"
+        f"pretrained on their imagery ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=--colours); {COLOURS_PLUS} = "
+        f"{dirs.get(COLOURS_PLUS) and paths.portable(dirs[COLOURS_PLUS])}, the twin's pipeline with the paper's scene "
+        f"(as it is) in {TRAINING_SCENE_SHARE:.0%} of its RLPD episodes, to its seen areas, and the paper's demos "
+        f"beside its own ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours --plus-training\"). The "
+        f"{PLAIN} policy and the first twin never met the capsule, so (c) is a new shape for them; the second twin "
+        "flew past it, grey-blue, in the paper's scene, never to the areas behind it. Unmarked rows: RLPD seed 0, the shipped policies"
         + ("; seed rows: the same pipeline with another RLPD seed, on the same demos and trunk (make "
            "train-hl-randomised ARGS=\"[--colours] --seed K\"): "
            + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seeds.items()) if seeds else "")
         + ".",
-        "Both evaluated by this code on one machine (table-generalisation's records come from another CPU and "
+        "All evaluated by this code on one machine (table-generalisation's records come from another CPU and "
         "agree with these only statistically).",
     ]
 
@@ -140,14 +153,14 @@ def check_protocol(per_area: Any, layouts: Any) -> None:
 
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
         fresh: bool = False) -> dict[str, Any]:
-    """Evaluate both policies (those trained), write the table and, at paper scale, the records."""
+    """Evaluate the policies (those trained), write the table and, at paper scale, the records."""
     parallel.check_workers(workers)
     per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
     n_layouts = by_scale(smoke=1, paper=100) if layouts is None else layouts
     check_protocol(per_area, n_layouts)
     dirs = policy_dirs()
     if all(folder is None for folder in dirs.values()):
-        raise SystemExit(f"{STEM}: neither policy is trained: make train-hl-randomised (ARGS=--colours for the twin)")
+        raise SystemExit(f"{STEM}: no policy is trained: make train-hl-randomised (ARGS=--colours for the twin)")
     specs = episodes(per_area, n_layouts)
     protocol = {**tg.protocol_of(per_area, n_layouts), "sets": list(specs), "orange_scene": scenario_of(ORANGE)}
     committed = None if fresh else results.read(results.TABLE_COLOURS)
@@ -177,13 +190,13 @@ def rows_from(raw: Mapping[str, Any]) -> list[list[Any]]:
 
 
 def seeds_layout() -> generalisation_seeds.Layout:
-    """The two policies over their RLPD seeds on the benchmark's rows (the diagnostic's left out)."""
+    """The policies over their RLPD seeds on the benchmark's rows (the diagnostic's left out)."""
     base = tg.seeds_layout()
-    return dataclasses.replace(base, variants=(PLAIN, COLOURS), layout_sets=SETS[1:])
+    return dataclasses.replace(base, variants=tuple(POLICIES), layout_sets=SETS[1:])
 
 
 def seeds_rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
-    """Issue 16's targets over each policy's RLPD seeds (empty: neither has two seeds)."""
+    """Issue 16's targets over each policy's RLPD seeds (empty: none has two seeds)."""
     benchmark = {name: None if records is None else [r for r in records if r["set"] != ORANGE]
                  for name, records in by_policy.items()}
     return generalisation_seeds.rows(benchmark, seeds_layout())
@@ -198,7 +211,7 @@ def write(raw: Mapping[str, Any]) -> dict[str, Path]:
     table_rows = rows(by_policy)
     print(tables.to_markdown(HEADER, table_rows))
     written = tables.write_table(STEM, HEADER, table_rows, caption="Shape or colour? The randomised policy and its "
-                                 "colour-randomised twin", notes=notes(protocol["episodes_per_area"],
+                                 "colour-randomised twins", notes=notes(protocol["episodes_per_area"],
                                                                        protocol["layouts"], dirs))
     over_seeds = seeds_rows(by_policy)
     if over_seeds:
