@@ -238,6 +238,10 @@ COMMANDS: dict[str, Command] = {
          option("--colours", action="store_true",
                 help="train on the unlimited layouts with every obstacle in a random colour, from their own demos "
                      "and a trunk pretrained on their imagery: data/checkpoints/hl_rlpd_randomised_colours"),
+         option("--recoloured-training", action="store_true",
+                help="with --colours --plus-training: the paper's scene mixed in is repainted in random colours "
+                     "each episode, and the paper's demos are recorded so: "
+                     "data/checkpoints/hl_rlpd_randomised_colours_plus_recoloured_training"),
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),

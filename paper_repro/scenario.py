@@ -129,6 +129,9 @@ class Scenario:
     start_position: tuple[float, float, float]
     start_yaw: float
     goal_areas: tuple[GoalArea, ...] = ()
+    # Paint every obstacle a new colour (:func:`random_obstacle_rgba`) at each episode's start, drawn
+    # from the env's random state: the geometry stays, only the look changes from episode to episode.
+    random_colours: bool = False
 
     def goal_area(self, name: str) -> GoalArea:
         for area in self.goal_areas:
@@ -324,7 +327,17 @@ TRAINING_OCCLUDED_ORANGE_CAPSULE = dataclasses.replace(
     obstacles=tuple(dataclasses.replace(o, rgba=CUBE.rgba) if o.kind == "cylinder" else o
                     for o in TRAINING_OCCLUDED.obstacles))
 
-SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED, TRAINING_OCCLUDED_ORANGE_CAPSULE)}
+# The same scene with every obstacle a new random colour on each episode, drawn as the colour layouts
+# draw theirs: the second colour diagnostic (does a policy know the paper's scene by its colours?).
+TRAINING_OCCLUDED_RANDOM_COLOURS = dataclasses.replace(TRAINING_OCCLUDED, name="training_occluded_random_colours",
+                                                       random_colours=True)
+
+# The paper's scene itself so, its areas as they are: what ``randomised_colours_plus_recoloured_training``
+# mixes in, and the scene its demos (``DemoConfig(scenario="training_random_colours")``) fly in.
+TRAINING_RANDOM_COLOURS = dataclasses.replace(TRAINING, name="training_random_colours", random_colours=True)
+
+SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED, TRAINING_OCCLUDED_ORANGE_CAPSULE,
+                                 TRAINING_OCCLUDED_RANDOM_COLOURS, TRAINING_RANDOM_COLOURS)}
 
 
 def get_scenario(name: str) -> Scenario:
@@ -384,6 +397,11 @@ BOX_LENGTH, BOX_WIDTH, BOX_HEIGHT = (3.0, 9.0), (2.0, 3.5), (2.6, 4.0)  # m
 # that no layout of cubes and cones holds); domain randomisation keeps the nominal scene among its
 # draws, here a quarter of the resets, flying to the paper's seen areas (never its unseen ones).
 PLUS_TRAINING_SUFFIX = "_plus_training"
+# ``randomised_colours_plus_recoloured_training``: the colour layouts with the paper's scene mixed in as
+# above, but in new random colours each episode (``TRAINING_RANDOM_COLOURS``). Mixed in as it is, the
+# scene is the one draw whose colours never change, so a policy can tell it from the layouts by its look
+# and fly it by rote; repainted, only its geometry sets it apart.
+PLUS_RECOLOURED_TRAINING_SUFFIX = "_plus_recoloured_training"
 BOXES_SUFFIX = "_boxes"
 # ``randomised_capsule``: layouts that also hold the lying capsule, the benchmark set (c)'s family. Its
 # training seeds (below HELD_OUT_LAYOUT_SEED) train a policy on the cylinder's shape: every policy
@@ -397,6 +415,7 @@ COLOURS_SUFFIX = "_colours"
 OBSTACLE_VALUE = (0.25, 0.95)  # the HSV value (brightness) of a random obstacle colour; hue and saturation: any
 DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX, RANDOMISED + CAPSULE_SUFFIX,
                         RANDOMISED + COLOURS_SUFFIX)  # demos' families
+DEMO_FIXED_SCENES = ("training", "training_random_colours")  # the fixed scenes demos fly in
 TRAINING_SCENE_SHARE = 0.25
 
 
@@ -404,7 +423,8 @@ TRAINING_SCENE_SHARE = 0.25
 class RandomisedScenes:
     """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
     dense or not, boxes instead of cubes or not, in random colours or not; ``training_share``: the
-    share of resets that fly in the paper's scene instead."""
+    share of resets that fly in the paper's scene instead, as it is or (``recoloured_training``) in new
+    random colours each episode."""
 
     capsule: bool = False
     layouts: int = 0
@@ -412,6 +432,12 @@ class RandomisedScenes:
     training_share: float = 0.0
     boxes: bool = False
     colours: bool = False
+    recoloured_training: bool = False
+
+    @property
+    def training_scene(self) -> Scenario:
+        """The paper's scene the family mixes in (``training_share``)."""
+        return TRAINING_RANDOM_COLOURS if self.recoloured_training else TRAINING
 
     def layout(self, layout_seed: int) -> "Scenario":
         """Layout ``layout_seed`` of this family (:func:`random_layout`)."""
@@ -429,7 +455,8 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
     ``randomised_colours``: the ``randomised`` layouts with every obstacle in a random colour;
     ``randomised_plus_training``: any training layout, or with probability
     :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas;
-    ``randomised_colours_plus_training``: the colours' layouts with the paper's scene mixed in so."""
+    ``randomised_colours_plus_training``: the colours' layouts with the paper's scene mixed in so;
+    ``randomised_colours_plus_recoloured_training``: the same with the paper's scene in random colours."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
         return None
     rest = name[len(RANDOMISED):]
@@ -447,13 +474,16 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes(colours=True)
     if rest == COLOURS_SUFFIX + PLUS_TRAINING_SUFFIX:
         return RandomisedScenes(colours=True, training_share=TRAINING_SCENE_SHARE)
+    if rest == COLOURS_SUFFIX + PLUS_RECOLOURED_TRAINING_SUFFIX:
+        return RandomisedScenes(colours=True, training_share=TRAINING_SCENE_SHARE, recoloured_training=True)
     if rest.startswith("_") and rest[1:].isascii() and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
                      f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
                      f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
-                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX} or {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}")
+                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX} or "
+                     f"{RANDOMISED}{COLOURS_SUFFIX}{PLUS_RECOLOURED_TRAINING_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:
@@ -551,16 +581,18 @@ def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense
 _LAYOUT_RGBA = {"cube": CUBE.rgba, "box": CUBE.rgba, "cone": CONE.rgba, "cylinder": CYLINDER.rgba}
 
 
+def random_obstacle_rgba(rng: np.random.Generator | np.random.RandomState) -> tuple[float, float, float, float]:
+    """An opaque colour of uniform hue and saturation and a value in :data:`OBSTACLE_VALUE` (greys and
+    the water's blues included)."""
+    hue, saturation, value = rng.uniform(), rng.uniform(), rng.uniform(*OBSTACLE_VALUE)
+    return (*map(float, colorsys.hsv_to_rgb(float(hue), float(saturation), float(value))), 1.0)
+
+
 def recoloured(layout: Scenario, rng: np.random.Generator) -> Scenario:
-    """``layout`` with each obstacle in a colour of uniform hue and saturation and a value in
-    :data:`OBSTACLE_VALUE` (greys and the water's blues included), and its name marked."""
-    obstacles = []
-    for obstacle in layout.obstacles:
-        hue, saturation, value = rng.uniform(), rng.uniform(), rng.uniform(*OBSTACLE_VALUE)
-        rgb = colorsys.hsv_to_rgb(float(hue), float(saturation), float(value))
-        obstacles.append(dataclasses.replace(obstacle, rgba=(*map(float, rgb), 1.0)))
+    """``layout`` with each obstacle in a colour of :func:`random_obstacle_rgba`, and its name marked."""
+    obstacles = tuple(dataclasses.replace(obstacle, rgba=random_obstacle_rgba(rng)) for obstacle in layout.obstacles)
     return dataclasses.replace(layout, name=layout.name.replace(RANDOMISED, RANDOMISED + COLOURS_SUFFIX, 1),
-                               obstacles=tuple(obstacles))
+                               obstacles=obstacles)
 
 
 def _draw_size(rng: np.random.Generator, kind: str) -> tuple[tuple[float, ...], float]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import gymnasium
@@ -220,6 +221,37 @@ def test_colours_plus_training_mixes_the_papers_scene_into_the_colour_layouts():
                 assert base.scenario == sc.random_layout(info["layout_seed"], colours=True)
             scenes.add(info["layout_seed"] is None)
         assert scenes == {True, False}
+    finally:
+        env.close()
+
+
+def test_colours_plus_recoloured_training_repaints_the_papers_scene_it_mixes_in():
+    """``randomised_colours_plus_recoloured_training``: the colours' mixture, the paper's scene in new
+    random colours on each of its resets (its geometry and seen areas as they are)."""
+    assert sc.randomised_scenes("randomised_colours_plus_recoloured_training").training_scene is \
+        sc.TRAINING_RANDOM_COLOURS
+    painted = sc.TRAINING_RANDOM_COLOURS
+    assert dataclasses.replace(painted, name=sc.TRAINING.name, random_colours=False) == sc.TRAINING
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_colours_plus_recoloured_training",
+                         controller="pd")
+    try:
+        base = env.unwrapped
+        colours, layouts = [], 0
+        for seed in range(16):
+            _, info = env.reset(seed=seed)
+            if info["layout_seed"] is None:
+                assert base.scenario is painted and info["scene"] == painted.name
+                assert info["goal_area"] in sc.SEEN_AREAS
+                model = base._env.physics.model
+                colours.append(np.array([model.geom(f"{o.name}/shape").rgba for o in painted.obstacles]))
+            else:
+                assert base.scenario == sc.random_layout(info["layout_seed"], colours=True)
+                layouts += 1
+        assert len(colours) >= 2 and layouts >= 1
+        assert not np.allclose(colours[0], colours[1])  # each of its episodes repaints the scene
+        assert not np.allclose(colours[0], [o.rgba for o in sc.TRAINING.obstacles])
+        _, info = env.reset(seed=0, options={"goal_area": "near_cube"})  # a paper scene's area: that scene
+        assert base.scenario is painted and info["goal_area"] == "near_cube"
     finally:
         env.close()
 

@@ -335,6 +335,54 @@ def test_colours_with_plus_training_mixes_the_papers_scene_into_the_colour_layou
                      ("ship", "hl_rlpd_randomised_colours_plus_training")]
 
 
+def test_recoloured_training_repaints_the_papers_scene_and_records_its_demos_so(monkeypatch):
+    """``--colours --plus-training --recoloured-training``: the same mixture with the paper's scene in new
+    random colours each episode, learning from the colours' demos and the paper's scene's recorded so
+    (its own, re-recorded by seed 0's ``--fresh``), from the colours' trunk."""
+    from paper_repro.agents.high_level import pretrain
+    from paper_repro.experiments import randomised_hl
+
+    name = "randomised_colours_plus_recoloured_training"
+    assert randomised_hl.scenes(0, plus_training=True, colours=True, recoloured_training=True) == name
+    assert randomised_hl.shipped_name(0, plus_training=True, colours=True, recoloured_training=True, seed=2) == \
+        f"hl_rlpd_{name}_seed2"
+    for flags in ({}, {"plus_training": True}, {"colours": True}):
+        with pytest.raises(ConfigError, match=r"recoloured_training without plus_training and colours is not "
+                                              r"allowed: it repaints the paper's scene"):
+            randomised_hl.scenes(0, recoloured_training=True, **flags)
+
+    calls = _stub_pipeline(monkeypatch)
+    trunk = pretrain.randomised_output_path("randomised_colours")
+    colours_demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_colours"
+    painted = randomised_hl.paths.demos_dir() / "expert_demos_training_random_colours"
+    for seed, fresh in ((0, True), (1, True), (0, False)):
+        calls.clear()
+        with _pretrained_trunk_at(trunk):
+            randomised_hl.run(0, fresh=fresh, plus_training=True, colours=True, recoloured_training=True, seed=seed,
+                              demo_env=object(), env=object(), progress=False)
+        shipped = f"hl_rlpd_{name}" + (f"_seed{seed}" if seed else "")
+        assert calls == [("demos", "randomised_colours", colours_demos, False),
+                         ("demos", "training_random_colours", painted, fresh and not seed),
+                         ("train", name, fresh, [colours_demos, painted], trunk), ("ship", shipped)]
+
+
+def test_expert_demos_in_the_repainted_papers_scene(tmp_path):
+    """``DemoConfig(scenario="training_random_colours")``: the paper's scene and its seen areas, every
+    obstacle in new colours on each demo; an env in the paper's scene as it is is refused."""
+    cfg = DemoConfig(n_episodes=2, scenario="training_random_colours", controller="pd", nearby_every=0)
+    assert recorder.demo_env_config(cfg).scenario == "training_random_colours"
+    summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
+    assert summary["demos"] == 2 and summary["demos_missing"] == []
+    episodes = ds.load_dataset(tmp_path / "demos")
+    for episode in episodes:
+        assert episode.metadata["scenario"] == "training_random_colours" and episode.metadata["success"]
+        assert episode.metadata["goal_area"] in sc.SEEN_AREAS and "layout_seed" not in episode.metadata
+    with pytest.raises(ValueError, match=r"DemoConfig.scenario = 'training_random_colours' but the env flies "
+                                         r"scenario 'training'"):
+        recorder.record_demos(cfg, tmp_path / "other", env=recorder.make_env(
+            "pd", cfg.fog_density, cfg.noise, recorder.demo_env_config(DemoConfig())), progress=False)
+
+
 @pytest.mark.parametrize("flag", [*OWN_DEMO_VARIANTS, "colours"])
 def test_expert_demos_on_the_variants_layouts(tmp_path, flag):
     scenario = f"randomised_{flag}"

@@ -86,6 +86,8 @@ class DemoConfig:
     in the layouts of boxes and cones (``random_layout(boxes=True)``); ``scenario="randomised_capsule"``:
     in the training layouts that also hold the lying capsule (``random_layout(capsule=True)``);
     ``scenario="randomised_colours"``: the ``randomised`` layouts in random obstacle colours.
+    ``scenario="training_random_colours"``: the paper's scene, every obstacle a new random colour on
+    each demo (``scenario.TRAINING_RANDOM_COLOURS``).
     """
 
     n_episodes: int = 80  # the paper's 80 demonstrations
@@ -99,14 +101,15 @@ class DemoConfig:
     fog_density: float = 0.03  # the paper's training fog
     noise: str = "none"  # training is noise-free
     expert: ExpertConfig = ExpertConfig()
-    scenario: str = "training"  # or "randomised", "randomised_boxes", "randomised_capsule", "randomised_colours"
+    scenario: str = "training"  # or "training_random_colours", or a layout family: "randomised", "randomised_boxes",
+    # "randomised_capsule", "randomised_colours"
     layouts: int = 0  # randomised: distinct layouts (0 = one per demo)
 
     def __post_init__(self) -> None:
         from paper_repro.scenario import check_training_layout_seed
 
         check_number(self, "n_episodes", low=1, high=100_000, integer=True)
-        check_choice(self, "scenario", ("training",) + scenario_lib.DEMO_LAYOUT_FAMILIES)
+        check_choice(self, "scenario", scenario_lib.DEMO_FIXED_SCENES + scenario_lib.DEMO_LAYOUT_FAMILIES)
         check_number(self, "layouts", low=0, integer=True)
         try:
             check_training_layout_seed((self.layouts or self.n_episodes) - 1, "its largest layout seed")

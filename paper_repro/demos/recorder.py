@@ -250,8 +250,9 @@ def demo_layout_seed(config: DemoConfig, index: int) -> int | None:
 
 def demo_env_config(config: DemoConfig, env_config: HighLevelEnvConfig = HighLevelEnvConfig()) -> HighLevelEnvConfig:
     """The HL env config demos are recorded in: ``env_config`` in the config's scenes."""
-    if not _family(config):
-        return env_config
+    if not _family(config):  # the paper's scene as ``env_config`` has it, or the one the config names
+        return env_config if config.scenario == DemoConfig().scenario else \
+            dataclasses.replace(env_config, scenario=config.scenario)
     return dataclasses.replace(env_config, scenario=config.scenario, goal_areas=LAYOUT_GOAL_AREAS)
 
 
@@ -330,7 +331,7 @@ def record_demos(config: DemoConfig | None = None, path: str | Path | None = Non
     folder = Path(path) if path is not None else ds.default_demo_path()
     env = env or make_env(config.controller, config.fog_density, config.noise, demo_env_config(config))
     check_conditions(env, config.fog_density, config.noise)
-    if (_family(config) is not None or randomised_scenes(env.config.scenario) is not None) \
+    if (config.scenario != DemoConfig().scenario or randomised_scenes(env.config.scenario) is not None) \
             and config.scenario != env.config.scenario:
         raise ValueError(f"DemoConfig.scenario = {config.scenario!r} but the env flies scenario "
                          f"{env.config.scenario!r}: make it with recorder.demo_env_config(config)")

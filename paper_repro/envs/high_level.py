@@ -41,7 +41,9 @@ episode whichever layout came before. Goals come from the layout's areas
 ``"randomised_plus_training"`` mixes the paper's scene in: a reset without ``layout_seed`` flies
 there, to its seen areas, with probability ``scenario.TRAINING_SCENE_SHARE`` (drawn from the seeded
 RNG), or always when ``goal_area`` names one of the paper scene's areas; ``info["layout_seed"]`` is
-then None and ``info["scene"]`` (every randomised family's) names the scene.
+then None and ``info["scene"]`` (every randomised family's) names the scene. The colour layouts mix it
+in so too (``"randomised_colours_plus_training"``), or repainted each episode
+(``"randomised_colours_plus_recoloured_training"``: ``scenario.TRAINING_RANDOM_COLOURS``).
 An episode also ends (terminated, counted as a collision: the same penalty) when the vehicle
 leaves the workspace (``info["out_of_workspace"]``) or MuJoCo reports a divergent state
 (``info["physics_error"]``); after that, ``step`` needs a ``reset`` first.
@@ -61,7 +63,7 @@ from paper_repro.config import HighLevelEnvConfig, NoiseConfig
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
                                      pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
-from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, TRAINING, Scenario,
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, Scenario,
                                   check_layout_seed, get_scenario, randomised_scenes)
 from paper_repro.sim.task import make_environment
 
@@ -237,7 +239,7 @@ class HighLevelEnv(ComposerAdapter):
             if not self._mixes_training():
                 self.scenario.goal_area(name)  # unknown names: an error listing the known ones
             elif name not in LAYOUT_GOAL_AREAS:  # (every layout has those)
-                TRAINING.goal_area(name)  # the paper's scene's areas, or an error listing them
+                self._scenes.training_scene.goal_area(name)  # the paper's scene's areas, or an error listing them
                 if "layout_seed" in options:
                     raise ValueError(f"options['goal_area'] = {name!r} is in the paper's scene, options['layout_seed'] "
                                      f"picks a layout: give one of them (a layout's areas: {', '.join(LAYOUT_GOAL_AREAS)})")
@@ -271,7 +273,7 @@ class HighLevelEnv(ComposerAdapter):
         return self._scenes is not None and self._scenes.training_share > 0
 
     def _in_training_scene(self) -> bool:
-        return self._mixes_training() and self.scenario is TRAINING
+        return self._mixes_training() and self.scenario is self._scenes.training_scene
 
     def _use_scene(self, layout_seed: int | None, goal_area: str | None, layout: Scenario | None = None) -> None:
         """Fly in layout ``layout_seed`` (``layout``, when already drawn), or (None) in a drawn one; a family
@@ -284,7 +286,7 @@ class HighLevelEnv(ComposerAdapter):
                 training = bool(self.np_random.random() < self._scenes.training_share)
             if training:
                 if not self._in_training_scene():
-                    self._rebuild(TRAINING, None)
+                    self._rebuild(self._scenes.training_scene, None)
                 return
         if layout_seed is None:
             layout_seed = int(self.np_random.integers(self._scenes.layouts or HELD_OUT_LAYOUT_SEED))

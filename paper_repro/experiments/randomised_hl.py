@@ -41,6 +41,14 @@ capsule but avoided it recoloured orange, so this asks whether appearance random
 randomisation of the obstacles' colours) makes them avoid obstacles by shape. The capsule stays out
 of training, so (c) is still a new shape for it.
 
+``--colours --plus-training --recoloured-training`` trains a seventh,
+``hl_rlpd_randomised_colours_plus_recoloured_training``: the same mixture with the paper's scene in
+new random colours each episode (``scenario.TRAINING_RANDOM_COLOURS``), and the paper's demos recorded
+so (``expert_demos_training_random_colours``, 80 demos, one draw of colours each) instead of the
+paper's own. Mixed in as it is, the scene is the one draw whose colours never change, and both seeds
+of that twin flew into its capsule on the way behind it (``table-colours``), so this asks whether
+repainting it in training keeps both the seen areas and the capsule.
+
 ``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
 sampling and acting keys; the demos and the trunk are seed 0's, shared), into
 ``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
@@ -62,26 +70,32 @@ from typing import Any
 from paper_repro import paths
 from paper_repro.config import ConfigError, DemoConfig, HLTrainConfig
 from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, COLOURS_SUFFIX, LAYOUT_GOAL_AREAS,
-                                  PLUS_TRAINING_SUFFIX, RANDOMISED, check_training_layout_seed)
+                                  PLUS_RECOLOURED_TRAINING_SUFFIX, PLUS_TRAINING_SUFFIX, RANDOMISED,
+                                  TRAINING_RANDOM_COLOURS, check_training_layout_seed)
 
 # The variants of unlimited layouts, by flag: (scenario suffix, what is trained on unlimited layouts).
 VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed into"),
             "boxes": (BOXES_SUFFIX, "boxes are trained on"),
             "capsule": (CAPSULE_SUFFIX, "capsule layouts are trained on"),
             "colours": (COLOURS_SUFFIX, "colour-randomised layouts are trained on")}
-# The variants whose layouts differ, so they record demos of their own: boxes and capsule borrow the
-# unlimited layouts' trunk; colours, whose imagery differs, pretrains its own.
 # The one pair of variants trained together: the colours' layouts with the paper's scene mixed in.
 COMBINED = ("plus_training", "colours")
+# The variants whose layouts differ, so they record demos of their own: boxes and capsule borrow the
+# unlimited layouts' trunk; colours, whose imagery differs, pretrains its own.
 OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run", "colours": "the colours' run"}
 
 
 def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsule: bool = False,
-           colours: bool = False) -> str:
+           colours: bool = False, recoloured_training: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
     one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes``,
     ``randomised_capsule`` or ``randomised_colours``, or with both ``plus_training`` and ``colours``
-    ``randomised_colours_plus_training``."""
+    ``randomised_colours_plus_training`` (``randomised_colours_plus_recoloured_training`` with
+    ``recoloured_training``, which repaints the paper's scene mixed in)."""
+    if recoloured_training and not (plus_training and colours):
+        raise ConfigError("recoloured_training without plus_training and colours is not allowed: it repaints the "
+                         "paper's scene that plus_training mixes into the colour layouts (--colours --plus-training "
+                         "--recoloured-training)")
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ConfigError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
@@ -96,6 +110,8 @@ def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsu
     if chosen and layouts:
         raise ConfigError(f"layouts = {layouts} with {chosen[0]} is not allowed: {VARIANTS[chosen[0]][1]} unlimited "
                          "layouts only (layouts = 0)")
+    if recoloured_training:
+        return RANDOMISED + COLOURS_SUFFIX + PLUS_RECOLOURED_TRAINING_SUFFIX
     if chosen:  # the combined name puts the layouts' suffix first: randomised_colours_plus_training
         return RANDOMISED + "".join(VARIANTS[flag][0] for flag in reversed(chosen))
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
@@ -109,36 +125,40 @@ def seed_suffix(seed: int) -> str:
 
 
 def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 capsule: bool = False, colours: bool = False) -> str:
+                 capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    return f"{policy_lib.SHIPPED_DIR}_{scenes(layouts, plus_training, boxes, capsule, colours)}{seed_suffix(seed)}"
+    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training)
+    return f"{policy_lib.SHIPPED_DIR}_{name}{seed_suffix(seed)}"
 
 
 def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                capsule: bool = False, colours: bool = False) -> Path:
+                capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(layouts, plus_training, seed, boxes, capsule, colours)}")
+    name = shipped_name(layouts, plus_training, seed, boxes, capsule, colours, recoloured_training)
+    return paths.shipped(f"checkpoints/{name}")
 
 
 MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
 
 
 def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False,
-                capsule: bool = False, colours: bool = False) -> dict[int, Path]:
+                capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> dict[int, Path]:
     """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
-    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule, colours) for k in range(1, MAX_SEEDS + 1)}
+    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule, colours, recoloured_training)
+             for k in range(1, MAX_SEEDS + 1)}
     return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
 
 
 def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 capsule: bool = False, colours: bool = False, **overrides: Any) -> HLTrainConfig:
+                 capsule: bool = False, colours: bool = False, recoloured_training: bool = False,
+                 **overrides: Any) -> HLTrainConfig:
     """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
     RLPD seed ``seed``."""
     suffix = seed_suffix(seed)
     base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    name = scenes(layouts, plus_training, boxes, capsule, colours)
+    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training)
     env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
     return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
@@ -153,13 +173,15 @@ def demo_config(layouts: int = 0, boxes: bool = False, capsule: bool = False, co
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
-        seed: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False, demo_env=None,
-        env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
+        seed: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False,
+        recoloured_training: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
+        progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
     ``plus_training``, on unlimited layouts and the paper's scene; with ``boxes``, on unlimited
     layouts of boxes and cones; with ``capsule``, on unlimited layouts that hold the capsule; with
-    ``colours``, on unlimited layouts in random colours, from a trunk of their own), RLPD seed
-    ``seed``; the training summary.
+    ``colours``, on unlimited layouts in random colours, from a trunk of their own; with all three of
+    ``colours``, ``plus_training`` and ``recoloured_training``, on those with the paper's scene mixed in
+    repainted each episode, and the paper's demos recorded so), RLPD seed ``seed``; the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
     Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's. The boxes'
@@ -171,8 +193,9 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.agents.high_level.train import train
     from paper_repro.demos import dataset as ds
 
-    name = scenes(layouts, plus_training, boxes, capsule, colours)  # a bad value: an error before any work
-    hl = train_config(layouts, plus_training, seed, boxes, capsule, colours)
+    flags = dict(boxes=boxes, capsule=capsule, colours=colours, recoloured_training=recoloured_training)
+    name = scenes(layouts, plus_training, **flags)  # a bad value: an error before any work
+    hl = train_config(layouts, plus_training, seed, **flags)
     if fresh_trunk and seed:
         raise ConfigError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
                          "seed; pretrain it again with seed 0's run")
@@ -186,14 +209,18 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     # re-records those.
     demos = [_record(demo_config(layouts, boxes, capsule, colours), paths.demos_dir() / f"expert_demos_{demos_name}",
                      fresh and not plus_training and not seed, demo_env, progress)]
-    if plus_training:
+    if recoloured_training:  # the paper's scene repainted: demos of its own, shared by every seed
+        demos.append(_record(DemoConfig.for_scale(scenario=TRAINING_RANDOM_COLOURS.name),
+                             paths.demos_dir() / f"expert_demos_{TRAINING_RANDOM_COLOURS.name}", fresh and not seed,
+                             None, progress))
+    elif plus_training:
         demos.append(_record(DemoConfig.for_scale(), ds.default_demo_path(), False, None, progress))
     trunk = pretrain.randomised_output_path(layouts_name)
     if not allow_random_trunk and (fresh_trunk or not trunk.exists()):
         pretrain.train(pretrain.config_for_scenes(layouts_name), output=trunk, progress=progress)
     summary = train(hl, demo_path=demos if plus_training else demos[0], fresh=fresh, ship=False, trunk_path=trunk,
                     env=env, allow_random_trunk=allow_random_trunk, progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, boxes, capsule, colours)
+    target = paths.checkpoints_dir() / shipped_name(layouts, plus_training, seed, **flags)
     ship_lib.ship(paths.run_dir(hl.run_name), target=target)
     print(f"train-hl-randomised: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "
           f"to {target}")

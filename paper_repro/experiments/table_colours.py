@@ -6,9 +6,12 @@ way to the occluded area behind it (``table-generalisation``), and stretching th
 the capsule's length did not fix it. Those layouts paint every cube orange and every cone yellow;
 the capsule is grey-blue, close to the water's colour. This table asks which cue the policies use:
 
-* **the colour diagnostic**: the randomised policy, and its twin below, to the two goal areas
-  behind the cylinder in the paper's scene as it is and with the capsule painted the cube's orange
-  (``scenario.TRAINING_OCCLUDED_ORANGE_CAPSULE``; nothing else changes);
+* **the colour diagnostic**: every policy below to the two goal areas behind the cylinder in the
+  paper's scene as it is, with the capsule painted the cube's orange
+  (``scenario.TRAINING_OCCLUDED_ORANGE_CAPSULE``; nothing else changes), and with every obstacle a new
+  random colour on each episode (``scenario.TRAINING_OCCLUDED_RANDOM_COLOURS``, drawn as the colour
+  layouts draw theirs): a policy that trained in the paper's scene as it is may know it by its
+  colours, and the second asks whether that is what steers it into the capsule;
 * **appearance randomisation**: the twin, ``make train-hl-randomised ARGS=--colours``, trained on the
   same layouts, seed for seed, with every obstacle in a random colour (``random_layout(colours=True)``),
   from its own demos and a trunk pretrained on their imagery; each on the generalisation benchmark's
@@ -19,7 +22,11 @@ the capsule is grey-blue, close to the water's colour. This table asks which cue
   scene mixed in (``scenario.TRAINING_SCENE_SHARE`` of its episodes, to its seen areas) and the
   paper's demos beside its own: the first twin gained behind the capsule but lost the seen areas,
   which lie in narrow gaps that no layout trains, and mixing the scene in kept them for the plain
-  layouts' policy.
+  layouts' policy;
+* **the nominal scene repainted**: a third twin, ``make train-hl-randomised ARGS="--colours
+  --plus-training --recoloured-training"``, the second's mixture with the paper's scene in new random
+  colours each episode, its demos recorded so: mixed in as it is, the scene is the one draw whose
+  colours never change.
 
 Every policy is evaluated here, by this code on this machine, rather than borrowing the
 generalisation table's records (made elsewhere: records agree across CPUs only statistically).
@@ -38,16 +45,24 @@ from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import generalisation_seeds, parallel, results
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.report import tables
-from paper_repro.scenario import OBSTACLE_VALUE, TRAINING_OCCLUDED_ORANGE_CAPSULE, TRAINING_SCENE_SHARE
+from paper_repro.scenario import (OBSTACLE_VALUE, TRAINING_OCCLUDED_ORANGE_CAPSULE, TRAINING_OCCLUDED_RANDOM_COLOURS,
+                                  TRAINING_SCENE_SHARE)
 
 STEM = "table_colours"
 SEEDS_STEM = "table_colours_seeds"  # written when a policy has two or more RLPD seeds
 PLAIN, COLOURS = "randomised", "randomised colours"  # the policies' row names
 COLOURS_PLUS = "randomised colours + paper scene"  # the twin with the paper's scene mixed into its training
+COLOURS_PLUS_RECOLOURED = "randomised colours + recoloured paper scene"  # the scene mixed in, repainted
 POLICIES = {PLAIN: {}, COLOURS: {"colours": True},
-            COLOURS_PLUS: {"colours": True, "plus_training": True}}  # randomised_hl's flags
+            COLOURS_PLUS: {"colours": True, "plus_training": True},
+            COLOURS_PLUS_RECOLOURED: {"colours": True, "plus_training": True,
+                                      "recoloured_training": True}}  # randomised_hl's flags
 SETS = ("paper_scene", "held_out", "held_out_capsule")  # the issue's sets (a)-(c) of table-generalisation
-ORANGE = "paper_scene_orange"  # the diagnostic's set: the paper's scene, the capsule painted orange
+ORANGE = "paper_scene_orange"  # the diagnostic's sets: the paper's scene, the capsule painted orange,
+RANDOM_COLOURS = "paper_scene_random_colours"  # and every obstacle a new random colour each episode
+DIAGNOSTICS = {ORANGE: TRAINING_OCCLUDED_ORANGE_CAPSULE, RANDOM_COLOURS: TRAINING_OCCLUDED_RANDOM_COLOURS}
+PAINTS = {"paper_scene": "capsule grey-blue, as in the paper", ORANGE: "capsule painted orange",
+          RANDOM_COLOURS: "every obstacle a new random colour each episode"}  # the diagnostic's row labels
 CYLINDER_AREAS = ("behind_cylinder", "behind_cylinder_occluded")
 HEADER = ["Set / area", "Policy", "Successes", "Collisions", "Path / RRT*", "Course vs subgoal (deg)"]
 
@@ -66,15 +81,17 @@ def policy_dirs() -> dict[str, Path | None]:
 
 def episodes(per_area: int, layouts: int) -> dict[str, list[tg.Episode]]:
     """The benchmark's episodes of sets (a)-(c), and the diagnostic's: the same reset seeds as the
-    paper's scene's episodes to the areas behind the cylinder, in the recoloured scene."""
+    paper's scene's episodes to the areas behind the cylinder, in each recoloured scene."""
     specs = tg.episodes(per_area, layouts)
     out = {name: specs[name] for name in SETS}
-    out[ORANGE] = [dataclasses.replace(e, set=ORANGE) for e in specs["paper_scene"] if e.goal_area in CYLINDER_AREAS]
+    for diagnostic in DIAGNOSTICS:
+        out[diagnostic] = [dataclasses.replace(e, set=diagnostic) for e in specs["paper_scene"]
+                           if e.goal_area in CYLINDER_AREAS]
     return out
 
 
 def scenario_of(set_name: str) -> str:
-    return TRAINING_OCCLUDED_ORANGE_CAPSULE.name if set_name == ORANGE else tg.SETS[set_name][0]
+    return DIAGNOSTICS[set_name].name if set_name in DIAGNOSTICS else tg.SETS[set_name][0]
 
 
 def evaluate(folder: Path, specs: Mapping[str, Sequence[tg.Episode]], workers: int | None,
@@ -97,19 +114,19 @@ def evaluate(folder: Path, specs: Mapping[str, Sequence[tg.Episode]], workers: i
 
 
 def rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
-    """The diagnostic's rows first (each cylinder area as painted and as it is), then the benchmark's."""
+    """The diagnostic's rows first (each cylinder area as it is and as painted), then the benchmark's."""
     from paper_repro.experiments.table_tests import cell
 
     out = []
     for area in CYLINDER_AREAS:
         for policy, records in by_policy.items():
-            for set_name, paint in (("paper_scene", "grey-blue, as in the paper"), (ORANGE, "painted orange")):
+            for set_name, paint in PAINTS.items():
                 chosen = [r for r in records or [] if r["set"] == set_name and r["goal_area"] == area]
                 if chosen:
                     s = tg.summary(chosen)
-                    out.append([f"{tg.row_label(area)}, capsule {paint}", policy, cell(s["successes"], s["episodes"]),
+                    out.append([f"{tg.row_label(area)}, {paint}", policy, cell(s["successes"], s["episodes"]),
                                 s["collisions"], _rounded(s["length_over_rrt"], 3), _rounded(s["course_error_deg"], 1)])
-    benchmark = {name: None if records is None else [r for r in records if r["set"] != ORANGE]
+    benchmark = {name: None if records is None else [r for r in records if r["set"] not in DIAGNOSTICS]
                  for name, records in by_policy.items()}
     dense = tg.SETS["held_out_dense"][1]  # not among this table's sets
     return out + [row for row in tg.rows(benchmark) if row[0] != dense]
@@ -123,8 +140,9 @@ def notes(per_area: int, layouts: int, dirs: Mapping[str, Path | None]) -> list[
     seeds = {name: folder for name, folder in dirs.items() if tg.SEED_MARK in name}
     return [
         f"First rows: the colour diagnostic, {per_area} episode(s) to each area behind the lying capsule in the "
-        "paper's scene, with the reset seeds of table-generalisation's, as the scene is and with the capsule "
-        "painted the cube's orange (nothing else changes). Then the generalisation benchmark's sets (a)-(c): "
+        "paper's scene, with the reset seeds of table-generalisation's: as the scene is, with the capsule "
+        "painted the cube's orange (nothing else changes), and with every obstacle a new colour at each "
+        "episode's start, drawn as the colour layouts draw theirs. Then the generalisation benchmark's sets (a)-(c): "
         f"{per_area} episode(s) per area of the paper's scene, {layouts} held-out layouts per set, as "
         "table-generalisation, whose cells these are.",
         f"Policies: {PLAIN} = {dirs[PLAIN] and paths.portable(dirs[PLAIN])} (cubes orange, cones yellow, as every "
@@ -135,16 +153,24 @@ def notes(per_area: int, layouts: int, dirs: Mapping[str, Path | None]) -> list[
         f"pretrained on their imagery ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=--colours); {COLOURS_PLUS} = "
         f"{dirs.get(COLOURS_PLUS) and paths.portable(dirs[COLOURS_PLUS])}, the twin's pipeline with the paper's scene "
         f"(as it is) in {TRAINING_SCENE_SHARE:.0%} of its RLPD episodes, to its seen areas, and the paper's demos "
-        f"beside its own ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours --plus-training\"). The "
-        f"{PLAIN} policy and the first twin never met the capsule, so (c) is a new shape for them; the second twin "
-        "flew past it, grey-blue, in the paper's scene, never to the areas behind it. Unmarked rows: RLPD seed 0, the shipped policies"
+        f"beside its own ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours --plus-training\"); "
+        f"{COLOURS_PLUS_RECOLOURED} = {_portable(dirs.get(COLOURS_PLUS_RECOLOURED))}, "
+        "the same mixture with the paper's scene in a new random colour per obstacle each episode, and the paper's "
+        f"demos recorded so, one draw each ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours "
+        f"--plus-training --recoloured-training\"). The {PLAIN} policy and the first twin never met the capsule, so "
+        "(c) is a new shape for them; the second and third twins flew past it in the paper's scene (grey-blue, or "
+        "repainted), never to the areas behind it. Unmarked rows: RLPD seed 0, the shipped policies"
         + ("; seed rows: the same pipeline with another RLPD seed, on the same demos and trunk (make "
-           "train-hl-randomised ARGS=\"[--colours] --seed K\"): "
+           "train-hl-randomised ARGS=\"[--colours [--plus-training [--recoloured-training]]] --seed K\"): "
            + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seeds.items()) if seeds else "")
         + ".",
         "All evaluated by this code on one machine (table-generalisation's records come from another CPU and "
         "agree with these only statistically).",
     ]
+
+
+def _portable(folder: Path | None) -> str | None:
+    return folder and paths.portable(folder)
 
 
 def check_protocol(per_area: Any, layouts: Any) -> None:
@@ -162,7 +188,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     if all(folder is None for folder in dirs.values()):
         raise SystemExit(f"{STEM}: no policy is trained: make train-hl-randomised (ARGS=--colours for the twin)")
     specs = episodes(per_area, n_layouts)
-    protocol = {**tg.protocol_of(per_area, n_layouts), "sets": list(specs), "orange_scene": scenario_of(ORANGE)}
+    protocol = {**tg.protocol_of(per_area, n_layouts), "sets": list(specs), "orange_scene": scenario_of(ORANGE),
+                "random_colours_scene": scenario_of(RANDOM_COLOURS)}
     committed = None if fresh else results.read(results.TABLE_COLOURS)
     store = tg.Checkpoint(protocol, path=paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
                           code=tg.code_key(STEM), committed=committed)
@@ -197,7 +224,7 @@ def seeds_layout() -> generalisation_seeds.Layout:
 
 def seeds_rows(by_policy: Mapping[str, list[dict] | None]) -> list[list[Any]]:
     """Issue 16's targets over each policy's RLPD seeds (empty: none has two seeds)."""
-    benchmark = {name: None if records is None else [r for r in records if r["set"] != ORANGE]
+    benchmark = {name: None if records is None else [r for r in records if r["set"] not in DIAGNOSTICS]
                  for name, records in by_policy.items()}
     return generalisation_seeds.rows(benchmark, seeds_layout())
 
@@ -238,18 +265,20 @@ def from_results() -> dict[str, Path] | str:
 
 def capsule_views(start_pose: Sequence[float] = (3.0, -2.0, 2.0, -0.5)) -> Any:
     """The HL camera (84 x 84, training fog) from ``start_pose``, on the way to the areas behind the
-    capsule, in the paper's scene and in the diagnostic's side by side: what the policies see change."""
+    capsule, in the paper's scene and in the diagnostic's (the random colours of reset seed 0) side by
+    side: what the policies see change."""
     import numpy as np
 
     from paper_repro.config import HighLevelEnvConfig
     from paper_repro.envs.high_level import HighLevelEnv
 
     views = []
-    for scene in (tg.SETS["paper_scene"][0], TRAINING_OCCLUDED_ORANGE_CAPSULE.name):
+    for scene in (tg.SETS["paper_scene"][0], *(s.name for s in DIAGNOSTICS.values())):
         env = HighLevelEnv(HighLevelEnvConfig(scenario=scene), controller="pd")
         try:
             obs, _ = env.reset(seed=0, options={"start_pose": list(start_pose)})
             views.append(obs["camera"])
         finally:
             env.close()
-    return np.concatenate([views[0], np.full_like(views[0][:, :4], 255), views[1]], axis=1)
+    gap = np.full_like(views[0][:, :4], 255)
+    return np.concatenate([part for view in views for part in (gap, view)][1:], axis=1)

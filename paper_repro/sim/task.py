@@ -16,7 +16,7 @@ from dm_env import specs
 
 from paper_repro import geometry
 from paper_repro.config import SimConfig
-from paper_repro.scenario import Scenario
+from paper_repro.scenario import Scenario, random_obstacle_rgba
 from paper_repro.sim import noise as noise_lib
 from paper_repro.sim.arena import OceanArena
 from paper_repro.sim.auv import CAMERA_NAME, HoveringAUV
@@ -94,6 +94,9 @@ class NavigationTask(composer.Task):
         # MuJoCo's free joint: linear velocity in the world frame, angular in the body frame.
         self.auv.set_velocity(physics, velocity=linear, angular_velocity=self.start_velocity[3:])
         physics.data.ptr.ctrl[:] = 0.0
+        if self.scenario.random_colours:  # a new look for the same geometry, in the props' order
+            for geom in self._obstacle_geoms:
+                physics.model.geom_rgba[geom] = random_obstacle_rgba(random_state)
         self.auv.before_substep(physics, random_state)  # so sensors read at reset see buoyancy
         physics.forward()
         self.collided = False
