@@ -120,7 +120,7 @@ train-hl-vehicle: $(VENV_STAMP) ## The HL pipeline on the other vehicle preset, 
 # Distinct training layouts for train-hl-randomised: 0 = unlimited (the shipped policy); 1 and 16 for the curve.
 LAYOUTS ?= 0
 
-train-hl-randomised: $(VENV_STAMP) ## The HL pipeline on randomised layouts, shipped beside the paper's (LAYOUTS=0|1|16; ARGS=--plus-training mixes the paper's scene in, ARGS=--boxes stretches the cubes into boxes, ARGS=--capsule adds the lying capsule, ARGS=--colours paints every obstacle a random colour, ARGS="--colours --plus-training" mixes the paper's scene into those, ARGS="--colours --plus-training --recoloured-training" mixes it in repainted each episode; resumes)
+train-hl-randomised: $(VENV_STAMP) ## The HL pipeline on randomised layouts, shipped beside the paper's (LAYOUTS=0|1|16; ARGS=--plus-training mixes the paper's scene in, ARGS=--boxes stretches the cubes into boxes, ARGS=--capsule adds the lying capsule, ARGS=--colours paints every obstacle a random colour, ARGS="--colours --plus-training" mixes the paper's scene into those, ARGS="--colours --plus-training --recoloured-training" mixes it in repainted each episode, ARGS="--colours --gaps" adds a goal area between two obstacles; resumes)
 	$(PY) -m paper_repro train-hl-randomised --layouts $(LAYOUTS) $(ARGS)
 
 table-generalisation: $(VENV_STAMP) ## Table: the HL policies (paper, randomised, randomised + paper scene, randomised boxes + cones, randomised + capsule) on the paper's areas, occluded areas and held-out layouts (+ the curve)

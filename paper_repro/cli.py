@@ -242,6 +242,9 @@ COMMANDS: dict[str, Command] = {
                 help="with --colours --plus-training: the paper's scene mixed in is repainted in random colours "
                      "each episode, and the paper's demos are recorded so: "
                      "data/checkpoints/hl_rlpd_randomised_colours_plus_recoloured_training"),
+         option("--gaps", action="store_true",
+                help="with --colours: the colour layouts with a third goal area in the gap between two obstacles, "
+                     "from their own demos and the colours' trunk: data/checkpoints/hl_rlpd_randomised_colours_gaps"),
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),

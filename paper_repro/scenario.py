@@ -336,6 +336,8 @@ TRAINING_OCCLUDED_RANDOM_COLOURS = dataclasses.replace(TRAINING_OCCLUDED, name="
 # mixes in, and the scene its demos (``DemoConfig(scenario="training_random_colours")``) fly in.
 TRAINING_RANDOM_COLOURS = dataclasses.replace(TRAINING, name="training_random_colours", random_colours=True)
 
+DEMO_FIXED_SCENES = (TRAINING.name, TRAINING_RANDOM_COLOURS.name)  # the fixed scenes demos fly in
+
 SCENARIOS = {s.name: s for s in (TRAINING, OPEN_WATER, TRAINING_OCCLUDED, TRAINING_OCCLUDED_ORANGE_CAPSULE,
                                  TRAINING_OCCLUDED_RANDOM_COLOURS, TRAINING_RANDOM_COLOURS)}
 
@@ -355,7 +357,8 @@ def get_scenario(name: str) -> Scenario:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}, "
                          f"{RANDOMISED}, {RANDOMISED}_<N> (N >= 1 layouts), {RANDOMISED}_capsule, "
                          f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
-                         f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}") from None
+                         f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}, "
+                         f"{RANDOMISED}{COLOURS_SUFFIX}{GAPS_SUFFIX}") from None
 
 
 # --------------------------------------------------------------------------------------
@@ -412,10 +415,22 @@ CAPSULE_SUFFIX = "_capsule"
 # every policy trained on them flew into the paper's grey-blue capsule; the same policy avoided it
 # recoloured orange, so the colour, not the shape, was what they had learned to avoid.
 COLOURS_SUFFIX = "_colours"
+# ``randomised_colours_gaps``: the colour layouts with a third goal area in the gap between two
+# obstacles (``between``). The paper's seen areas "near cube" and "near cylinder" lie in such gaps,
+# 0.7-1.3 m from the nearest obstacle at their edge, while every behind-goal of a layout keeps
+# LAYOUT_GOAL_CLEARANCE (1.5 m); the colour policies, trained on those alone, flew into the obstacle
+# beside the paper's near areas. A layout of this family is the first draw of the colour layouts' seed
+# that also has such a gap (about one draw in three has).
+GAPS_SUFFIX = "_gaps"
+GAP_GOAL_AREA = "between"
+GAP_CLEARANCE = (1.2, 2.0)  # m from the gap area's centre to both obstacles (the paper's near areas: 1.36, 1.7)
+GAP_POINT_CLEARANCE = 0.6  # m: the least from any goal of the area to a footprint (the paper's: 0.69)
+GAP_AREA_HALF_EXTENTS = (0.6, 0.4, 0.3)  # the paper's near areas'
+_GAP_BALANCE = 0.05  # m: how equal the two obstacles' distances from the gap's centre must be
 OBSTACLE_VALUE = (0.25, 0.95)  # the HSV value (brightness) of a random obstacle colour; hue and saturation: any
 DEMO_LAYOUT_FAMILIES = (RANDOMISED, RANDOMISED + BOXES_SUFFIX, RANDOMISED + CAPSULE_SUFFIX,
-                        RANDOMISED + COLOURS_SUFFIX)  # demos' families
-DEMO_FIXED_SCENES = ("training", "training_random_colours")  # the fixed scenes demos fly in
+                        RANDOMISED + COLOURS_SUFFIX, RANDOMISED + COLOURS_SUFFIX + GAPS_SUFFIX)  # demos' families
+
 TRAINING_SCENE_SHARE = 0.25
 
 
@@ -424,7 +439,7 @@ class RandomisedScenes:
     """A randomised family: ``layouts`` distinct training layouts (0: any), with the capsule or not,
     dense or not, boxes instead of cubes or not, in random colours or not; ``training_share``: the
     share of resets that fly in the paper's scene instead, as it is or (``recoloured_training``) in new
-    random colours each episode."""
+    random colours each episode; with ``gaps``, each layout also has a goal area between two obstacles."""
 
     capsule: bool = False
     layouts: int = 0
@@ -433,6 +448,12 @@ class RandomisedScenes:
     boxes: bool = False
     colours: bool = False
     recoloured_training: bool = False
+    gaps: bool = False
+
+    @property
+    def goal_areas(self) -> tuple[str, ...]:
+        """Every layout's goal areas, by name."""
+        return LAYOUT_GOAL_AREAS + ((GAP_GOAL_AREA,) if self.gaps else ())
 
     @property
     def training_scene(self) -> Scenario:
@@ -442,7 +463,7 @@ class RandomisedScenes:
     def layout(self, layout_seed: int) -> "Scenario":
         """Layout ``layout_seed`` of this family (:func:`random_layout`)."""
         return random_layout(layout_seed, capsule=self.capsule, dense=self.dense, boxes=self.boxes,
-                             colours=self.colours)
+                             colours=self.colours, gaps=self.gaps)
 
 
 def randomised_scenes(name: str) -> RandomisedScenes | None:
@@ -456,7 +477,8 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
     ``randomised_plus_training``: any training layout, or with probability
     :data:`TRAINING_SCENE_SHARE` the paper's scene and its seen areas;
     ``randomised_colours_plus_training``: the colours' layouts with the paper's scene mixed in so;
-    ``randomised_colours_plus_recoloured_training``: the same with the paper's scene in random colours."""
+    ``randomised_colours_plus_recoloured_training``: the same with the paper's scene in random colours;
+    ``randomised_colours_gaps``: the colours' layouts with a goal area between two obstacles too."""
     if not isinstance(name, str) or not name.startswith(RANDOMISED):
         return None
     rest = name[len(RANDOMISED):]
@@ -476,14 +498,17 @@ def randomised_scenes(name: str) -> RandomisedScenes | None:
         return RandomisedScenes(colours=True, training_share=TRAINING_SCENE_SHARE)
     if rest == COLOURS_SUFFIX + PLUS_RECOLOURED_TRAINING_SUFFIX:
         return RandomisedScenes(colours=True, training_share=TRAINING_SCENE_SHARE, recoloured_training=True)
+    if rest == COLOURS_SUFFIX + GAPS_SUFFIX:
+        return RandomisedScenes(colours=True, gaps=True)
     if rest.startswith("_") and rest[1:].isascii() and rest[1:].isdigit() and not rest[1:].startswith("0") \
             and int(rest[1:]) <= HELD_OUT_LAYOUT_SEED:
         return RandomisedScenes(layouts=int(rest[1:]))
     raise ValueError(f"scenario {name!r} is not allowed: use {RANDOMISED!r}, {RANDOMISED}_<N> with N in "
                      f"[1, {HELD_OUT_LAYOUT_SEED}] (the first N training layouts), {RANDOMISED}_capsule, "
                      f"{RANDOMISED}_dense, {RANDOMISED}{BOXES_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}, "
-                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX} or "
-                     f"{RANDOMISED}{COLOURS_SUFFIX}{PLUS_RECOLOURED_TRAINING_SUFFIX}")
+                     f"{RANDOMISED}{PLUS_TRAINING_SUFFIX}, {RANDOMISED}{COLOURS_SUFFIX}{PLUS_TRAINING_SUFFIX}, "
+                     f"{RANDOMISED}{COLOURS_SUFFIX}{PLUS_RECOLOURED_TRAINING_SUFFIX} or "
+                     f"{RANDOMISED}{COLOURS_SUFFIX}{GAPS_SUFFIX}")
 
 
 def check_layout_seed(seed, what: str = "layout_seed") -> int:
@@ -504,11 +529,12 @@ def check_training_layout_seed(seed, what: str = "layout_seed") -> int:
 
 
 def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense: bool = False,
-                  boxes: bool = False, colours: bool = False) -> Scenario:
+                  boxes: bool = False, colours: bool = False, gaps: bool = False) -> Scenario:
     """Layout ``layout_seed``: 3-5 cubes and cones (6-8 if ``dense``; one of them the lying capsule
     if ``capsule``; boxes instead of cubes if ``boxes``) of random sizes, positions and yaws, a random
     start and two goal areas behind obstacles; with ``colours``, the same layout with every obstacle
-    in a random colour (:func:`recoloured`).
+    in a random colour (:func:`recoloured`); with ``gaps``, only draws that also have a gap between two
+    obstacles count, and the layout gets a third goal area there (:func:`_area_between`).
 
     Draw ``d`` of a seed comes from ``SeedSequence([seed, capsule, d])`` alone (``[seed, capsule, d,
     1]`` if ``dense``, then ``2`` if ``boxes``: streams of their own, so the other layouts stay as they
@@ -519,7 +545,8 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense:
     layout_seed = check_layout_seed(layout_seed)
     if isinstance(skip, bool) or not isinstance(skip, (int, np.integer)) or skip < 0:
         raise ValueError(f"skip = {skip!r} must be a non-negative integer")
-    for flag, value in (("capsule", capsule), ("dense", dense), ("boxes", boxes), ("colours", colours)):
+    for flag, value in (("capsule", capsule), ("dense", dense), ("boxes", boxes), ("colours", colours),
+                        ("gaps", gaps)):
         if not isinstance(value, (bool, np.bool_)):
             raise ValueError(f"{flag} = {value!r} is not allowed: use True or False")
     valid = 0
@@ -527,13 +554,15 @@ def random_layout(layout_seed: int, capsule: bool = False, skip: int = 0, dense:
         words = [layout_seed, int(bool(capsule)), draw] + ([1] if dense else []) + ([2] if boxes else [])
         layout = draw_layout(np.random.default_rng(np.random.SeedSequence(words)), layout_seed, bool(capsule),
                              bool(dense), bool(boxes))
+        if layout is not None and gaps:
+            layout = _with_gap_area(layout, layout_seed < HELD_OUT_LAYOUT_SEED)
         if layout is not None:
             if valid == skip:
                 return recoloured(layout, np.random.default_rng(np.random.SeedSequence(words + [3]))) if colours \
                     else layout
             valid += 1
     raise RuntimeError(f"layout seed {layout_seed}: no valid layout in {MAX_LAYOUT_DRAWS} draws (skip={skip}, "
-                       f"dense={bool(dense)}, boxes={bool(boxes)})")
+                       f"dense={bool(dense)}, boxes={bool(boxes)}, gaps={bool(gaps)})")
 
 
 def draw_layout(rng: np.random.Generator, layout_seed: int, capsule: bool, dense: bool = False,
@@ -635,3 +664,54 @@ def _area_behind(rng: np.random.Generator, layout: Scenario, obstacle: Obstacle,
         if area_occluded(layout, area):
             return area
     return None
+
+
+def _with_gap_area(layout: Scenario, seen: bool) -> Scenario | None:
+    """``layout`` with its gap goal area appended (named for the gaps' family), or None without a gap."""
+    area = _area_between(layout, seen)
+    if area is None:
+        return None
+    return dataclasses.replace(layout, name=layout.name.replace(RANDOMISED, RANDOMISED + GAPS_SUFFIX, 1),
+                               goal_areas=layout.goal_areas + (area,))
+
+
+def _area_between(layout: Scenario, seen: bool) -> GoalArea | None:
+    """A goal area in the gap between two obstacles, as the paper's near areas lie, or None.
+
+    For each pair of obstacles (in order), the point on the line between their centres that is as far
+    from one footprint as from the other; the first such centre with both distances in
+    :data:`GAP_CLEARANCE`, no other obstacle nearer, and every goal of the area at least
+    :data:`GAP_POINT_CLEARANCE` clear of every footprint."""
+    obstacles = layout.obstacles
+    for i, first in enumerate(obstacles):
+        for second in obstacles[i + 1:]:
+            centre = _equidistant_point(first, second)
+            near, far = _footprint_distance(first, centre), _footprint_distance(second, centre)
+            if abs(near - far) > _GAP_BALANCE or not GAP_CLEARANCE[0] <= near <= GAP_CLEARANCE[1]:
+                continue
+            if float(layout.clearance(centre[None])[0]) < min(near, far) - _GAP_BALANCE:
+                continue
+            area = GoalArea(GAP_GOAL_AREA, (float(centre[0]), float(centre[1]), TRAVEL_ALTITUDE),
+                            GAP_AREA_HALF_EXTENTS, seen, f"Between {first.kind} and {second.kind}")
+            if np.min(layout.clearance(area_points(area)[:, :2])) >= GAP_POINT_CLEARANCE:
+                return area
+    return None
+
+
+def _footprint_distance(obstacle: Obstacle, point: np.ndarray) -> float:
+    return min(float(shape.signed_distance(point[None])[0]) for shape in obstacle_footprint(obstacle))
+
+
+def _equidistant_point(first: Obstacle, second: Obstacle, iterations: int = 24) -> np.ndarray:
+    """The point on the segment between two centres equally far from both footprints (bisection: along
+    the segment the first's distance grows and the second's shrinks)."""
+    a, b = np.asarray(first.position, float), np.asarray(second.position, float)
+    low, high = 0.0, 1.0
+    for _ in range(iterations):
+        middle = (low + high) / 2.0
+        point = a + middle * (b - a)
+        if _footprint_distance(first, point) < _footprint_distance(second, point):
+            low = middle
+        else:
+            high = middle
+    return a + low * (b - a)

@@ -122,6 +122,7 @@ def test_a_smoke_run_writes_only_under_build_smoke(tmp_path):
     (["table-tests", "--workers", "99999999999999999999"], "must be at most 256"),
     (["train-hl-randomised", "--boxes", "--capsule"], "boxes with capsule is not allowed"),
     (["train-hl-randomised", "--layouts", "4", "--colours"], "layouts = 4 with colours is not allowed"),
+    (["train-hl-randomised", "--gaps"], "gaps without colours, or with plus_training, is not allowed"),
     (["train-hl-randomised", "--layouts", "2000000"], "is a held-out benchmark layout"),
     (["train-hl-randomised", "--seed", "3000000000"], "seed = 3000000000 is not allowed"),
 ])

@@ -160,7 +160,59 @@ def test_colour_layouts_keep_the_geometry_and_draw_their_own_colours():
     assert sc.random_layout(3).obstacles[0].rgba in fixed
 
 
-@pytest.mark.parametrize("flag", ["capsule", "dense", "boxes", "colours"])
+def _footprint_distance(obstacle: sc.Obstacle, point) -> float:
+    return min(float(s.signed_distance(np.asarray(point, float)[None])[0]) for s in sc.obstacle_footprint(obstacle))
+
+
+def test_gap_layouts_add_a_goal_area_between_two_obstacles():
+    """``randomised_colours_gaps``: the colour layouts' rules and behind-goals, plus a third area in the gap
+    between two obstacles, as near to both as the paper's near areas are to theirs and nearer than any
+    behind-goal may be; a draw without such a gap is redrawn, so some seeds keep the colour layout."""
+    kept, nearest = 0, []
+    for seed in list(range(10)) + [sc.HELD_OUT_LAYOUT_SEED, sc.HELD_OUT_LAYOUT_SEED + 1]:
+        layout = sc.random_layout(seed, colours=True, gaps=True)
+        assert layout == sc.random_layout(seed, colours=True, gaps=True)
+        assert layout.name == f"randomised_colours_gaps_{seed}"
+        assert tuple(a.name for a in layout.goal_areas) == sc.LAYOUT_GOAL_AREAS + (sc.GAP_GOAL_AREA,)
+        for area in layout.goal_areas[:2]:  # the behind-goals keep their rules
+            assert np.min(_depths(layout, area, 7)) >= sc.OCCLUSION_MARGIN
+            assert np.min(layout.clearance(sc.area_points(area)[:, :2])) >= sc.LAYOUT_GOAL_CLEARANCE
+        gap = layout.goal_area(sc.GAP_GOAL_AREA)
+        assert gap.seen == (seed < sc.HELD_OUT_LAYOUT_SEED) and gap.half_extents == sc.GAP_AREA_HALF_EXTENTS
+        distances = sorted(_footprint_distance(o, gap.center[:2]) for o in layout.obstacles)
+        assert sc.GAP_CLEARANCE[0] <= distances[0] <= distances[1] <= distances[0] + 0.1 <= sc.GAP_CLEARANCE[1] + 0.1
+        assert np.min(layout.clearance(sc.area_points(gap)[:, :2])) >= sc.GAP_POINT_CLEARANCE
+        nearest.append(float(np.min(layout.clearance(sc.area_points(gap)[:, :2]))))
+        assert {o.rgba for o in layout.obstacles}.isdisjoint({sc.CUBE.rgba, sc.CONE.rgba})
+        colours = sc.random_layout(seed, colours=True)
+        if layout.obstacles == colours.obstacles:  # the colour layout had a gap: the same world, one area more
+            kept += 1
+            assert layout.goal_areas[:2] == colours.goal_areas and layout.start_position == colours.start_position
+    assert min(nearest) < sc.LAYOUT_GOAL_CLEARANCE  # nearer an obstacle than any behind-goal
+    assert 0 < kept < 12  # some seeds' colour layouts have a gap, others are redrawn
+    no_gap = next(s for s in range(50) if sc._area_between(sc.random_layout(s), True) is None)
+    assert sc.random_layout(no_gap, colours=True, gaps=True).obstacles != sc.random_layout(no_gap, colours=True).obstacles
+    assert sc.randomised_scenes("randomised_colours_gaps") == sc.RandomisedScenes(colours=True, gaps=True)
+    assert sc.RandomisedScenes(colours=True, gaps=True).goal_areas == ("behind_first", "behind_second", "between")
+    assert sc.RandomisedScenes(colours=True).goal_areas == sc.LAYOUT_GOAL_AREAS
+    assert sc.get_scenario("randomised_colours_gaps") == sc.random_layout(0, colours=True, gaps=True)
+
+
+def test_the_gap_is_found_between_the_two_obstacles_it_names():
+    """Two cubes 3.5 m apart face to face: the gap area sits midway, 1.75 m from each; 6 m apart there is none."""
+    for spacing, found in ((6.5, True), (9.0, False)):
+        cubes = (sc.Obstacle("cube_0", "cube", (10.0, 0.0), (3.0,)), sc.Obstacle("cube_1", "cube", (10.0, spacing), (3.0,)))
+        layout = sc.Scenario("two_cubes", cubes, (0.0, 0.0, sc.TRAVEL_ALTITUDE), 0.0)
+        area = sc._area_between(layout, True)
+        if not found:
+            assert area is None
+            continue
+        assert area.name == sc.GAP_GOAL_AREA and area.center == pytest.approx((10.0, spacing / 2, sc.TRAVEL_ALTITUDE),
+                                                                              abs=1e-4)
+        assert area.label == "Between cube and cube"
+
+
+@pytest.mark.parametrize("flag", ["capsule", "dense", "boxes", "colours", "gaps"])
 def test_layout_flags_must_be_bools(flag):
     with pytest.raises(ValueError, match=rf"{flag} = 'False' is not allowed: use True or False"):
         sc.random_layout(3, **{flag: "False"})
@@ -207,6 +259,16 @@ def test_layouts_are_solvable_by_rrt_star():
         assert checked.scenario == sc.random_layout(seed, capsule=capsule, dense=dense, boxes=boxes)
         assert set(checked.rrt_lengths) == set(sc.LAYOUT_GOAL_AREAS)
         for name, length in checked.rrt_lengths.items():
+            straight = np.linalg.norm(np.subtract(checked.scenario.goal_area(name).center[:2],
+                                                  checked.scenario.start_position[:2]))
+            assert length > straight  # the obstacle in the way makes RRT* go around
+    for seed in (0, 1, sc.HELD_OUT_LAYOUT_SEED):  # the gap areas too, at the expert's clearance
+        checked = layouts.solvable_layout(seed, colours=True, gaps=True)
+        assert checked.scenario == sc.random_layout(seed, colours=True, gaps=True, skip=checked.skipped)
+        assert set(checked.rrt_lengths) == set(sc.LAYOUT_GOAL_AREAS) | {sc.GAP_GOAL_AREA}
+        for name, length in checked.rrt_lengths.items():
+            if name == sc.GAP_GOAL_AREA:
+                continue
             straight = np.linalg.norm(np.subtract(checked.scenario.goal_area(name).center[:2],
                                                   checked.scenario.start_position[:2]))
             assert length > straight  # the obstacle in the way makes RRT* go around

@@ -292,3 +292,24 @@ def test_plus_training_mixes_the_papers_scene_in():
             env.reset(options={"goal_area": "nowhere"})
     finally:
         env.close()
+
+
+def test_gap_layouts_draw_the_gap_area_too_and_fly_to_it():
+    """``randomised_colours_gaps``: a reset without a goal draws among the layout's three areas, the gap
+    area among them; ``goal_area="between"`` puts the goal there, in training and held-out layouts."""
+    env = gymnasium.make("paper_repro/HighLevel-v0", scenario="randomised_colours_gaps", controller="pd")
+    try:
+        drawn = set()
+        for seed in range(12):
+            _, info = env.reset(seed=seed)
+            drawn.add(info["goal_area"])
+            assert env.unwrapped.scenario == sc.random_layout(info["layout_seed"], colours=True, gaps=True)
+        assert drawn == set(sc.LAYOUT_GOAL_AREAS) | {sc.GAP_GOAL_AREA}
+        for layout_seed in (4, sc.HELD_OUT_LAYOUT_SEED + 3):
+            _, info = env.reset(seed=1, options={"layout_seed": layout_seed, "goal_area": sc.GAP_GOAL_AREA})
+            gap = env.unwrapped.scenario.goal_area(sc.GAP_GOAL_AREA)
+            assert info["goal_area"] == sc.GAP_GOAL_AREA and info["layout_seed"] == layout_seed
+            assert np.all(np.abs(info["goal"][:3] - np.asarray(gap.center)) <= np.asarray(gap.half_extents) + 1e-9)
+            assert gap.seen == (layout_seed < sc.HELD_OUT_LAYOUT_SEED)
+    finally:
+        env.close()

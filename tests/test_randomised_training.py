@@ -397,3 +397,53 @@ def test_expert_demos_on_the_variants_layouts(tmp_path, flag):
         recorder.record_demos(cfg, tmp_path / "other", env=recorder.make_env(
             "pd", cfg.fog_density, cfg.noise, recorder.demo_env_config(DemoConfig(scenario="randomised"))),
             progress=False)
+
+
+def test_the_gaps_variant_trains_on_its_own_demos_and_the_colours_trunk(monkeypatch):
+    """``--colours --gaps``: the colour layouts with a third goal area between two obstacles, from demos
+    recorded in them and the colours' trunk (the same imagery), which it never pretrains again."""
+    from paper_repro.agents.high_level import pretrain
+    from paper_repro.experiments import randomised_hl
+
+    assert randomised_hl.scenes(0, colours=True, gaps=True) == "randomised_colours_gaps"
+    assert randomised_hl.shipped_name(0, seed=2, colours=True, gaps=True) == "hl_rlpd_randomised_colours_gaps_seed2"
+    assert randomised_hl.demo_config(0, colours=True, gaps=True).scenario == "randomised_colours_gaps"
+    hl = randomised_hl.train_config(0, colours=True, gaps=True)
+    assert hl.env.scenario == "randomised_colours_gaps"
+    assert hl.env.goal_areas == sc.LAYOUT_GOAL_AREAS + (sc.GAP_GOAL_AREA,)
+    for flags in ({}, {"colours": True, "plus_training": True}, {"boxes": True}):
+        with pytest.raises(ConfigError, match=r"gaps without colours, or with plus_training, is not allowed"):
+            randomised_hl.scenes(0, gaps=True, **flags)
+    with pytest.raises(ConfigError, match=r"fresh_trunk with gaps is not allowed: the gap layouts' run borrows the "
+                                          r"colour layouts' trunk; pretrain it again with train-hl-randomised "
+                                          r"--colours --fresh-trunk"):
+        randomised_hl.run(0, fresh_trunk=True, colours=True, gaps=True, demo_env=object(), env=object(),
+                          progress=False)
+
+    calls = _stub_pipeline(monkeypatch)
+    trunk = pretrain.randomised_output_path("randomised_colours")
+    demos = randomised_hl.paths.demos_dir() / "expert_demos_randomised_colours_gaps"
+    for seed in (0, 1):
+        calls.clear()
+        with _pretrained_trunk_at(trunk):
+            randomised_hl.run(0, fresh=True, colours=True, gaps=True, seed=seed, demo_env=object(), env=object(),
+                              progress=False)
+        shipped = "hl_rlpd_randomised_colours_gaps" + (f"_seed{seed}" if seed else "")
+        assert calls == [("demos", "randomised_colours_gaps", demos, not seed),
+                         ("train", "randomised_colours_gaps", True, demos, trunk), ("ship", shipped)]
+
+
+def test_expert_demos_on_the_gap_layouts_cycle_through_three_areas(tmp_path):
+    cfg = DemoConfig(n_episodes=3, scenario="randomised_colours_gaps", layouts=1, controller="pd", nearby_every=0)
+    assert recorder.demo_areas(cfg) == sc.LAYOUT_GOAL_AREAS + (sc.GAP_GOAL_AREA,)
+    assert recorder.demo_env_config(cfg).goal_areas == recorder.demo_areas(cfg)
+    summary = recorder.record_demos(cfg, tmp_path / "demos", progress=False)
+    assert summary["demos"] == 3 and summary["demos_missing"] == []
+    layout = sc.random_layout(0, colours=True, gaps=True)
+    episodes = ds.load_dataset(tmp_path / "demos")
+    assert [e.metadata["goal_area"] for e in episodes] == ["behind_first", "behind_second", "between"]
+    for episode in episodes:
+        assert episode.metadata["scenario"] == layout.name and episode.metadata["success"]
+    goal = np.asarray(episodes[2].metadata["goal"])[:3]
+    gap = layout.goal_area(sc.GAP_GOAL_AREA)
+    assert np.all(np.abs(goal - np.asarray(gap.center)) <= np.asarray(gap.half_extents) + 1e-9)

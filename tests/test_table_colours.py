@@ -146,11 +146,13 @@ def test_the_policies_are_the_randomised_one_and_the_colour_twins(monkeypatch, t
 
     monkeypatch.setattr(randomised_hl.paths, "shipped", lambda relative: tmp_path / relative)
     twin = tmp_path / "checkpoints" / "hl_rlpd_randomised_colours_plus_training"
-    for folder in (twin, twin.with_name(twin.name + "_seed2")):
+    gaps = tmp_path / "checkpoints" / "hl_rlpd_randomised_colours_gaps_seed1"  # only another seed trained
+    for folder in (twin, twin.with_name(twin.name + "_seed2"), gaps):
         folder.mkdir(parents=True)
         (folder / "policy.npz").write_bytes(b"")
     dirs = tc.policy_dirs()
     assert list(dirs) == [tc.PLAIN, tc.COLOURS, tc.COLOURS_PLUS, tg.seed_label(tc.COLOURS_PLUS, 2),
-                          tc.COLOURS_PLUS_RECOLOURED]
+                          tc.COLOURS_PLUS_RECOLOURED, tc.COLOURS_GAPS, tg.seed_label(tc.COLOURS_GAPS, 1)]
     assert dirs[tc.PLAIN] is None and dirs[tc.COLOURS] is None and dirs[tc.COLOURS_PLUS_RECOLOURED] is None
     assert dirs[tc.COLOURS_PLUS] == twin and dirs[tg.seed_label(tc.COLOURS_PLUS, 2)].name.endswith("_seed2")
+    assert dirs[tc.COLOURS_GAPS] is None and dirs[tg.seed_label(tc.COLOURS_GAPS, 1)] == gaps

@@ -277,8 +277,8 @@ def test_other_rlpd_seeds_are_rows_of_their_own_after_their_policy(monkeypatch, 
     (tmp_path / randomised_hl.shipped_name(0, seed=3)).mkdir()  # no policy.npz: not trained, no row
     monkeypatch.setattr(randomised_hl, "shipped_dir",
                         lambda layouts, plus_training=False, seed=0, boxes=False, capsule=False, colours=False,
-                        recoloured_training=False: tmp_path / randomised_hl.shipped_name(
-                            layouts, plus_training, seed, boxes, capsule, colours, recoloured_training))
+                        recoloured_training=False, gaps=False: tmp_path / randomised_hl.shipped_name(
+                            layouts, plus_training, seed, boxes, capsule, colours, recoloured_training, gaps))
     (tmp_path / randomised_hl.shipped_name(0)).mkdir()
     (tmp_path / randomised_hl.shipped_name(0) / "policy.npz").write_bytes(b"seed 0")
     dirs = tg.policy_dirs()

@@ -85,7 +85,9 @@ class DemoConfig:
     only: a layout seed of the held-out range is an error. ``scenario="randomised_boxes"``: the same
     in the layouts of boxes and cones (``random_layout(boxes=True)``); ``scenario="randomised_capsule"``:
     in the training layouts that also hold the lying capsule (``random_layout(capsule=True)``);
-    ``scenario="randomised_colours"``: the ``randomised`` layouts in random obstacle colours.
+    ``scenario="randomised_colours"``: the ``randomised`` layouts in random obstacle colours;
+    ``scenario="randomised_colours_gaps"``: those with a third area between two obstacles (demo ``k`` to
+    area ``k % 3``: ``RandomisedScenes.goal_areas``).
     ``scenario="training_random_colours"``: the paper's scene, every obstacle a new random colour on
     each demo (``scenario.TRAINING_RANDOM_COLOURS``).
     """
@@ -102,7 +104,7 @@ class DemoConfig:
     noise: str = "none"  # training is noise-free
     expert: ExpertConfig = ExpertConfig()
     scenario: str = "training"  # or "training_random_colours", or a layout family: "randomised", "randomised_boxes",
-    # "randomised_capsule", "randomised_colours"
+    # "randomised_capsule", "randomised_colours", "randomised_colours_gaps"
     layouts: int = 0  # randomised: distinct layouts (0 = one per demo)
 
     def __post_init__(self) -> None:

@@ -24,7 +24,7 @@ from paper_repro.config import DemoConfig, HighLevelEnvConfig
 from paper_repro.demos import dataset as ds
 from paper_repro.demos.expert import ScriptedExpert
 from paper_repro.demos.route import NoRouteError
-from paper_repro.scenario import LAYOUT_GOAL_AREAS, GoalArea, RandomisedScenes, Scenario, randomised_scenes
+from paper_repro.scenario import GoalArea, RandomisedScenes, Scenario, randomised_scenes
 
 RECORDING_FILE = "recording.json"
 
@@ -238,7 +238,8 @@ def demo_goal(config: DemoConfig, scenario: Scenario, index: int, attempt: int,
 
 def demo_areas(config: DemoConfig) -> tuple[str, ...]:
     """The goal areas demos cycle through: the config's, or every layout's own in randomised scenes."""
-    return LAYOUT_GOAL_AREAS if _family(config) else tuple(config.goal_areas)
+    family = _family(config)
+    return family.goal_areas if family else tuple(config.goal_areas)
 
 
 def demo_layout_seed(config: DemoConfig, index: int) -> int | None:
@@ -253,7 +254,7 @@ def demo_env_config(config: DemoConfig, env_config: HighLevelEnvConfig = HighLev
     if not _family(config):  # the paper's scene as ``env_config`` has it, or the one the config names
         return env_config if config.scenario == DemoConfig().scenario else \
             dataclasses.replace(env_config, scenario=config.scenario)
-    return dataclasses.replace(env_config, scenario=config.scenario, goal_areas=LAYOUT_GOAL_AREAS)
+    return dataclasses.replace(env_config, scenario=config.scenario, goal_areas=_family(config).goal_areas)
 
 
 def _family(config: DemoConfig) -> RandomisedScenes | None:
@@ -270,7 +271,7 @@ def _layout(config: DemoConfig, index: int, env) -> tuple[Scenario, int | None]:
 
     family = _family(config)
     return layouts.solvable_layout(layout_seed, capsule=family.capsule, boxes=family.boxes,
-                                   colours=family.colours).scenario, layout_seed
+                                   colours=family.colours, gaps=family.gaps).scenario, layout_seed
 
 
 def _settings(config: DemoConfig, controller: Any, subgoal_reference: str) -> dict[str, Any]:

@@ -63,8 +63,8 @@ from paper_repro.config import HighLevelEnvConfig, NoiseConfig
 from paper_repro.envs.common import (ComposerAdapter, check_finite, check_options, in_workspace, ll_observation,
                                      pose_option, validate_action, with_water)
 from paper_repro.geometry import relative_pose, wrap_angle
-from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, Scenario,
-                                  check_layout_seed, get_scenario, randomised_scenes)
+from paper_repro.scenario import (HELD_OUT_LAYOUT_SEED, LAYOUT_GOAL_AREAS, SEEN_AREAS, RandomisedScenes,
+                                  Scenario, check_layout_seed, get_scenario, randomised_scenes)
 from paper_repro.sim.task import make_environment
 
 STATE_SIZE = 21
@@ -86,7 +86,7 @@ class HighLevelEnv(ComposerAdapter):
         self._scenes = randomised_scenes(config.scenario)  # None: a fixed scenario
         self._layout_seed: int | None = None if self._scenes is None else 0
         self.scenario = get_scenario(config.scenario)
-        self._goal_areas = _areas_to_draw(config, self._scenes is not None)
+        self._goal_areas = _areas_to_draw(config, self._scenes)
         for name in self._goal_areas:
             self.scenario.goal_area(name)  # clear error for unknown areas
         self.controller = control.resolve_controller(controller, dynamics=config.sim.dynamics)
@@ -356,11 +356,11 @@ class HighLevelEnv(ComposerAdapter):
         }
 
 
-def _areas_to_draw(config: HighLevelEnvConfig, randomised: bool) -> tuple[str, ...]:
+def _areas_to_draw(config: HighLevelEnvConfig, scenes: RandomisedScenes | None) -> tuple[str, ...]:
     """The goal areas a reset without a goal draws from: the config's, or in randomised scenes the
     layouts' own (when the config still names the paper's areas, which no layout has)."""
-    if randomised and not set(config.goal_areas) & set(LAYOUT_GOAL_AREAS):
-        return LAYOUT_GOAL_AREAS
+    if scenes is not None and not set(config.goal_areas) & set(scenes.goal_areas):
+        return scenes.goal_areas
     return tuple(config.goal_areas)
 
 

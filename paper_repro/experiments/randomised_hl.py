@@ -49,6 +49,13 @@ paper's own. Mixed in as it is, the scene is the one draw whose colours never ch
 of that twin flew into its capsule on the way behind it (``table-colours``), so this asks whether
 repainting it in training keeps both the seen areas and the capsule.
 
+``--colours --gaps`` trains an eighth, ``hl_rlpd_randomised_colours_gaps``, on the colour layouts with
+a third goal area in the gap between two obstacles (``scenario.random_layout(gaps=True)``), from its
+own demos (``expert_demos_randomised_colours_gaps``, a third of them to the gaps) and the colours'
+trunk (the same imagery). The paper's seen areas "near cube" and "near cylinder" lie in such gaps,
+closer to an obstacle than any behind-goal of a layout, and every colour policy's misses there were
+collisions with the obstacle beside the area; this asks whether training on gaps keeps the seen areas.
+
 ``--seed K`` (K >= 1) trains the same pipeline again with RLPD seed K (its initialisation, batch
 sampling and acting keys; the demos and the trunk are seed 0's, shared), into
 ``data/runs/hl_rlpd_randomised[...]_seed<K>/`` and ``data/checkpoints/hl_rlpd_randomised[...]_seed<K>/``:
@@ -69,9 +76,9 @@ from typing import Any
 
 from paper_repro import paths
 from paper_repro.config import ConfigError, DemoConfig, HLTrainConfig
-from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, COLOURS_SUFFIX, LAYOUT_GOAL_AREAS,
+from paper_repro.scenario import (BOXES_SUFFIX, CAPSULE_SUFFIX, COLOURS_SUFFIX, GAPS_SUFFIX,
                                   PLUS_RECOLOURED_TRAINING_SUFFIX, PLUS_TRAINING_SUFFIX, RANDOMISED,
-                                  TRAINING_RANDOM_COLOURS, check_training_layout_seed)
+                                  TRAINING_RANDOM_COLOURS, check_training_layout_seed, randomised_scenes)
 
 # The variants of unlimited layouts, by flag: (scenario suffix, what is trained on unlimited layouts).
 VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed into"),
@@ -82,20 +89,25 @@ VARIANTS = {"plus_training": (PLUS_TRAINING_SUFFIX, "the paper's scene is mixed 
 COMBINED = ("plus_training", "colours")
 # The variants whose layouts differ, so they record demos of their own: boxes and capsule borrow the
 # unlimited layouts' trunk; colours, whose imagery differs, pretrains its own.
-OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run", "colours": "the colours' run"}
+OWN_DEMOS = {"boxes": "the boxes' run", "capsule": "the capsule layouts' run", "colours": "the colours' run",
+             "gaps": "the gap layouts' run"}
 
 
 def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsule: bool = False,
-           colours: bool = False, recoloured_training: bool = False) -> str:
+           colours: bool = False, recoloured_training: bool = False, gaps: bool = False) -> str:
     """The scenario name of ``layouts`` training layouts (0: unlimited): ``randomised[_N]``, or with
     one variant flag (unlimited layouts only) ``randomised_plus_training``, ``randomised_boxes``,
     ``randomised_capsule`` or ``randomised_colours``, or with both ``plus_training`` and ``colours``
     ``randomised_colours_plus_training`` (``randomised_colours_plus_recoloured_training`` with
-    ``recoloured_training``, which repaints the paper's scene mixed in)."""
+    ``recoloured_training``, which repaints the paper's scene mixed in), or with ``colours`` and ``gaps``
+    ``randomised_colours_gaps`` (a third goal area between two obstacles)."""
     if recoloured_training and not (plus_training and colours):
         raise ConfigError("recoloured_training without plus_training and colours is not allowed: it repaints the "
                          "paper's scene that plus_training mixes into the colour layouts (--colours --plus-training "
                          "--recoloured-training)")
+    if gaps and (not colours or plus_training):
+        raise ConfigError("gaps without colours, or with plus_training, is not allowed: it adds a goal area between "
+                         "two obstacles to the colour layouts (--colours --gaps)")
     if isinstance(layouts, bool) or not isinstance(layouts, int) or layouts < 0:
         raise ConfigError(f"layouts = {layouts!r} is not allowed: use 0 (unlimited) or a number of layouts >= 1")
     if layouts:
@@ -112,6 +124,8 @@ def scenes(layouts: int, plus_training: bool = False, boxes: bool = False, capsu
                          "layouts only (layouts = 0)")
     if recoloured_training:
         return RANDOMISED + COLOURS_SUFFIX + PLUS_RECOLOURED_TRAINING_SUFFIX
+    if gaps:
+        return RANDOMISED + COLOURS_SUFFIX + GAPS_SUFFIX
     if chosen:  # the combined name puts the layouts' suffix first: randomised_colours_plus_training
         return RANDOMISED + "".join(VARIANTS[flag][0] for flag in reversed(chosen))
     return RANDOMISED if layouts == 0 else f"{RANDOMISED}_{layouts}"
@@ -125,63 +139,67 @@ def seed_suffix(seed: int) -> str:
 
 
 def shipped_name(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                 capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> str:
+                 capsule: bool = False, colours: bool = False, recoloured_training: bool = False,
+                 gaps: bool = False) -> str:
     """The shipped policy's folder name under ``data/checkpoints``."""
     from paper_repro.agents.high_level import policy as policy_lib
 
-    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training)
+    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training, gaps)
     return f"{policy_lib.SHIPPED_DIR}_{name}{seed_suffix(seed)}"
 
 
 def shipped_dir(layouts: int, plus_training: bool = False, seed: int = 0, boxes: bool = False,
-                capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> Path:
+                capsule: bool = False, colours: bool = False, recoloured_training: bool = False,
+                gaps: bool = False) -> Path:
     """The shipped policy trained on ``layouts`` layouts (this scale's, else the checkout's)."""
-    name = shipped_name(layouts, plus_training, seed, boxes, capsule, colours, recoloured_training)
+    name = shipped_name(layouts, plus_training, seed, boxes, capsule, colours, recoloured_training, gaps)
     return paths.shipped(f"checkpoints/{name}")
 
 
 MAX_SEEDS = 64  # other seeds looked for beside a shipped policy
 
 
-def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False,
-                capsule: bool = False, colours: bool = False, recoloured_training: bool = False) -> dict[int, Path]:
+def other_seeds(layouts: int = 0, plus_training: bool = False, boxes: bool = False, capsule: bool = False,
+                colours: bool = False, recoloured_training: bool = False, gaps: bool = False) -> dict[int, Path]:
     """The policies of seeds K >= 1 (``--seed K``) that exist beside the shipped seed 0: {K: folder}."""
-    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule, colours, recoloured_training)
+    found = {k: shipped_dir(layouts, plus_training, k, boxes, capsule, colours, recoloured_training, gaps)
              for k in range(1, MAX_SEEDS + 1)}
     return {k: folder for k, folder in found.items() if (folder / "policy.npz").exists()}
 
 
 def train_config(layouts: int = 0, plus_training: bool = False, seed: int = 0, boxes: bool = False,
                  capsule: bool = False, colours: bool = False, recoloured_training: bool = False,
-                 **overrides: Any) -> HLTrainConfig:
+                 gaps: bool = False, **overrides: Any) -> HLTrainConfig:
     """train-hl's config at this scale, flying in the randomised layouts (and the paper's scene), with
     RLPD seed ``seed``."""
     suffix = seed_suffix(seed)
     base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training)
-    env = dataclasses.replace(base.env, scenario=name, goal_areas=LAYOUT_GOAL_AREAS)
+    name = scenes(layouts, plus_training, boxes, capsule, colours, recoloured_training, gaps)
+    env = dataclasses.replace(base.env, scenario=name, goal_areas=randomised_scenes(name).goal_areas)
     return dataclasses.replace(base, env=env, run_name=f"{base.run_name}_{name}{suffix}")
 
 
 def demo_config(layouts: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False,
-                **overrides: Any) -> DemoConfig:
+                gaps: bool = False, **overrides: Any) -> DemoConfig:
     """``make demos``' config at this scale, on the randomised layouts (of boxes and cones with ``boxes``,
-    with the capsule with ``capsule``, in random colours with ``colours``)."""
+    with the capsule with ``capsule``, in random colours with ``colours``, with a gap area with ``gaps``)."""
     own = boxes or capsule or colours
-    scenario = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours) if own else RANDOMISED
+    scenario = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours, gaps=gaps) if own else RANDOMISED
     return DemoConfig.for_scale(scenario=scenario, layouts=layouts, **overrides)
 
 
 def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_training: bool = False,
         seed: int = 0, boxes: bool = False, capsule: bool = False, colours: bool = False,
-        recoloured_training: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
-        progress: bool = True) -> dict[str, Any]:
+        recoloured_training: bool = False, gaps: bool = False, demo_env=None, env=None,
+        allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
     """Demos, trunk pretraining, HL training and shipping on ``layouts`` layouts (with
     ``plus_training``, on unlimited layouts and the paper's scene; with ``boxes``, on unlimited
     layouts of boxes and cones; with ``capsule``, on unlimited layouts that hold the capsule; with
     ``colours``, on unlimited layouts in random colours, from a trunk of their own; with all three of
     ``colours``, ``plus_training`` and ``recoloured_training``, on those with the paper's scene mixed in
-    repainted each episode, and the paper's demos recorded so), RLPD seed ``seed``; the training summary.
+    repainted each episode, and the paper's demos recorded so; with ``colours`` and ``gaps``, on the colour
+    layouts with a goal area between two obstacles too, from their own demos and the colours' trunk), RLPD
+    seed ``seed``; the training summary.
 
     ``fresh``: re-record the demos and restart the run; ``fresh_trunk``: also pretrain the trunk again.
     Another seed's ``fresh`` restarts its run only: the demos and the trunk are seed 0's. The boxes'
@@ -193,21 +211,23 @@ def run(layouts: int = 0, fresh: bool = False, fresh_trunk: bool = False, plus_t
     from paper_repro.agents.high_level.train import train
     from paper_repro.demos import dataset as ds
 
-    flags = dict(boxes=boxes, capsule=capsule, colours=colours, recoloured_training=recoloured_training)
+    flags = dict(boxes=boxes, capsule=capsule, colours=colours, recoloured_training=recoloured_training, gaps=gaps)
     name = scenes(layouts, plus_training, **flags)  # a bad value: an error before any work
     hl = train_config(layouts, plus_training, seed, **flags)
     if fresh_trunk and seed:
         raise ConfigError(f"fresh_trunk with seed = {seed} is not allowed: the trunk is seed 0's, shared by every "
                          "seed; pretrain it again with seed 0's run")
-    own = [flag for flag, value in (("boxes", boxes), ("capsule", capsule)) if value]  # borrow the trunk
+    own = [flag for flag, value in (("boxes", boxes), ("capsule", capsule), ("gaps", gaps)) if value]  # borrow the trunk
     if fresh_trunk and own:
-        raise ConfigError(f"fresh_trunk with {own[0]} is not allowed: {OWN_DEMOS[own[0]]} borrows the unlimited "
-                         "layouts' trunk; pretrain it again with train-hl-randomised --fresh-trunk")
-    layouts_name = scenes(layouts, colours=colours)  # the trunk's scenes: colours pretrains its own
-    demos_name = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours)
+        lender = "--colours " if gaps else ""
+        raise ConfigError(f"fresh_trunk with {own[0]} is not allowed: {OWN_DEMOS[own[0]]} borrows the "
+                         f"{'colour' if gaps else 'unlimited'} layouts' trunk; pretrain it again with "
+                         f"train-hl-randomised {lender}--fresh-trunk")
+    layouts_name = scenes(layouts, colours=colours)  # the trunk's scenes: colours pretrains its own (gaps borrows it)
+    demos_name = scenes(layouts, boxes=boxes, capsule=capsule, colours=colours, gaps=gaps)
     # The plus-training run and other seeds borrow seed 0's demos: --fresh restarts their run, never
     # re-records those.
-    demos = [_record(demo_config(layouts, boxes, capsule, colours), paths.demos_dir() / f"expert_demos_{demos_name}",
+    demos = [_record(demo_config(layouts, boxes, capsule, colours, gaps), paths.demos_dir() / f"expert_demos_{demos_name}",
                      fresh and not plus_training and not seed, demo_env, progress)]
     if recoloured_training:  # the paper's scene repainted: demos of its own, shared by every seed
         demos.append(_record(DemoConfig.for_scale(scenario=TRAINING_RANDOM_COLOURS.name),

@@ -26,7 +26,12 @@ the capsule is grey-blue, close to the water's colour. This table asks which cue
 * **the nominal scene repainted**: a third twin, ``make train-hl-randomised ARGS="--colours
   --plus-training --recoloured-training"``, the second's mixture with the paper's scene in new random
   colours each episode, its demos recorded so: mixed in as it is, the scene is the one draw whose
-  colours never change.
+  colours never change;
+* **gap goals**: a fourth twin, ``make train-hl-randomised ARGS="--colours --gaps"``, trained on the
+  colour layouts with a third goal area in the gap between two obstacles (``random_layout(gaps=True)``),
+  from its own demos and the first twin's trunk: the paper's near areas lie in such gaps, 0.7-1.3 m
+  from an obstacle, closer than any behind-goal of a layout (1.5 m and more), and the first twin's
+  misses there were collisions with the obstacle beside them.
 
 Every policy is evaluated here, by this code on this machine, rather than borrowing the
 generalisation table's records (made elsewhere: records agree across CPUs only statistically).
@@ -53,10 +58,11 @@ SEEDS_STEM = "table_colours_seeds"  # written when a policy has two or more RLPD
 PLAIN, COLOURS = "randomised", "randomised colours"  # the policies' row names
 COLOURS_PLUS = "randomised colours + paper scene"  # the twin with the paper's scene mixed into its training
 COLOURS_PLUS_RECOLOURED = "randomised colours + recoloured paper scene"  # the scene mixed in, repainted
+COLOURS_GAPS = "randomised colours + gap goals"  # the colour layouts with a goal between two obstacles
 POLICIES = {PLAIN: {}, COLOURS: {"colours": True},
             COLOURS_PLUS: {"colours": True, "plus_training": True},
-            COLOURS_PLUS_RECOLOURED: {"colours": True, "plus_training": True,
-                                      "recoloured_training": True}}  # randomised_hl's flags
+            COLOURS_PLUS_RECOLOURED: {"colours": True, "plus_training": True, "recoloured_training": True},
+            COLOURS_GAPS: {"colours": True, "gaps": True}}  # randomised_hl's flags
 SETS = ("paper_scene", "held_out", "held_out_capsule")  # the issue's sets (a)-(c) of table-generalisation
 ORANGE = "paper_scene_orange"  # the diagnostic's sets: the paper's scene, the capsule painted orange,
 RANDOM_COLOURS = "paper_scene_random_colours"  # and every obstacle a new random colour each episode
@@ -145,23 +151,26 @@ def notes(per_area: int, layouts: int, dirs: Mapping[str, Path | None]) -> list[
         "episode's start, drawn as the colour layouts draw theirs. Then the generalisation benchmark's sets (a)-(c): "
         f"{per_area} episode(s) per area of the paper's scene, {layouts} held-out layouts per set, as "
         "table-generalisation, whose cells these are.",
-        f"Policies: {PLAIN} = {dirs[PLAIN] and paths.portable(dirs[PLAIN])} (cubes orange, cones yellow, as every "
+        f"Policies: {PLAIN} = {_portable(dirs[PLAIN])} (cubes orange, cones yellow, as every "
         f"layout draws them; '{tg.NOT_TRAINED}': make train-hl-randomised); {COLOURS} = "
-        f"{dirs[COLOURS] and paths.portable(dirs[COLOURS])}, the same pipeline on the same layouts with every "
+        f"{_portable(dirs[COLOURS])}, the same pipeline on the same layouts with every "
         f"obstacle in a random colour (any hue and saturation, value {OBSTACLE_VALUE[0]:g}-{OBSTACLE_VALUE[1]:g}), from "
         "its own demos and a trunk "
         f"pretrained on their imagery ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=--colours); {COLOURS_PLUS} = "
-        f"{dirs.get(COLOURS_PLUS) and paths.portable(dirs[COLOURS_PLUS])}, the twin's pipeline with the paper's scene "
+        f"{_portable(dirs.get(COLOURS_PLUS))}, the twin's pipeline with the paper's scene "
         f"(as it is) in {TRAINING_SCENE_SHARE:.0%} of its RLPD episodes, to its seen areas, and the paper's demos "
         f"beside its own ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours --plus-training\"); "
         f"{COLOURS_PLUS_RECOLOURED} = {_portable(dirs.get(COLOURS_PLUS_RECOLOURED))}, "
         "the same mixture with the paper's scene in a new random colour per obstacle each episode, and the paper's "
         f"demos recorded so, one draw each ('{tg.NOT_TRAINED}': make train-hl-randomised ARGS=\"--colours "
-        f"--plus-training --recoloured-training\"). The {PLAIN} policy and the first twin never met the capsule, so "
+        f"--plus-training --recoloured-training\"); {COLOURS_GAPS} = {_portable(dirs.get(COLOURS_GAPS))}, the first "
+        "twin's pipeline on its layouts with a third goal area in the gap between two obstacles, as the paper's near "
+        f"areas lie, from demos of its own and the first twin's trunk ('{tg.NOT_TRAINED}': make train-hl-randomised "
+        f"ARGS=\"--colours --gaps\"). The {PLAIN} policy and the first and fourth twins never met the capsule, so "
         "(c) is a new shape for them; the second and third twins flew past it in the paper's scene (grey-blue, or "
         "repainted), never to the areas behind it. Unmarked rows: RLPD seed 0, the shipped policies"
         + ("; seed rows: the same pipeline with another RLPD seed, on the same demos and trunk (make "
-           "train-hl-randomised ARGS=\"[--colours [--plus-training [--recoloured-training]]] --seed K\"): "
+           "train-hl-randomised ARGS=\"[--colours [--gaps | --plus-training [--recoloured-training]]] --seed K\"): "
            + ", ".join(f"{name} = {paths.portable(folder)}" for name, folder in seeds.items()) if seeds else "")
         + ".",
         "All evaluated by this code on one machine (table-generalisation's records come from another CPU and "

@@ -43,11 +43,13 @@ def rrt_lengths(layout: Scenario, config: RRTStarConfig | None = None, seed: int
 
 
 def solvable_layout(layout_seed: int, capsule: bool = False, config: RRTStarConfig | None = None,
-                    dense: bool = False, boxes: bool = False, colours: bool = False) -> CheckedLayout:
+                    dense: bool = False, boxes: bool = False, colours: bool = False,
+                    gaps: bool = False) -> CheckedLayout:
     """Layout ``layout_seed`` checked with RRT*; an unsolvable draw is redrawn from the same seed."""
     failures = []
     for skip in range(MAX_SKIPS):
-        layout = random_layout(layout_seed, capsule=capsule, skip=skip, dense=dense, boxes=boxes, colours=colours)
+        layout = random_layout(layout_seed, capsule=capsule, skip=skip, dense=dense, boxes=boxes, colours=colours,
+                               gaps=gaps)
         try:
             return CheckedLayout(layout, rrt_lengths(layout, config), skip)
         except PlanningError as error:
