@@ -320,6 +320,16 @@ COMMANDS: dict[str, Command] = {
                 help="evaluate both policies again (default: reuse the episodes build/ or the committed "
                      "data/results/table_colours.json hold for the same protocol, code, machine, LL and policy)")),
     ),
+    "table-seed-ensembles": Command(
+        "paper_repro.experiments.table_seed_ensembles:run",
+        "beyond the paper: each randomised pipeline's RLPD seeds, three at a time, flown as one policy (the medoid "
+        "of their subgoals) on table-colours' sets (a)-(c), beside the members' own records; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every ensemble again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_seed_ensembles.json hold for the same protocol, code, machine, LL and "
+                     "members)")),
+    ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",
         "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "

@@ -23,6 +23,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) generalisation over RLPD seeds     | table_seeds_generalisation.md (a table)           |
 | (ours) smoothness variant over RLPD seeds | table_smoothness_seeds.md (a table)               |
 | (ours) shape or colour: the capsule       | table_colours.md (a table)                        |
+| (ours) RLPD seeds flown as one policy     | table_seed_ensembles.md (a table)                 |
 """
 
 from __future__ import annotations
@@ -146,6 +147,13 @@ def _colours_table() -> dict[str, Path] | str:
     return table_colours.from_results()
 
 
+def _seed_ensembles_table() -> dict[str, Path] | str:
+    """Seed ensembles: drawn from table-seed-ensembles' records and their members' (table-colours')."""
+    from paper_repro.experiments import table_seed_ensembles
+
+    return table_seed_ensembles.from_results()
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -165,6 +173,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "generalisation_seeds_table": _generalisation_seeds,
         "smoothness_seeds_table": _smoothness_seeds,
         "colours_table": _colours_table,
+        "seed_ensembles_table": _seed_ensembles_table,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

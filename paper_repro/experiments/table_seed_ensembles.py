@@ -1,0 +1,215 @@
+"""``table-seed-ensembles`` (beyond the paper): do the RLPD seeds of one pipeline, flown together, meet
+issue 16's targets that no seed meets alone?
+
+``table-colours``' seed table shows every randomised pipeline's seeds missing different areas: one
+colour-twin seed clips the cube beside the near goal, another flies into the capsule behind the
+cylinder, and none meets all eight targets. If the seeds fail where they disagree, a vote among
+them should fly past what each gets wrong. This table flies each pipeline's seeds as seed ensembles
+(``agents.high_level.seed_ensemble``: each member proposes its subgoal, the medoid flies), on
+``table-colours``' episodes of the generalisation benchmark's sets (a)-(c), and puts each beside its
+members' own records from ``table-colours``:
+
+* each variant's seeds in order, in disjoint groups of ``ENSEMBLE_SIZE`` (0-2, 3-5, ...; the rest
+  left out), so a variant with six seeds gives two ensembles that share no member: their spread is
+  a spread over training runs, as each seed row's is;
+* nothing is trained: an ensemble costs its members' training, which the notes count.
+
+Finished episodes are kept in ``build/`` as they end, so a killed run resumes; the records go to
+``data/results/table_seed_ensembles.json`` at paper scale, and the table is drawn from them
+(``make figures`` redraws it without an episode).
+
+    figures/table_seed_ensembles.{md,csv,tex}
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from paper_repro import atomic, paths
+from paper_repro.config import by_scale, is_smoke, scale
+from paper_repro.experiments import generalisation_seeds as gs
+from paper_repro.experiments import parallel, results
+from paper_repro.experiments import seed_ensemble_episodes
+from paper_repro.experiments import table_colours as tc
+from paper_repro.experiments import table_generalisation as tg
+from paper_repro.experiments.seed_ensemble_episodes import ENSEMBLE_SIZE, Ensemble, ensembles
+from paper_repro.experiments.success_tables import cell
+from paper_repro.report import seeds as stats
+from paper_repro.report import tables
+from paper_repro.validate import check_schema, read_json
+
+STEM = "table_seed_ensembles"
+# Kept here, not in results.SCHEMAS: results.py is in table-colours' import closure, whose hash keys
+# that table's 6,600 records (table_generalisation.code_key); a new entry there would void them all.
+RESULTS = "table_seed_ensembles.json"
+SCHEMA = {"protocol": dict, "ensembles": dict, "policy_keys": dict, "records": list}
+HEADER = ["Set / area", "Ensemble", "Target", "Members (%)", "Members at target", "Ensemble", "Ensemble at target"]
+FIX = f"regenerate it with make table-seed-ensembles (or git checkout data/results/{RESULTS})"
+
+
+def read_results() -> dict[str, Any] | None:
+    """The shipped records (``paths.shipped``), validated; None when there are none yet."""
+    path = paths.shipped(f"results/{RESULTS}")
+    return read_json(path, SCHEMA, fix=FIX) if path.exists() else None
+
+
+def write_results(raw: Mapping[str, Any]) -> Path:
+    path = paths.results_dir() / RESULTS
+    check_schema(dict(raw), SCHEMA, path, FIX)
+    return atomic.write_json(path, raw, default=str)
+
+
+def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
+        fresh: bool = False) -> dict[str, Any]:
+    """Evaluate every ensemble (those whose members are trained), write the table and, at paper scale, the records."""
+    parallel.check_workers(workers)
+    per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
+    n_layouts = by_scale(smoke=1, paper=100) if layouts is None else layouts
+    tc.check_protocol(per_area, n_layouts)
+    found = ensembles()
+    if not found:
+        raise SystemExit(f"{STEM}: no pipeline has {ENSEMBLE_SIZE} trained RLPD seeds: make train-hl-randomised "
+                         "ARGS=\"--colours --seed K\" for K = 1, 2")
+    protocol, fingerprint, by_ensemble = seed_ensemble_episodes.measure(
+        found, per_area, n_layouts, workers, paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
+        committed=None if fresh else read_results())
+    raw = {"protocol": protocol, "fingerprint": fingerprint,
+           "ensembles": {e.name: {"variant": e.variant, "seeds": list(e.seeds),
+                                  "members": [paths.portable(f) for f in e.folders],
+                                  "member_keys": [tg.policy_key(f) for f in e.folders]} for e in found},
+           "policy_keys": {e.name: seed_ensemble_episodes.ensemble_key(e) for e in found},
+           "records": [{**r, "policy": name} for name, recs in by_ensemble.items() for r in recs]}
+    results_path = None if is_smoke() else write_results(raw)
+    return {"table": write(raw), "records": results_path, "raw": raw}
+
+
+def ensembles_of(raw: Mapping[str, Any]) -> list[Ensemble]:
+    """A results file's ensembles (their folders as recorded)."""
+    return [Ensemble(e["variant"], tuple(e["seeds"]), tuple(Path(m) for m in e["members"]))
+            for e in raw["ensembles"].values()]
+
+
+def members_of(raw: Mapping[str, Any]) -> dict[str, list[dict] | None]:
+    """Each ensemble member's own records in table-colours' results file, by its row name there (None: not
+    in it, made under another protocol, so not on the ensembles' episodes, or of other weights)."""
+    colours = results.read(results.TABLE_COLOURS)
+    protocol = raw["protocol"]
+    same = colours is not None and all(colours["protocol"].get(k) == protocol.get(k)
+                                       for k in ("episodes_per_area", "layouts"))
+    by_policy = tc.by_policy_of(colours) if same else {}
+    keys = colours.get("policy_keys", {}) if same else {}
+    out: dict[str, list[dict] | None] = {}
+    for entry in raw["ensembles"].values():
+        for name, key in zip(Ensemble(entry["variant"], tuple(entry["seeds"]), ()).member_names(), entry["member_keys"]):
+            records = by_policy.get(name) if keys.get(name) == key else None
+            out[name] = None if records is None else [r for r in records if r["set"] in tc.SETS]  # not the diagnostic's
+    return out
+
+
+def _rate(records: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
+    return sum(bool(r["success"]) for r in records), len(records)
+
+
+def _records_of(key: str, grouped: Mapping[str, Sequence[Mapping[str, Any]]],
+                layout: gs.Layout) -> list[Mapping[str, Any]]:
+    if key == gs.SEEN_GROUP:
+        return [r for area in layout.seen for r in grouped.get(area, [])]
+    return list(grouped.get(key, []))
+
+
+def rows(by_ensemble: Mapping[str, Sequence[dict]], found: Sequence[Ensemble],
+         members: Mapping[str, Sequence[dict] | None]) -> list[list[Any]]:
+    """Per row of issue 16's targets and per ensemble: its members' per-seed success (%) from
+    table-colours and the ensemble's own; then the targets each met, members per seed and ensemble."""
+    layout = tc.seeds_layout()
+    met: dict[str, tuple[list[list[bool]], list[bool]]] = {}
+    out = []
+    for key in gs.keys(layout):
+        target = gs.target_of(key, layout)
+        label = f"(a) {gs.SEEN_GROUP}" if key == gs.SEEN_GROUP else layout.label(key)
+        for ensemble in found:
+            name = ensemble.name
+            own = _records_of(key, layout.group(by_ensemble.get(name, [])), layout)
+            if not own:
+                continue
+            theirs = [_records_of(key, layout.group(members[m]), layout) if members.get(m) else []
+                      for m in ensemble.member_names()]
+            rates = [s / n if n else None for s, n in map(_rate, theirs)]
+            successes, episodes_ = _rate(own)
+            hit = None if target is None else successes / episodes_ >= target - 1e-12
+            member_hits = None if target is None else [None if r is None else r >= target - 1e-12 for r in rates]
+            if member_hits is not None:
+                seeds_met, ensemble_met = met.setdefault(name, ([[] for _ in rates], []))
+                for seed_hits, h in zip(seeds_met, member_hits):
+                    seed_hits.append(h)
+                ensemble_met.append(hit)
+            out.append([label, name, None if target is None else f">= {100 * target:.3g} %",
+                        stats.format_values([None if r is None else 100 * r for r in rates]),
+                        None if member_hits is None or None in member_hits else f"{sum(member_hits)} of {len(member_hits)}",
+                        cell(successes, episodes_), None if hit is None else ("yes" if hit else "no")])
+    for name, (seeds_met, ensemble_met) in met.items():
+        known = all(None not in h for h in seeds_met)  # every member has records on every target row
+        out.append([gs.EVERY_TARGET, name, f"all {len(ensemble_met)}",
+                    stats.format_values([100 * sum(h) / len(h) if None not in h else None for h in seeds_met]),
+                    f"{sum(all(h) for h in seeds_met)} of {len(seeds_met)}" if known else None,
+                    f"{sum(ensemble_met)} of {len(ensemble_met)} ({100 * sum(ensemble_met) / len(ensemble_met):.3g} %)",
+                    "yes" if all(ensemble_met) else "no"])
+    return out
+
+
+def flown_shares(records: Sequence[Mapping[str, Any]]) -> list[float]:
+    """The share of an ensemble's HL steps on which each member's subgoal flew, over its records."""
+    totals = [sum(r["flown"][i] for r in records) for i in range(len(records[0]["flown"]))] if records else []
+    steps = sum(totals)
+    return [t / steps for t in totals] if steps else []
+
+
+def notes(raw: Mapping[str, Any]) -> list[str]:
+    protocol = raw["protocol"]
+    by_ensemble = _by_ensemble(raw)
+    shares = "; ".join(f"{name}: " + ", ".join(f"{100 * s:.0f} %" for s in flown_shares(recs))
+                       for name, recs in by_ensemble.items())
+    members = "; ".join(f"{name} = {', '.join(e['members'])}" for name, e in raw["ensembles"].items())
+    return [
+        f"Each ensemble: {protocol['size']} RLPD seeds of one table-colours pipeline (same demos, trunk and budget), "
+        f"flown as one policy: at each HL step every member proposes its subgoal and the {protocol['rule']} flies "
+        "(agents/high_level/seed_ensemble.py); the seeds in disjoint groups in seed order, so ensembles of one "
+        f"pipeline share no member. Members: {members}. Nothing is trained for an ensemble: it costs its members' "
+        "RLPD runs.",
+        f"Episodes: table-colours' sets (a)-(c), {protocol['episodes_per_area']} episode(s) per area of the paper's "
+        f"scene and {protocol['layouts']} held-out layouts per set, the same reset seeds and layouts. Members (%): "
+        "each member's own success there, in seed order, from data/results/table_colours.json (a dash: not in it; "
+        "make table-colours). Ensemble: successes / episodes, 95 % Wilson interval.",
+        "Target: issue 16's for a randomised policy (>= 59/60 seen, >= 18/20 on every unseen and occluded area of "
+        "the paper's scene, >= 85 % on (b), >= 75 % on (c)); the last rows: the targets each member and the ensemble "
+        f"meet. HL steps flown per member, in seed order: {shares or 'none'}.",
+    ]
+
+
+def _by_ensemble(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+    out: dict[str, list[dict]] = {name: [] for name in raw["ensembles"]}
+    for record in raw["records"]:
+        out.setdefault(record["policy"], []).append(record)
+    return out
+
+
+def rows_from(raw: Mapping[str, Any]) -> list[list[Any]]:
+    """The table's rows from a results file's records and the members' in table-colours'."""
+    return rows(_by_ensemble(raw), ensembles_of(raw), members_of(raw))
+
+
+def write(raw: Mapping[str, Any]) -> dict[str, Path]:
+    """The table from the ensembles' records and their members' (table-colours')."""
+    table_rows = rows_from(raw)
+    print(tables.to_markdown(HEADER, table_rows))
+    return tables.write_table(STEM, HEADER, table_rows, notes=notes(raw),
+                              caption="Seed ensembles: a pipeline's RLPD seeds flown together, on issue 16's targets")
+
+
+def from_results() -> dict[str, Path] | str:
+    """The table from the shipped records, or why not."""
+    raw = read_results()
+    if raw is None:
+        return f"skipped: no data/results/{RESULTS} (run make table-seed-ensembles)"
+    return write(raw)
