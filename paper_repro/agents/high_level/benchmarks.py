@@ -15,6 +15,9 @@ critics in the RLPD ensemble (everything else the preset's).
 ``encoder_rate``: milliseconds of one frame's features (camera and sonar trunks, 1 and
 ``augment_views`` views), the two trunks side by side as ``FeatureExtractor`` runs them, and one
 after the other as it ran them before (the features are the same: ``tests/test_high_level_agent.py``).
+``seed_ensemble_rate``: milliseconds of one HL action from the shipped policy, from three such
+policies acting one after the other, and from a seed ensemble of three (``seed_ensemble``: one
+trunk pass, the members' heads in one vmapped call), what ``table-seed-ensembles`` pays per HL step.
 """
 
 from __future__ import annotations
@@ -358,3 +361,27 @@ def _deployed_policy_rate(env, steps: int) -> float | None:
         if terminated or truncated:
             obs, _ = env.reset(seed=count)
     return steps / (time.perf_counter() - start)
+
+
+def seed_ensemble_rate() -> list[Row]:
+    """Milliseconds per HL action: one policy, three policies in turn, a seed ensemble of three."""
+    from paper_repro import paths
+    from paper_repro.agents.high_level import encoder, seed_ensemble
+
+    folder = paths.shipped("checkpoints/hl_rlpd_randomised")
+    if not (folder / "policy.npz").exists():
+        return []
+    ensemble = seed_ensemble.load_ensemble([folder] * 3)
+    r = np.random.default_rng(0)
+    obs = {"camera": r.integers(0, 256, encoder.IMAGE_SHAPES["camera"], dtype=np.uint8),
+           "sonar": r.random(encoder.IMAGE_SHAPES["sonar"], dtype=np.float32),
+           "state": r.standard_normal(21).astype(np.float32)}
+    calls = by_scale(smoke=3, paper=40)
+    one = ensemble.members[0]
+    timings = {"one policy": lambda: one.act(obs),
+               "three policies in turn": lambda: [m.act(obs) for m in ensemble.members],
+               "seed ensemble of three (one trunk pass)": lambda: ensemble.act(obs)}
+    for function in timings.values():
+        function()  # compiles
+    return [Row(f"HL action from the shipped randomised policy: {name}", 1e3 / max(rate(f, calls) for _ in range(3)), "ms")
+            for name, f in timings.items()]
