@@ -1,6 +1,8 @@
 """Reproduction plumbing (issue 8): noise configuration table, README section, figure step,
 the learned-policy trajectory source, and deterministic tables."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -72,6 +74,16 @@ def test_figure_step_draws_and_says_why_it_skips(root):
     message = functions["trajectories_seen_fog"]()
     if not paths.shipped(f"results/{results.TABLE_TESTS_FOG}").exists():
         assert isinstance(message, str) and message.startswith("skipped")
+
+
+def test_the_figure_step_lists_every_kind_of_result_a_figure_function_returns(root):
+    """A path, a list of paths, a table's {format: path} (the colours' and the seed ensembles' tables)
+    or why it skipped: each is printed as one line, relative to the root."""
+    table = {"md": root / "figures" / "t.md", "csv": root / "figures" / "t.csv"}
+    assert figures.shown(table) == "figures/t.md, figures/t.csv"
+    assert figures.shown([root / "a.png", Path("/elsewhere/b.png")]) == "a.png, /elsewhere/b.png"
+    assert figures.shown(root / "figures" / "c.png") == "figures/c.png"
+    assert figures.shown("skipped: no records") == "skipped: no records"
 
 
 def test_demo_trajectories_are_redrawn_from_path_records_without_the_dataset(root):

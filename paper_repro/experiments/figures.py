@@ -193,8 +193,15 @@ def run() -> dict[str, object]:
     for name, function in tqdm(figure_functions().items(), desc="figures", unit="figure"):
         outcome[name] = function()
     for name, result in outcome.items():
-        shown = result if isinstance(result, str) else ", ".join(
-            str(Path(p).relative_to(paths.root())) if Path(p).is_relative_to(paths.root()) else str(p)
-            for p in (result if isinstance(result, list) else [result]))
-        print(f"  {name:24s} {shown}")
+        print(f"  {name:24s} {shown(result)}")
     return outcome
+
+
+def shown(result: object) -> str:
+    """A figure function's result as one line: why it skipped, or the files it wrote (a path, a list of
+    them, or a table's {format: path}), relative to the project root where they lie under it."""
+    if isinstance(result, str):
+        return result
+    written = result.values() if isinstance(result, dict) else result if isinstance(result, list) else [result]
+    return ", ".join(str(Path(p).relative_to(paths.root())) if Path(p).is_relative_to(paths.root()) else str(p)
+                     for p in written)

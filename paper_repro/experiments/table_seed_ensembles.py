@@ -101,7 +101,8 @@ def members_of(raw: Mapping[str, Any]) -> dict[str, list[dict] | None]:
     keys = colours.get("policy_keys", {}) if same else {}
     out: dict[str, list[dict] | None] = {}
     for entry in raw["ensembles"].values():
-        for name, key in zip(Ensemble(entry["variant"], tuple(entry["seeds"]), ()).member_names(), entry["member_keys"]):
+        names = Ensemble(entry["variant"], tuple(entry["seeds"]), ()).member_names()
+        for name, key in zip(names, entry["member_keys"]):
             records = by_policy.get(name) if keys.get(name) == key else None
             out[name] = None if records is None else [r for r in records if r["set"] in tc.SETS]  # not the diagnostic's
     return out
@@ -144,9 +145,10 @@ def rows(by_ensemble: Mapping[str, Sequence[dict]], found: Sequence[Ensemble],
                 for seed_hits, h in zip(seeds_met, member_hits):
                     seed_hits.append(h)
                 ensemble_met.append(hit)
+            counted = member_hits is not None and None not in member_hits  # every member has records here
             out.append([label, name, None if target is None else f">= {100 * target:.3g} %",
                         stats.format_values([None if r is None else 100 * r for r in rates]),
-                        None if member_hits is None or None in member_hits else f"{sum(member_hits)} of {len(member_hits)}",
+                        f"{sum(member_hits)} of {len(member_hits)}" if counted else None,
                         cell(successes, episodes_), None if hit is None else ("yes" if hit else "no")])
     for name, (seeds_met, ensemble_met) in met.items():
         known = all(None not in h for h in seeds_met)  # every member has records on every target row

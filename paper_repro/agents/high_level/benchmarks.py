@@ -383,5 +383,5 @@ def seed_ensemble_rate() -> list[Row]:
                "seed ensemble of three (one trunk pass)": lambda: ensemble.act(obs)}
     for function in timings.values():
         function()  # compiles
-    return [Row(f"HL action from the shipped randomised policy: {name}", 1e3 / max(rate(f, calls) for _ in range(3)), "ms")
-            for name, f in timings.items()]
+    best_ms = {name: 1e3 / max(rate(f, calls) for _ in range(3)) for name, f in timings.items()}  # least disturbed
+    return [Row(f"HL action from the shipped randomised policy: {name}", ms, "ms") for name, ms in best_ms.items()]
