@@ -112,11 +112,9 @@ def _rate(records: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
     return sum(bool(r["success"]) for r in records), len(records)
 
 
-def _records_of(key: str, grouped: Mapping[str, Sequence[Mapping[str, Any]]],
-                layout: gs.Layout) -> list[Mapping[str, Any]]:
-    if key == gs.SEEN_GROUP:
-        return [r for area in layout.seen for r in grouped.get(area, [])]
-    return list(grouped.get(key, []))
+# generalisation_seeds' row selection, used as it is: making it public there would change a file of
+# table-colours' import closure and void that table's records (table_generalisation.code_key).
+_records_of = gs._records_of
 
 
 def rows(by_ensemble: Mapping[str, Sequence[dict]], found: Sequence[Ensemble],
