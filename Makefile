@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -131,6 +131,12 @@ table-colours: $(VENV_STAMP) ## Table: shape or colour? the randomised policy an
 
 table-seed-ensembles: $(VENV_STAMP) ## Table: each randomised pipeline's RLPD seeds, three at a time, flown as one policy (the medoid of their subgoals) on issue 16's targets, beside the members' own records
 	$(PY) -m paper_repro table-seed-ensembles $(W) $(ARGS)
+
+train-hl-clearance: $(VENV_STAMP) ## The colour twin with clearance shaping in its RLPD reward (charged for passing nearer than the expert's 1 m), shipped beside it (ARGS="--seed K"; resumes)
+	$(PY) -m paper_repro train-hl-clearance $(ARGS)
+
+table-clearance: $(VENV_STAMP) ## Table: the clearance-shaped colour twin's RLPD seeds beside the colour twin's on issue 16's targets, with their closest passes
+	$(PY) -m paper_repro table-clearance $(W) $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
 	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)

@@ -249,6 +249,15 @@ COMMANDS: dict[str, Command] = {
                 help="RLPD seed (default 0, the shipped run); K >= 1 trains again into ..._seed<K>, on seed 0's "
                      "demos and trunk, for table-generalisation's spread over seeds")),
     ),
+    "train-hl-clearance": Command(
+        "paper_repro.experiments.clearance_hl:run",
+        "beyond the paper: the colour twin (train-hl-randomised --colours) with clearance shaping in its RLPD reward "
+        "(charged for passing nearer than the expert's 1 m), shipped to data/checkpoints/"
+        "hl_rlpd_randomised_colours_clearance, for table-clearance (resumes)",
+        (option("--fresh", action="store_true", help="discard the run and start over (the twin's demos and trunk stay)"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0); K >= 1 ships to ..._clearance_seed<K>, on the same demos and trunk")),
+    ),
     "train-hl-smooth": Command(
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "
@@ -329,6 +338,15 @@ COMMANDS: dict[str, Command] = {
                 help="evaluate every ensemble again (default: reuse the episodes build/ or the committed "
                      "data/results/table_seed_ensembles.json hold for the same protocol, code, machine, LL and "
                      "members)")),
+    ),
+    "table-clearance": Command(
+        "paper_repro.experiments.table_clearance:run",
+        "beyond the paper: the clearance-shaped colour twin's RLPD seeds beside the colour twin's on table-colours' "
+        "sets (a)-(c) and issue 16's targets, with each pipeline's closest passes; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every seed again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_clearance.json hold for the same protocol, code, machine, LL and policy)")),
     ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",

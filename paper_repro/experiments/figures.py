@@ -24,6 +24,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) smoothness variant over RLPD seeds | table_smoothness_seeds.md (a table)               |
 | (ours) shape or colour: the capsule       | table_colours.md (a table)                        |
 | (ours) RLPD seeds flown as one policy     | table_seed_ensembles.md (a table)                 |
+| (ours) clearance shaping in the HL reward | table_clearance.md (+ _seeds, _passes; tables)    |
 """
 
 from __future__ import annotations
@@ -154,6 +155,13 @@ def _seed_ensembles_table() -> dict[str, Path] | str:
     return table_seed_ensembles.from_results()
 
 
+def _clearance_table() -> dict[str, Path] | str:
+    """Clearance shaping: drawn from table-clearance's records and the colour twin's (table-colours')."""
+    from paper_repro.experiments import table_clearance
+
+    return table_clearance.from_results()
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -174,6 +182,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "smoothness_seeds_table": _smoothness_seeds,
         "colours_table": _colours_table,
         "seed_ensembles_table": _seed_ensembles_table,
+        "clearance_table": _clearance_table,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",

@@ -26,38 +26,34 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from paper_repro import atomic, paths
+from paper_repro import paths
 from paper_repro.config import by_scale, is_smoke, scale
 from paper_repro.experiments import generalisation_seeds as gs
 from paper_repro.experiments import parallel, results
 from paper_repro.experiments import seed_ensemble_episodes
 from paper_repro.experiments import table_colours as tc
 from paper_repro.experiments import table_generalisation as tg
+from paper_repro.experiments.results_file import ResultsFile
 from paper_repro.experiments.seed_ensemble_episodes import ENSEMBLE_SIZE, Ensemble, ensembles
 from paper_repro.experiments.success_tables import cell
 from paper_repro.report import seeds as stats
 from paper_repro.report import tables
-from paper_repro.validate import check_schema, read_json
 
 STEM = "table_seed_ensembles"
-# Kept here, not in results.SCHEMAS: results.py is in table-colours' import closure, whose hash keys
-# that table's 6,600 records (table_generalisation.code_key); a new entry there would void them all.
+# Kept here, not in results.SCHEMAS (experiments/results_file.py says why).
 RESULTS = "table_seed_ensembles.json"
 SCHEMA = {"protocol": dict, "ensembles": dict, "policy_keys": dict, "records": list}
 HEADER = ["Set / area", "Ensemble", "Target", "Members (%)", "Members at target", "Ensemble", "Ensemble at target"]
-FIX = f"regenerate it with make table-seed-ensembles (or git checkout data/results/{RESULTS})"
+RESULTS_FILE = ResultsFile(RESULTS, SCHEMA, "table-seed-ensembles")
 
 
 def read_results() -> dict[str, Any] | None:
-    """The shipped records (``paths.shipped``), validated; None when there are none yet."""
-    path = paths.shipped(f"results/{RESULTS}")
-    return read_json(path, SCHEMA, fix=FIX) if path.exists() else None
+    """The shipped records, validated; None when there are none yet."""
+    return RESULTS_FILE.read()
 
 
 def write_results(raw: Mapping[str, Any]) -> Path:
-    path = paths.results_dir() / RESULTS
-    check_schema(dict(raw), SCHEMA, path, FIX)
-    return atomic.write_json(path, raw, default=str)
+    return RESULTS_FILE.write(raw)
 
 
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,

@@ -41,6 +41,8 @@ SECTIONS = (
      ("generalisation_curve.png", "generalisation_cylinder_paths.png")),
     ("Beyond the paper: shape or colour? Appearance randomisation against the capsule", ("table_colours", "table_colours_seeds"), ()),
     ("Beyond the paper: a pipeline's RLPD seeds flown as one policy", ("table_seed_ensembles",), ()),
+    ("Beyond the paper: clearance shaping in the HL reward", ("table_clearance", "table_clearance_seeds",
+                                                             "table_clearance_passes"), ()),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
     ("The paper's claims over training seeds (make sweep)",
      ("table_claims", "table_seeds_ll", "table_seeds_tests", "table_seeds_trajectory"), ("seeds_spread.png",)),
