@@ -80,6 +80,7 @@ BENCHMARKS: dict[str, str] = {
     "hl-env-steps": "paper_repro.agents.high_level.benchmarks:env_step_rate",
     "hl-encoder": "paper_repro.agents.high_level.benchmarks:encoder_rate",
     "hl-seed-ensemble": "paper_repro.agents.high_level.benchmarks:seed_ensemble_rate",
+    "hl-clearance-shaping": "paper_repro.agents.high_level.benchmarks:clearance_shaping_cost",
     "compile-cache": "paper_repro.agents.high_level.benchmarks:compile_cache_timings",
     "demo-recording": "paper_repro.demos.benchmarks:recording_rate",
     "demo-tool-latency": "paper_repro.demos.benchmarks:browser_latency",

@@ -18,6 +18,8 @@ after the other as it ran them before (the features are the same: ``tests/test_h
 ``seed_ensemble_rate``: milliseconds of one HL action from the shipped policy, from three such
 policies acting one after the other, and from a seed ensemble of three (``seed_ensemble``: one
 trunk pass, the members' heads in one vmapped call), what ``table-seed-ensembles`` pays per HL step.
+``clearance_shaping_cost``: milliseconds of one HL env step, plain and with ``train-hl-clearance``'s
+clearance shaping (its footprint distances at the step's LL poses).
 """
 
 from __future__ import annotations
@@ -385,3 +387,28 @@ def seed_ensemble_rate() -> list[Row]:
         function()  # compiles
     best_ms = {name: 1e3 / max(rate(f, calls) for _ in range(3)) for name, f in timings.items()}  # least disturbed
     return [Row(f"HL action from the shipped randomised policy: {name}", ms, "ms") for name, ms in best_ms.items()]
+
+
+def clearance_shaping_cost() -> list[Row]:
+    """Milliseconds per HL env step (5 LL steps, camera and sonar), plain and with clearance shaping
+    (``train-hl-clearance``'s training env): what the shaping's footprint distances add."""
+    from paper_repro.agents.high_level.clearance import ClearancePenalty
+    from paper_repro.agents.high_level.evaluate import make_env
+    from paper_repro.config import HighLevelEnvConfig
+
+    steps = by_scale(smoke=3, paper=60)
+    action = np.zeros(4, dtype=np.float32)
+    rows = []
+    for name, wrap in (("plain", lambda env: env), ("clearance-shaped", ClearancePenalty)):
+        env = wrap(make_env(env_config=HighLevelEnvConfig(scenario="randomised_colours")))
+        try:
+            env.reset(seed=0)
+
+            def step(env=env):
+                if env.step(action)[2]:
+                    env.reset(seed=0)
+
+            rows.append(Row(f"HL env step in the colour layouts, {name}", 1e3 / rate(step, steps), "ms"))
+        finally:
+            env.close()
+    return rows
