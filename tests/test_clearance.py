@@ -135,7 +135,7 @@ def test_train_hl_clearance_smoke_trains_in_the_shaped_env_and_ships_beside_the_
     run_folder = paths.run_dir(hl.run_name)
     assert json.loads((run_folder / clearance_hl.SHAPING_FILE).read_text()) == summary["shaping"]
     assert json.loads((run_folder / "config.json").read_text())["config"]["env"]["scenario"] == "randomised_colours"
-    assert clearance_hl.seed_folders() == {0: shipped}
+    assert clearance_hl.seed_folders()[0] == shipped  # this scale's seed 0 (other seeds: the checkout's, if shipped)
 
 
 def test_closest_pass_reads_a_path_against_its_scenes_footprints():
