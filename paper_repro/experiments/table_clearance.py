@@ -100,13 +100,6 @@ def baseline_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
     return out
 
 
-def _by_policy(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
-    out: dict[str, list[dict]] = {name: [] for name in raw["policies"]}
-    for record in raw["records"]:
-        out.setdefault(record["policy"], []).append(record)
-    return out
-
-
 def seeds_layout() -> gs.Layout:
     return dataclasses.replace(tc.seeds_layout(), variants=(BASELINE, LABEL))
 
@@ -181,7 +174,7 @@ def notes(raw: Mapping[str, Any], baseline: Mapping[str, Sequence[dict]]) -> lis
 def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]], str]]:
     """The tables, (stem, header, rows, caption) each, from the shaped seeds' records and the colour
     twin's (table-colours'); the seeds table only when a pipeline has two or more seeds."""
-    ours = _by_policy(raw)
+    ours = tc.by_policy_of(raw)  # by row name, as table-colours reads its own
     by_policy = {**baseline_of(raw), **ours}
     out = [(STEM, tc.HEADER, [row for row in tg.rows(ours) if row[0] != tg.SETS["held_out_dense"][1]],
             "Clearance shaping: the colour twin paid for keeping the expert's clearance")]
