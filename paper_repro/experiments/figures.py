@@ -25,6 +25,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) shape or colour: the capsule       | table_colours.md (a table)                        |
 | (ours) RLPD seeds flown as one policy     | table_seed_ensembles.md (a table)                 |
 | (ours) clearance shaping in the HL reward | table_clearance.md (+ _seeds, _passes; tables)    |
+| (ours) issue 16's targets met per seed    | generalisation_targets.png                        |
 """
 
 from __future__ import annotations
@@ -162,6 +163,13 @@ def _clearance_table() -> dict[str, Path] | str:
     return table_clearance.from_results()
 
 
+def _generalisation_targets() -> Path | str:
+    """Issue 16's targets met per RLPD seed of every randomised pipeline: drawn from the three seed tables' records."""
+    from paper_repro.experiments import figure_targets
+
+    return figure_targets.from_results()
+
+
 def figure_functions() -> dict[str, Callable[[], object]]:
     """Name -> function drawing that figure (each returns the written path(s) or why it skipped)."""
     from paper_repro.experiments import figure_pipeline, figures_sim
@@ -183,6 +191,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "colours_table": _colours_table,
         "seed_ensembles_table": _seed_ensembles_table,
         "clearance_table": _clearance_table,
+        "generalisation_targets": _generalisation_targets,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),
         "trajectories_unseen": lambda: _trajectories(results.TABLE_TESTS, UNSEEN, "Unseen goal areas",
