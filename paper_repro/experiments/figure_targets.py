@@ -83,10 +83,11 @@ def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | N
     if len(totals) != 1:
         raise ValueError(f"every seed must be counted on the same targets; got totals {sorted(totals)}")
     total = totals.pop()
-    width, height = 190 * len(by_pipeline) + 90, 460
+    width, height = 190 * len(by_pipeline) + 90, 400
     image = plots.canvas(width, height)
-    ax = plots.Axes(image, (0, 0, width, height), (-0.5, len(by_pipeline) - 0.5), (0.0, total + 2.4),
-                    title=f"Issue 16's targets met per RLPD seed (of {total})", ylabel="targets met")
+    ax = plots.Axes(image, (0, 0, width, height), (-0.5, len(by_pipeline) - 0.5), (0.0, total + 0.5),
+                    ylabel="targets met")
+    labels = plots.canvas(width, 62)  # the pipelines' names above their columns, out of the data's way
     ax.hline(total, plots.RED, thickness=1)
     for column, (name, per_seed) in enumerate(by_pipeline.items()):
         values = [float(met) for met, _ in per_seed]
@@ -96,18 +97,20 @@ def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | N
         ax.line([column - 0.25, column + 0.25], [summary.point] * 2, plots.BLUE, thickness=3)
         for k, value in enumerate(values):
             ax.marker(column - 0.2 + 0.4 * (k + 0.5) / len(values), value, plots.GREY, size=4)
+        left = int(ax.to_px(column - 0.47, 0.0)[0, 0])
         first, second = _two_lines(name + (" *" if name == OWN_FAMILY else ""))
-        ax.text(column - 0.47, total + 1.9, first, plots.BLACK, 0.38)
-        ax.text(column - 0.47, total + 1.35, second, plots.BLACK, 0.38)
-        ax.text(column - 0.47, total + 0.75, f"{len(values)} seeds, {summary.statistic} "
-                f"{seeds.format_number(summary.point)}", plots.GREY, 0.36)
+        plots.put_text(labels, first, (left, 16), scale=0.38)
+        plots.put_text(labels, second, (left, 33), scale=0.38)
+        plots.put_text(labels, f"{len(values)} seeds, {summary.statistic} {seeds.format_number(summary.point)}",
+                       (left, 52), scale=0.36, color_=plots.GREY)
     legend = plots.legend_band([("per seed", plots.GREY), ("mean (IQM from 5 seeds) + 95 % interval", plots.BLUE),
                                 ("every target", plots.RED)], width, kinds=["o", "line", "line"])
     note = plots.canvas(width, 26)
     if OWN_FAMILY in by_pipeline:
         plots.put_text(note, f"* {OWN_FAMILY}: its set (c) is its own family's held-out layouts, not a new shape.",
                        (12, 18), scale=0.4)
-    return plots.stack([image, legend, note])
+    title = f"Issue 16's targets met per RLPD seed (of {total})"
+    return plots.titled(plots.stack([labels, image, legend, note]), title)
 
 
 def figure(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> Path | None:
