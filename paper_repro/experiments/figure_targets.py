@@ -65,7 +65,8 @@ def pipelines(found: Sequence[Source] | None = None) -> dict[str, list[tuple[int
         if raw is None:
             continue
         for variant, runs in gs.by_variant(by_policy_of(raw), layout).items():
-            out.setdefault(variant, [targets_met(records, layout) for _, records in runs])
+            if variant not in out:
+                out[variant] = [targets_met(records, layout) for _, records in runs]
     return out
 
 
