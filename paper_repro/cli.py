@@ -258,6 +258,15 @@ COMMANDS: dict[str, Command] = {
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0); K >= 1 ships to ..._clearance_seed<K>, on the same demos and trunk")),
     ),
+    "train-hl-interventions": Command(
+        "paper_repro.experiments.interventions_hl:run",
+        "beyond the paper: the colour twin (train-hl-randomised --colours) trained with expert interventions (the "
+        "scripted expert takes over before a subgoal passes nearer than 0.6 m to an obstacle; the refused subgoal is "
+        "charged as a collision), shipped to data/checkpoints/hl_rlpd_randomised_colours_interventions (resumes)",
+        (option("--fresh", action="store_true", help="discard the run and start over (the twin's demos and trunk stay)"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0); K >= 1 ships to ..._interventions_seed<K>, on the same demos and trunk")),
+    ),
     "train-hl-smooth": Command(
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "
@@ -347,6 +356,16 @@ COMMANDS: dict[str, Command] = {
          option("--fresh", action="store_true",
                 help="evaluate every seed again (default: reuse the episodes build/ or the committed "
                      "data/results/table_clearance.json hold for the same protocol, code, machine, LL and policy)")),
+    ),
+    "table-interventions": Command(
+        "paper_repro.experiments.table_interventions:run",
+        "beyond the paper: the intervention-trained colour twin's RLPD seeds beside the colour twin's and the "
+        "clearance-shaped twin's on table-colours' sets (a)-(c) and issue 16's targets, with their closest passes "
+        "and how often the expert flew in training; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every seed again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_interventions.json hold for the same protocol, code, machine, LL and policy)")),
     ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",

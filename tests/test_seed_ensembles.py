@@ -171,7 +171,7 @@ def test_a_smoke_run_writes_the_table_and_a_rerun_reuses_its_episodes(monkeypatc
     def no_episode(*_, **__):
         raise AssertionError("a rerun must reuse the checkpoint's episodes")
 
-    monkeypatch.setattr(tse.parallel, "run_episodes", no_episode)
+    monkeypatch.setattr(tse.tc.parallel, "run_episodes", no_episode)
     again = tse.run(workers=1, episodes_per_area=1, layouts=1)
     assert again["raw"]["records"] == records
 

@@ -20,57 +20,24 @@ folders, so either command resumes them). The run folder keeps the shaping it wa
 from __future__ import annotations
 
 import dataclasses
-import json
-from pathlib import Path
 from typing import Any
 
-from paper_repro import atomic, paths
+from paper_repro import paths
+from paper_repro.agents.high_level import run_settings
 from paper_repro.agents.high_level.clearance import ClearancePenalty, ClearanceShaping
-from paper_repro.config import ConfigError, HLTrainConfig
-from paper_repro.experiments import randomised_hl
+from paper_repro.experiments.twin_variant import TwinVariant, twin_sources
 
 SHAPING = ClearanceShaping()
-SCENES = randomised_hl.scenes(0, colours=True)  # the colour twin's layouts, demos and trunk
-NAME = f"{SCENES}_clearance"
+VARIANT = TwinVariant("clearance")
+NAME = VARIANT.name
 SHAPING_FILE = "shaping.json"
+shipped_name, shipped_dir = VARIANT.shipped_name, VARIANT.shipped_dir
+seed_folders, train_config = VARIANT.seed_folders, VARIANT.train_config
 
 
-def shipped_name(seed: int = 0) -> str:
-    from paper_repro.agents.high_level import policy as policy_lib
-
-    return f"{policy_lib.SHIPPED_DIR}_{NAME}{randomised_hl.seed_suffix(seed)}"
-
-
-def shipped_dir(seed: int = 0) -> Path:
-    """The shipped policy of RLPD seed ``seed`` (this scale's, else the checkout's)."""
-    return paths.shipped(f"checkpoints/{shipped_name(seed)}")
-
-
-def seed_folders() -> dict[int, Path]:
-    """{RLPD seed: folder} of the trained seeds, in seed order."""
-    found = {seed: shipped_dir(seed) for seed in range(randomised_hl.MAX_SEEDS + 1)}
-    return {seed: folder for seed, folder in found.items() if (folder / "policy.npz").exists()}
-
-
-def train_config(seed: int = 0, **overrides: Any) -> HLTrainConfig:
-    """The colour twin's train config with RLPD seed ``seed``, in a run folder of its own."""
-    twin = randomised_hl.train_config(0, seed=seed, colours=True, **overrides)
-    base = HLTrainConfig.for_scale(seed=seed, **overrides)
-    return dataclasses.replace(twin, run_name=f"{base.run_name}_{NAME}{randomised_hl.seed_suffix(seed)}")
-
-
-def check_shaping(run_folder: Path, shaping: ClearanceShaping, fresh: bool) -> None:
+def check_shaping(run_folder, shaping: ClearanceShaping, fresh: bool) -> None:
     """Refuse to resume a run trained with other shaping numbers; record them in a new run."""
-    path = run_folder / SHAPING_FILE
-    wanted = dataclasses.asdict(shaping)
-    if path.exists() and not fresh:
-        found = json.loads(path.read_text())
-        if found != wanted:
-            raise ConfigError(f"{run_folder} was trained with clearance shaping {found}, not {wanted}: resume it "
-                              "with those numbers or start over (--fresh)")
-        return
-    run_folder.mkdir(parents=True, exist_ok=True)
-    atomic.write_json(path, wanted)
+    run_settings.keep(run_folder / SHAPING_FILE, dataclasses.asdict(shaping), "clearance shaping", fresh)
 
 
 def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
@@ -78,18 +45,12 @@ def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_rando
     """Demos and trunk (the colour twin's, made if missing), RLPD with clearance shaping, and shipping; the
     training summary. ``demo_env`` replaces the recording env, ``env`` the plain HL env that the shaping
     wraps, and ``allow_random_trunk`` skips pretraining (tests)."""
-    from paper_repro.agents.high_level import evaluate, pretrain, ship as ship_lib
+    from paper_repro.agents.high_level import evaluate, ship as ship_lib
     from paper_repro.agents.high_level.train import train
 
     hl = train_config(seed)  # a bad seed: an error before any work
     run_folder = paths.run_dir(hl.run_name)
-    # The twin's demos, resumed (never re-recorded here: they are the twin's too); randomised_hl's recorder
-    # is used as it is, since making it public would change a file of table-colours' import closure.
-    demos = randomised_hl._record(randomised_hl.demo_config(0, colours=True),
-                                  paths.demos_dir() / f"expert_demos_{SCENES}", False, demo_env, progress)
-    trunk = pretrain.randomised_output_path(SCENES)
-    if not allow_random_trunk and not trunk.exists():
-        pretrain.train(pretrain.config_for_scenes(SCENES), output=trunk, progress=progress)
+    demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
     check_shaping(run_folder, SHAPING, fresh)
     plain = env or evaluate.make_env(controller=hl.controller, env_config=hl.env)
     shaped = ClearancePenalty(plain, SHAPING)

@@ -1,8 +1,8 @@
 """``figures/generalisation_targets.png`` (beyond the paper): how many of issue 16's eight targets each
 RLPD seed of every randomised pipeline meets.
 
-Three tables list the targets seed by seed (``table_seeds_generalisation``, ``table_colours_seeds``,
-``table_clearance_seeds``), one per results file. Issue 16 turns on one number per seed, the targets
+Four tables list the targets seed by seed (``table_seeds_generalisation``, ``table_colours_seeds``,
+``table_clearance_seeds``, ``table_interventions_seeds``), one per results file. Issue 16 turns on one number per seed, the targets
 met, and on its spread over seeds; this figure puts every pipeline trained with two or more seeds
 side by side on it: a dot per seed, the mean (IQM from five seeds) and its 95 % bootstrap interval.
 It reads the shipped records only (``make figures``) and counts the targets as the tables do
@@ -18,7 +18,7 @@ import numpy as np
 
 from paper_repro import paths
 from paper_repro.experiments import generalisation_seeds as gs
-from paper_repro.experiments import results, table_clearance
+from paper_repro.experiments import results, table_clearance, table_interventions
 from paper_repro.experiments import table_colours as tc
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.report import plots, seeds
@@ -39,7 +39,8 @@ def sources() -> list[Source]:
     """(results, records by policy, layout) of each table over seeds, in the order their pipelines were built."""
     return [(results.read(results.TABLE_GENERALISATION), gs.records_by_policy, tg.seeds_layout()),
             (results.read(results.TABLE_COLOURS), _benchmark_records, tc.seeds_layout()),
-            (table_clearance.read_results(), _benchmark_records, table_clearance.seeds_layout())]
+            (table_clearance.read_results(), _benchmark_records, table_clearance.seeds_layout()),
+            (table_interventions.read_results(), _benchmark_records, table_interventions.seeds_layout())]
 
 
 def targets_met(records: Sequence[Mapping[str, Any]], layout: gs.Layout) -> tuple[int, int]:

@@ -25,6 +25,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) shape or colour: the capsule       | table_colours.md (a table)                        |
 | (ours) RLPD seeds flown as one policy     | table_seed_ensembles.md (a table)                 |
 | (ours) clearance shaping in the HL reward | table_clearance.md (+ _seeds, _passes; tables)    |
+| (ours) expert interventions in training   | table_interventions.md (+ _seeds, _passes, _training) |
 | (ours) issue 16's targets met per seed    | generalisation_targets.png                        |
 """
 
@@ -163,6 +164,13 @@ def _clearance_table() -> dict[str, Path] | str:
     return table_clearance.from_results()
 
 
+def _interventions_table() -> dict[str, Path] | str:
+    """Expert interventions: drawn from table-interventions' records, the colour twin's and the shaped twin's."""
+    from paper_repro.experiments import table_interventions
+
+    return table_interventions.from_results()
+
+
 def _generalisation_targets() -> Path | str:
     """Issue 16's targets met per RLPD seed of every randomised pipeline: drawn from the three seed tables' records."""
     from paper_repro.experiments import figure_targets
@@ -191,6 +199,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "colours_table": _colours_table,
         "seed_ensembles_table": _seed_ensembles_table,
         "clearance_table": _clearance_table,
+        "interventions_table": _interventions_table,
         "generalisation_targets": _generalisation_targets,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),

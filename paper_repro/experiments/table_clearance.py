@@ -26,13 +26,13 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from paper_repro import paths
-from paper_repro.config import DemoConfig, by_scale, is_smoke, scale
-from paper_repro.experiments import clearance_episodes, clearance_hl, parallel, results
+from paper_repro.config import DemoConfig, is_smoke, scale
+from paper_repro.experiments import clearance_episodes, clearance_hl, results
 from paper_repro.experiments import generalisation_seeds as gs
 from paper_repro.experiments import table_colours as tc
 from paper_repro.experiments import table_generalisation as tg
+from paper_repro.experiments import table_parts
 from paper_repro.experiments.results_file import ResultsFile
-from paper_repro.report import tables
 
 STEM = "table_clearance"
 SEEDS_STEM = "table_clearance_seeds"
@@ -67,10 +67,7 @@ def policy_dirs() -> dict[str, Path]:
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
         fresh: bool = False) -> dict[str, Any]:
     """Evaluate every trained seed, write the tables and, at paper scale, the records."""
-    parallel.check_workers(workers)
-    per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
-    n_layouts = by_scale(smoke=1, paper=100) if layouts is None else layouts
-    tc.check_protocol(per_area, n_layouts)
+    per_area, n_layouts = table_parts.protocol(workers, episodes_per_area, layouts)
     dirs = policy_dirs()
     if not dirs:
         raise SystemExit(f"{STEM}: no seed of the clearance-shaped pipeline is trained: make train-hl-clearance")
@@ -188,19 +185,9 @@ def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]],
 
 def write(raw: Mapping[str, Any]) -> dict[str, Path]:
     """The tables from the shaped seeds' records and the colour twin's (``make figures`` redraws them)."""
-    written: dict[str, Path] = {}
-    table_notes = notes(raw, baseline_of(raw))
-    for stem, header, table_rows, caption in parts(raw):
-        print(tables.to_markdown(header, table_rows))
-        prefix = stem.removeprefix(STEM).lstrip("_")
-        written.update({f"{prefix}_{k}" if prefix else k: v for k, v in tables.write_table(
-            stem, header, table_rows, notes=table_notes, caption=caption).items()})
-    return written
+    return table_parts.write(STEM, parts(raw), notes(raw, baseline_of(raw)))
 
 
 def from_results() -> dict[str, Path] | str:
     """The tables from the shipped records, or why not."""
-    raw = read_results()
-    if raw is None:
-        return f"skipped: no data/results/{RESULTS} (run make table-clearance)"
-    return write(raw)
+    return table_parts.from_results(read_results(), write, RESULTS, "table-clearance")

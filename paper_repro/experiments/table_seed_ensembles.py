@@ -27,12 +27,13 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from paper_repro import paths
-from paper_repro.config import by_scale, is_smoke, scale
+from paper_repro.config import is_smoke, scale
 from paper_repro.experiments import generalisation_seeds as gs
-from paper_repro.experiments import parallel, results
+from paper_repro.experiments import results
 from paper_repro.experiments import seed_ensemble_episodes
 from paper_repro.experiments import table_colours as tc
 from paper_repro.experiments import table_generalisation as tg
+from paper_repro.experiments import table_parts
 from paper_repro.experiments.results_file import ResultsFile
 from paper_repro.experiments.seed_ensemble_episodes import ENSEMBLE_SIZE, Ensemble, ensembles
 from paper_repro.experiments.success_tables import cell
@@ -59,10 +60,7 @@ def write_results(raw: Mapping[str, Any]) -> Path:
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
         fresh: bool = False) -> dict[str, Any]:
     """Evaluate every ensemble (those whose members are trained), write the table and, at paper scale, the records."""
-    parallel.check_workers(workers)
-    per_area = by_scale(smoke=1, paper=20) if episodes_per_area is None else episodes_per_area
-    n_layouts = by_scale(smoke=1, paper=100) if layouts is None else layouts
-    tc.check_protocol(per_area, n_layouts)
+    per_area, n_layouts = table_parts.protocol(workers, episodes_per_area, layouts)
     found = ensembles()
     if not found:
         raise SystemExit(f"{STEM}: no pipeline has {ENSEMBLE_SIZE} trained RLPD seeds: make train-hl-randomised "

@@ -43,6 +43,9 @@ SECTIONS = (
     ("Beyond the paper: a pipeline's RLPD seeds flown as one policy", ("table_seed_ensembles",), ()),
     ("Beyond the paper: clearance shaping in the HL reward", ("table_clearance", "table_clearance_seeds",
                                                              "table_clearance_passes"), ()),
+    ("Beyond the paper: expert interventions in HL training", ("table_interventions", "table_interventions_seeds",
+                                                             "table_interventions_passes",
+                                                             "table_interventions_training"), ()),
     ("Beyond the paper: every randomised pipeline on issue 16's targets, seed by seed", (),
      ("generalisation_targets.png",)),
     # make sweep: every claim over training seeds (the tables above come from one training run each).

@@ -1,0 +1,49 @@
+"""``train-hl-interventions``: the colour twin's HL pipeline trained with expert interventions.
+
+``table-colours`` shows every randomised pipeline missing the paper's scene by collisions, and
+``table-clearance`` shows that charging close passes in the reward moves the passes out without
+making the seeds meet issue 16's targets more often. This trains the colour twin
+(``train-hl-randomised --colours``: the same demos, trunk, RLPD settings, budget and layouts) with
+one change, HIL-SERL's: the scripted expert takes over whenever the policy's subgoal would pass
+nearer than 0.6 m to an obstacle, and the refused subgoal is charged as a collision (RLIF's signal;
+``agents.high_level.interventions``). The policy sees what the twin sees; evaluation flies it alone.
+
+  data/runs/hl_rlpd_randomised_colours_interventions[_seed<K>]/         the run (resumable)
+  data/checkpoints/hl_rlpd_randomised_colours_interventions[_seed<K>]/  the shipped policy
+
+The demos and trunk are the colour twin's (recorded or pretrained here when missing, into the same
+folders). The run folder keeps its rule (``interventions.json``); a resume with another is refused.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from paper_repro import paths
+from paper_repro.agents.high_level.interventions import InterventionRule
+from paper_repro.experiments.twin_variant import TwinVariant, demo_config, twin_sources
+
+RULE = InterventionRule()
+VARIANT = TwinVariant("interventions")
+NAME = VARIANT.name
+shipped_name, shipped_dir = VARIANT.shipped_name, VARIANT.shipped_dir
+seed_folders, train_config = VARIANT.seed_folders, VARIANT.train_config
+
+
+def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
+        progress: bool = True) -> dict[str, Any]:
+    """Demos and trunk (the colour twin's, made if missing), RLPD with interventions, and shipping; the
+    training summary. ``demo_env`` replaces the recording env, ``env`` the HL env, and
+    ``allow_random_trunk`` skips pretraining (tests)."""
+    from paper_repro.agents.high_level import interventions_train, ship as ship_lib
+
+    hl = train_config(seed)  # a bad seed: an error before any work
+    demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
+    summary = interventions_train.train(hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk,
+                                        fresh=fresh, env=env, allow_random_trunk=allow_random_trunk,
+                                        progress=progress)
+    target = paths.checkpoints_dir() / shipped_name(seed)
+    ship_lib.ship(paths.run_dir(hl.run_name), target=target)
+    print(f"train-hl-interventions: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
+          f"{summary['interventions']} interventions ({summary['expert_steps']} expert steps); shipped to {target}")
+    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed}
