@@ -267,6 +267,16 @@ COMMANDS: dict[str, Command] = {
          option("--seed", type=non_negative_int, default=0,
                 help="RLPD seed (default 0); K >= 1 ships to ..._interventions_seed<K>, on the same demos and trunk")),
     ),
+    "train-hl-clearance-interventions": Command(
+        "paper_repro.experiments.clearance_interventions_hl:run",
+        "beyond the paper: the colour twin (train-hl-randomised --colours) trained with both clearance shaping "
+        "(train-hl-clearance's reward) and expert interventions (train-hl-interventions' take-overs), shipped to "
+        "data/checkpoints/hl_rlpd_randomised_colours_clearance_interventions, for table-interventions (resumes)",
+        (option("--fresh", action="store_true", help="discard the run and start over (the twin's demos and trunk stay)"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0); K >= 1 ships to ..._clearance_interventions_seed<K>, on the same demos "
+                     "and trunk")),
+    ),
     "train-hl-smooth": Command(
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "
@@ -359,9 +369,9 @@ COMMANDS: dict[str, Command] = {
     ),
     "table-interventions": Command(
         "paper_repro.experiments.table_interventions:run",
-        "beyond the paper: the intervention-trained colour twin's RLPD seeds beside the colour twin's and the "
-        "clearance-shaped twin's on table-colours' sets (a)-(c) and issue 16's targets, with their closest passes "
-        "and how often the expert flew in training; resumes",
+        "beyond the paper: the intervention-trained colour twin's RLPD seeds, without and with clearance shaping, "
+        "beside the colour twin's and the clearance-shaped twin's on table-colours' sets (a)-(c) and issue 16's "
+        "targets, with their closest passes and how often the expert flew in training; resumes",
         (workers_option(),
          option("--fresh", action="store_true",
                 help="evaluate every seed again (default: reuse the episodes build/ or the committed "

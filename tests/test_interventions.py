@@ -15,7 +15,7 @@ from paper_repro.agents.high_level import interventions_train
 from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.interventions import Intervener, InterventionRule, refused_reward, subgoal_xy
 from paper_repro.config import ConfigError, HighLevelEnvConfig
-from paper_repro.experiments import interventions_hl, randomised_hl
+from paper_repro.experiments import clearance_interventions_hl, interventions_hl, randomised_hl
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.experiments import table_interventions as tiv
 from paper_repro.scenario import get_scenario
@@ -174,7 +174,8 @@ def test_bad_protocols_and_no_trained_seed_are_refused_before_any_work(monkeypat
     with pytest.raises(ValueError, match=r"episodes_per_area = 0"):
         tiv.run(episodes_per_area=0)
     monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {})
-    with pytest.raises(SystemExit, match=r"no seed of the intervention-trained pipeline is trained"):
+    monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
+    with pytest.raises(SystemExit, match=r"no seed of an intervention-trained pipeline is trained"):
         tiv.run(workers=1, episodes_per_area=1, layouts=1)
 
 
@@ -207,6 +208,7 @@ def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_r
     nothing."""
     folder = paths.shipped("checkpoints/hl_rlpd_randomised")
     monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {0: folder})
+    monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
     run_folder = paths.run_dir(interventions_hl.train_config(0).run_name)
     log = [{"episode": i + 1, "env_steps": 5 * (i + 1), "steps": 5, "interventions": 1 - i % 2,
             "expert_steps": 2 * (1 - i % 2), "success": 0, "collision": 0} for i in range(4)]

@@ -17,10 +17,13 @@ folders). The run folder keeps its rule (``interventions.json``); a resume with 
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from paper_repro import paths
+from paper_repro.agents.high_level.clearance import ClearancePenalty, ClearanceShaping
 from paper_repro.agents.high_level.interventions import InterventionRule
+from paper_repro.experiments import clearance_hl
 from paper_repro.experiments.twin_variant import TwinVariant, demo_config, twin_sources
 
 RULE = InterventionRule()
@@ -35,15 +38,36 @@ def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_rando
     """Demos and trunk (the colour twin's, made if missing), RLPD with interventions, and shipping; the
     training summary. ``demo_env`` replaces the recording env, ``env`` the HL env, and
     ``allow_random_trunk`` skips pretraining (tests)."""
-    from paper_repro.agents.high_level import interventions_train, ship as ship_lib
+    return train_variant(VARIANT, None, seed, fresh, demo_env, env, allow_random_trunk, progress)
 
-    hl = train_config(seed)  # a bad seed: an error before any work
+
+def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: int = 0, fresh: bool = False,
+                  demo_env=None, env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
+    """``variant`` of the colour twin trained with :data:`RULE`'s interventions and, unless ``shaping`` is None,
+    clearance shaping in its reward (``clearance_hl``'s wrapper, its numbers kept in the run folder); shipped to
+    ``variant``'s folder. ``env`` is the plain HL env (the shaping wraps it)."""
+    from paper_repro.agents.high_level import evaluate, interventions_train, ship as ship_lib
+
+    hl = variant.train_config(seed)  # a bad seed: an error before any work
+    run_folder = paths.run_dir(hl.run_name)
     demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
-    summary = interventions_train.train(hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk,
-                                        fresh=fresh, env=env, allow_random_trunk=allow_random_trunk,
-                                        progress=progress)
-    target = paths.checkpoints_dir() / shipped_name(seed)
-    ship_lib.ship(paths.run_dir(hl.run_name), target=target)
-    print(f"train-hl-interventions: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
+    if shaping is not None:
+        clearance_hl.check_shaping(run_folder, shaping, fresh)
+    plain = env or evaluate.make_env(controller=hl.controller, env_config=hl.env)
+    try:
+        summary = interventions_train.train(
+            hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk, fresh=fresh,
+            env=plain if shaping is None else ClearancePenalty(plain, shaping), allow_random_trunk=allow_random_trunk,
+            progress=progress)
+    finally:
+        if env is None:
+            plain.close()
+    if fresh and shaping is not None:  # a fresh run emptied the run folder: the shaping goes back in
+        clearance_hl.check_shaping(run_folder, shaping, False)
+    target = paths.checkpoints_dir() / variant.shipped_name(seed)
+    ship_lib.ship(run_folder, target=target)
+    command = "train-hl-" + variant.change.replace("_", "-")
+    print(f"{command}: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
           f"{summary['interventions']} interventions ({summary['expert_steps']} expert steps); shipped to {target}")
-    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed}
+    extra = {} if shaping is None else {"shaping": dataclasses.asdict(shaping)}
+    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed, **extra}

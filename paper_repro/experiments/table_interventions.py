@@ -3,14 +3,15 @@ twin's collisions in the paper's scene into successes, seed after seed?
 
 ``train-hl-interventions`` trains the colour twin with one change, HIL-SERL's: the scripted expert
 takes over before a subgoal passes nearer than 0.6 m to an obstacle, and the refused subgoal is
-charged as a collision (``agents.high_level.interventions``). This table flies its seeds on
+charged as a collision (``agents.high_level.interventions``); ``train-hl-clearance-interventions``
+trains it with ``train-hl-clearance``'s shaped reward as well. This table flies both pipelines' seeds on
 ``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies the clearance-shaped
 seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts and flight code), and
 sets them beside the colour twin's seeds (``table_colours.json``) and the clearance-shaped twin's
 (``table_clearance.json``), each used only for the same protocol:
 
     figures/table_interventions.{md,csv,tex}           per area: successes, collisions, path / RRT*
-    figures/table_interventions_seeds.{md,csv,tex}     the three pipelines over their seeds, on issue 16's targets
+    figures/table_interventions_seeds.{md,csv,tex}     the four pipelines over their seeds, on issue 16's targets
     figures/table_interventions_passes.{md,csv,tex}    their successful runs' closest passes to an obstacle
     figures/table_interventions_training.{md,csv,tex}  how often the expert flew, over each seed's training
 
@@ -28,7 +29,7 @@ from typing import Any, Mapping
 
 from paper_repro import paths
 from paper_repro.config import is_smoke, scale
-from paper_repro.experiments import clearance_episodes, interventions_hl
+from paper_repro.experiments import clearance_episodes, clearance_interventions_hl, interventions_hl
 from paper_repro.experiments import generalisation_seeds as gs
 from paper_repro.experiments import table_clearance as tcl
 from paper_repro.experiments import table_colours as tc
@@ -41,6 +42,8 @@ SEEDS_STEM = f"{STEM}_seeds"
 PASSES_STEM = f"{STEM}_passes"
 TRAINING_STEM = f"{STEM}_training"
 LABEL = "randomised colours + expert interventions"
+BOTH = "randomised colours + clearance shaping + expert interventions"
+PIPELINES = {LABEL: interventions_hl, BOTH: clearance_interventions_hl}  # {row label: its training module}
 BASELINE = tc.COLOURS  # the same pipeline trained alone
 CLEARANCE = tcl.LABEL  # the same pipeline with clearance shaping instead
 QUARTERS = 4  # the training rows' stretches of env steps
@@ -57,13 +60,19 @@ def read_results() -> dict[str, Any] | None:
     return RESULTS_FILE.read()
 
 
-def row_name(seed: int) -> str:
-    return LABEL if seed == 0 else tg.seed_label(LABEL, seed)
+def row_name(seed: int, label: str = LABEL) -> str:
+    return label if seed == 0 else tg.seed_label(label, seed)
+
+
+def _seeds() -> list[tuple[str, Any, int, Path]]:
+    """(row name, training module, seed, shipped folder) of every trained seed of ``PIPELINES``, in order."""
+    return [(row_name(seed, label), module, seed, folder) for label, module in PIPELINES.items()
+            for seed, folder in module.seed_folders().items()]
 
 
 def policy_dirs() -> dict[str, Path]:
-    """{row name: folder} of the intervention-trained pipeline's seeds (seed 0: ``LABEL``)."""
-    return {row_name(seed): folder for seed, folder in interventions_hl.seed_folders().items()}
+    """{row name: folder} of the intervention-trained pipelines' seeds (seed 0: the pipeline's label)."""
+    return {name: folder for name, _, _, folder in _seeds()}
 
 
 def training_summary(log: list[dict[str, int]]) -> dict[str, Any]:
@@ -86,9 +95,8 @@ def _training(committed: Mapping[str, Any] | None) -> dict[str, dict]:
     kept = (committed or {}).get("training", {})
     keys = (committed or {}).get("policy_keys", {})
     out = {}
-    for seed, folder in interventions_hl.seed_folders().items():
-        name = row_name(seed)
-        log = read_log(paths.run_dir(interventions_hl.train_config(seed).run_name, make=False) / LOG_FILE)
+    for name, module, seed, folder in _seeds():
+        log = read_log(paths.run_dir(module.train_config(seed).run_name, make=False) / LOG_FILE)
         if log:
             out[name] = training_summary(log)
         elif name in kept and keys.get(name) == tg.policy_key(folder):
@@ -102,8 +110,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     per_area, n_layouts = table_parts.protocol(workers, episodes_per_area, layouts)
     dirs = policy_dirs()
     if not dirs:
-        raise SystemExit(f"{STEM}: no seed of the intervention-trained pipeline is trained: "
-                         "make train-hl-interventions")
+        raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: "
+                         "make train-hl-interventions (or train-hl-clearance-interventions)")
     committed = None if fresh else read_results()
     protocol, fingerprint, by_policy = clearance_episodes.measure(
         dirs, per_area, n_layouts, workers, paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
@@ -112,6 +120,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
            "policies": {name: paths.portable(folder) for name, folder in dirs.items()},
            "policy_keys": {name: tg.policy_key(folder) for name, folder in dirs.items()},
            "rule": dataclasses.asdict(interventions_hl.RULE), "training": _training(committed),
+           "shaping": dataclasses.asdict(clearance_interventions_hl.SHAPING),
            "records": [{**r, "policy": name} for name, recs in by_policy.items() for r in recs]}
     results_path = None if is_smoke() else RESULTS_FILE.write(raw)
     return {"table": write(raw), "records": results_path, "raw": raw}
@@ -128,7 +137,7 @@ def clearance_of(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
 
 
 def seeds_layout() -> gs.Layout:
-    return dataclasses.replace(tc.seeds_layout(), variants=(BASELINE, CLEARANCE, LABEL))
+    return dataclasses.replace(tc.seeds_layout(), variants=(BASELINE, CLEARANCE, *PIPELINES))
 
 
 def _pipelines(by_policy: Mapping[str, list[dict]]) -> dict[str, list[list[dict]]]:
@@ -157,7 +166,8 @@ def notes(raw: Mapping[str, Any], others: Mapping[str, list[dict]]) -> list[str]
         f"{rule['trigger']:g} m to an obstacle's footprint, the scripted expert replans from the vehicle's pose "
         f"and flies {rule['hold']} HL step(s); the online buffer stores what was flown"
         + (", and the refused subgoal as a transition that ends in the collision penalty" if rule["penalty"] else "")
-        + " (agents/high_level/interventions.py). Evaluation flies the policy alone. Seeds: "
+        + " (agents/high_level/interventions.py). Evaluation flies the policy alone."
+        + both(raw) + " Seeds: "
         + ", ".join(f"{name} = {folder}" for name, folder in raw["policies"].items()) + ".",
         f"Episodes: table-colours' sets (a)-(c), {protocol['episodes_per_area']} episode(s) per area of the paper's "
         f"scene and {protocol['layouts']} held-out layouts per set, the same reset seeds and layouts. Beside it: "
@@ -172,12 +182,23 @@ def notes(raw: Mapping[str, Any], others: Mapping[str, list[dict]]) -> list[str]
     ]
 
 
+def both(raw: Mapping[str, Any]) -> str:
+    """The note's sentence on the pipeline with both changes (none before it has a seed in the records)."""
+    shaping = raw.get("shaping")
+    if not shaping or not any(gs.seed_of(name, BOTH, tg.SEED_MARK) is not None for name in raw["policies"]):
+        return ""
+    return (f" {BOTH}: the same, trained with the clearance-shaped twin's reward as well (make "
+            f"train-hl-clearance-interventions): each HL step charged {shaping['weight']:g} per metre of clearance "
+            f"missing below {shaping['margin']:g} m (agents/high_level/clearance.py).")
+
+
 def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]], str]]:
     """The tables, (stem, header, rows, caption) each; the seeds table only when a pipeline has two or more seeds."""
     ours = tc.by_policy_of(raw)
     by_policy = {**tcl.baseline_of(raw), **clearance_of(raw), **ours}
     out = [(STEM, tc.HEADER, [row for row in tg.rows(ours) if row[0] != tg.SETS["held_out_dense"][1]],
-            "Expert interventions: the colour twin trained with the expert taking over before close passes")]
+            "Expert interventions: the colour twin trained with the expert taking over before close passes "
+            "(alone and with clearance shaping)")]
     over_seeds = gs.rows(by_policy, seeds_layout())
     if over_seeds:
         out.append((SEEDS_STEM, gs.HEADER, over_seeds, "Expert interventions over RLPD seeds: issue 16's targets"))
