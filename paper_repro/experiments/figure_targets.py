@@ -71,10 +71,11 @@ def pipelines(found: Sequence[Source] | None = None) -> dict[str, list[tuple[int
     return out
 
 
-def _two_lines(name: str) -> tuple[str, str]:
-    """A pipeline's name split before its first ' + ' (the column is narrow)."""
-    head, plus, tail = name.partition(" + ")
-    return head, f"+ {tail}" if plus else ""
+def _name_lines(name: str) -> list[str]:
+    """A pipeline's name on one line per part, each change after the first ' + ' on its own (the column is
+    narrow)."""
+    head, *changes = name.split(" + ")
+    return [head, *(f"+ {change}" for change in changes)]
 
 
 def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | None:
@@ -89,7 +90,8 @@ def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | N
     image = plots.canvas(width, height)
     ax = plots.Axes(image, (0, 0, width, height), (-0.5, len(by_pipeline) - 0.5), (0.0, total + 0.5),
                     ylabel="targets met")
-    labels = plots.canvas(width, 62)  # the pipelines' names above their columns, out of the data's way
+    lines = max(len(_name_lines(name)) for name in by_pipeline)
+    labels = plots.canvas(width, 17 * lines + 28)  # the pipelines' names above their columns, out of the data's way
     ax.hline(total, plots.RED, thickness=1)
     for column, (name, per_seed) in enumerate(by_pipeline.items()):
         values = [float(met) for met, _ in per_seed]
@@ -100,11 +102,10 @@ def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | N
         for k, value in enumerate(values):
             ax.marker(column - 0.2 + 0.4 * (k + 0.5) / len(values), value, plots.GREY, size=4)
         left = int(ax.to_px(column - 0.47, 0.0)[0, 0])
-        first, second = _two_lines(name + (" *" if name == OWN_FAMILY else ""))
-        plots.put_text(labels, first, (left, 16), scale=0.38)
-        plots.put_text(labels, second, (left, 33), scale=0.38)
+        for row, line in enumerate(_name_lines(name + (" *" if name == OWN_FAMILY else ""))):
+            plots.put_text(labels, line, (left, 16 + 17 * row), scale=0.38)
         plots.put_text(labels, f"{len(values)} seeds, {summary.statistic} {seeds.format_number(summary.point)}",
-                       (left, 52), scale=0.36, color_=plots.GREY)
+                       (left, 17 * lines + 18), scale=0.36, color_=plots.GREY)
     legend = plots.legend_band([("per seed", plots.GREY), ("mean (IQM from 5 seeds) + 95 % interval", plots.BLUE),
                                 ("every target", plots.RED)], width, kinds=["o", "line", "line"])
     note = plots.canvas(width, 26)
