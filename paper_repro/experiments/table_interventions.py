@@ -88,14 +88,16 @@ def training_summary(log: list[dict[str, int]]) -> dict[str, Any]:
             "episodes_with": sum(r["interventions"] > 0 for r in log), "expert_share_by_quarter": shares}
 
 
-def _training(committed: Mapping[str, Any] | None) -> dict[str, dict]:
-    """{row name: training summary} from each seed's run folder, else the committed one for the same policy."""
+def _training(committed: Mapping[str, Any] | None, seeds: list[tuple[str, Any, int, Path]] | None = None
+              ) -> dict[str, dict]:
+    """{row name: training summary} of ``seeds`` (default: every trained one) from each seed's run folder, else
+    the committed one for the same policy."""
     from paper_repro.agents.high_level.interventions_train import LOG_FILE, read_log
 
     kept = (committed or {}).get("training", {})
     keys = (committed or {}).get("policy_keys", {})
     out = {}
-    for name, module, seed, folder in _seeds():
+    for name, module, seed, folder in _seeds() if seeds is None else seeds:
         log = read_log(paths.run_dir(module.train_config(seed).run_name, make=False) / LOG_FILE)
         if log:
             out[name] = training_summary(log)
@@ -108,7 +110,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
         fresh: bool = False) -> dict[str, Any]:
     """Evaluate every trained seed, write the tables and, at paper scale, the records."""
     per_area, n_layouts = table_parts.protocol(workers, episodes_per_area, layouts)
-    dirs = policy_dirs()
+    seeds = _seeds()  # once: a seed shipped while this runs waits for the next run, records and training row alike
+    dirs = {name: folder for name, _, _, folder in seeds}
     if not dirs:
         raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: "
                          "make train-hl-interventions (or train-hl-clearance-interventions)")
@@ -119,7 +122,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     raw = {"protocol": protocol, "fingerprint": fingerprint,
            "policies": {name: paths.portable(folder) for name, folder in dirs.items()},
            "policy_keys": {name: tg.policy_key(folder) for name, folder in dirs.items()},
-           "rule": dataclasses.asdict(interventions_hl.RULE), "training": _training(committed),
+           "rule": dataclasses.asdict(interventions_hl.RULE), "training": _training(committed, seeds),
            "shaping": dataclasses.asdict(clearance_interventions_hl.SHAPING),
            "records": [{**r, "policy": name} for name, recs in by_policy.items() for r in recs]}
     results_path = None if is_smoke() else RESULTS_FILE.write(raw)
