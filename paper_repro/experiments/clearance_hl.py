@@ -19,8 +19,9 @@ folders, so either command resumes them). The run folder keeps the shaping it wa
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-from typing import Any
+from typing import Any, Iterator
 
 from paper_repro import paths
 from paper_repro.agents.high_level import run_settings
@@ -40,28 +41,39 @@ def check_shaping(run_folder, shaping: ClearanceShaping, fresh: bool) -> None:
     run_settings.keep(run_folder / SHAPING_FILE, dataclasses.asdict(shaping), "clearance shaping", fresh)
 
 
+@contextlib.contextmanager
+def training_env(hl, run_folder, shaping: ClearanceShaping | None, fresh: bool, env=None) -> Iterator[Any]:
+    """The env an HL run trains in: ``env`` (else a plain HL env for ``hl``, closed afterwards), wrapped in
+    ``shaping`` unless it is None. The shaping numbers are checked against the run folder's before, and written
+    back after a fresh run, because a fresh run empties the folder."""
+    from paper_repro.agents.high_level import evaluate
+
+    if shaping is not None:
+        check_shaping(run_folder, shaping, fresh)
+    plain = env or evaluate.make_env(controller=hl.controller, env_config=hl.env)
+    try:
+        yield plain if shaping is None else ClearancePenalty(plain, shaping)
+    finally:
+        if env is None:
+            plain.close()
+    if fresh and shaping is not None:
+        check_shaping(run_folder, shaping, False)
+
+
 def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_random_trunk: bool = False,
         progress: bool = True) -> dict[str, Any]:
     """Demos and trunk (the colour twin's, made if missing), RLPD with clearance shaping, and shipping; the
     training summary. ``demo_env`` replaces the recording env, ``env`` the plain HL env that the shaping
     wraps, and ``allow_random_trunk`` skips pretraining (tests)."""
-    from paper_repro.agents.high_level import evaluate, ship as ship_lib
+    from paper_repro.agents.high_level import ship as ship_lib
     from paper_repro.agents.high_level.train import train
 
     hl = train_config(seed)  # a bad seed: an error before any work
     run_folder = paths.run_dir(hl.run_name)
     demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
-    check_shaping(run_folder, SHAPING, fresh)
-    plain = env or evaluate.make_env(controller=hl.controller, env_config=hl.env)
-    shaped = ClearancePenalty(plain, SHAPING)
-    try:
+    with training_env(hl, run_folder, SHAPING, fresh, env) as shaped:
         summary = train(hl, demo_path=demos, fresh=fresh, ship=False, trunk_path=trunk, env=shaped,
                         allow_random_trunk=allow_random_trunk, progress=progress)
-    finally:
-        if env is None:
-            plain.close()
-    if fresh:  # train() emptied the run folder: the shaping goes back in
-        check_shaping(run_folder, SHAPING, False)
     target = paths.checkpoints_dir() / shipped_name(seed)
     ship_lib.ship(run_folder, target=target)
     print(f"train-hl-clearance: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min; shipped "

@@ -21,7 +21,7 @@ import dataclasses
 from typing import Any
 
 from paper_repro import paths
-from paper_repro.agents.high_level.clearance import ClearancePenalty, ClearanceShaping
+from paper_repro.agents.high_level.clearance import ClearanceShaping
 from paper_repro.agents.high_level.interventions import InterventionRule
 from paper_repro.experiments import clearance_hl
 from paper_repro.experiments.twin_variant import TwinVariant, demo_config, twin_sources
@@ -46,24 +46,15 @@ def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: 
     """``variant`` of the colour twin trained with :data:`RULE`'s interventions and, unless ``shaping`` is None,
     clearance shaping in its reward (``clearance_hl``'s wrapper, its numbers kept in the run folder); shipped to
     ``variant``'s folder. ``env`` is the plain HL env (the shaping wraps it)."""
-    from paper_repro.agents.high_level import evaluate, interventions_train, ship as ship_lib
+    from paper_repro.agents.high_level import interventions_train, ship as ship_lib
 
     hl = variant.train_config(seed)  # a bad seed: an error before any work
     run_folder = paths.run_dir(hl.run_name)
     demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
-    if shaping is not None:
-        clearance_hl.check_shaping(run_folder, shaping, fresh)
-    plain = env or evaluate.make_env(controller=hl.controller, env_config=hl.env)
-    try:
+    with clearance_hl.training_env(hl, run_folder, shaping, fresh, env) as train_env:
         summary = interventions_train.train(
-            hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk, fresh=fresh,
-            env=plain if shaping is None else ClearancePenalty(plain, shaping), allow_random_trunk=allow_random_trunk,
-            progress=progress)
-    finally:
-        if env is None:
-            plain.close()
-    if fresh and shaping is not None:  # a fresh run emptied the run folder: the shaping goes back in
-        clearance_hl.check_shaping(run_folder, shaping, False)
+            hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk, fresh=fresh, env=train_env,
+            allow_random_trunk=allow_random_trunk, progress=progress)
     target = paths.checkpoints_dir() / variant.shipped_name(seed)
     ship_lib.ship(run_folder, target=target)
     command = "train-hl-" + variant.change.replace("_", "-")
