@@ -64,7 +64,6 @@ def _trajectories(name: str, areas, title: str, out: str) -> Path | str:
 
 def _demo_figures() -> list[Path] | str:
     from paper_repro.demos import dataset, figures as demo_figures
-    from paper_repro.experiments import demos
 
     out = [demo_figures.tool_view_figure()]
     folder = dataset.default_demo_path()
