@@ -231,4 +231,4 @@ def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_r
     again = tiv.run(workers=1, episodes_per_area=1, layouts=1)["raw"]
     assert again["training"] == raw["training"] and again["records"] == raw["records"]
     monkeypatch.setattr(tiv.tg, "policy_key", lambda folder: "another policy")
-    assert tiv._training(raw) == {}  # the committed rows belong to the policy that made them
+    assert tiv._training(raw, tiv._seeds()) == {}  # the committed rows belong to the policy that made them

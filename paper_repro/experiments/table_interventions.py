@@ -70,9 +70,10 @@ def _seeds() -> list[tuple[str, Any, int, Path]]:
             for seed, folder in module.seed_folders().items()]
 
 
-def policy_dirs() -> dict[str, Path]:
-    """{row name: folder} of the intervention-trained pipelines' seeds (seed 0: the pipeline's label)."""
-    return {name: folder for name, _, _, folder in _seeds()}
+def policy_dirs(seeds: list[tuple[str, Any, int, Path]] | None = None) -> dict[str, Path]:
+    """{row name: folder} of ``seeds`` (default: the intervention-trained pipelines' trained seeds; seed 0: the
+    pipeline's label)."""
+    return {name: folder for name, _, _, folder in (_seeds() if seeds is None else seeds)}
 
 
 def training_summary(log: list[dict[str, int]]) -> dict[str, Any]:
@@ -88,16 +89,15 @@ def training_summary(log: list[dict[str, int]]) -> dict[str, Any]:
             "episodes_with": sum(r["interventions"] > 0 for r in log), "expert_share_by_quarter": shares}
 
 
-def _training(committed: Mapping[str, Any] | None, seeds: list[tuple[str, Any, int, Path]] | None = None
-              ) -> dict[str, dict]:
-    """{row name: training summary} of ``seeds`` (default: every trained one) from each seed's run folder, else
-    the committed one for the same policy."""
+def _training(committed: Mapping[str, Any] | None, seeds: list[tuple[str, Any, int, Path]]) -> dict[str, dict]:
+    """{row name: training summary} of ``seeds`` (``_seeds()``'s rows) from each seed's run folder, else the
+    committed one for the same policy."""
     from paper_repro.agents.high_level.interventions_train import LOG_FILE, read_log
 
     kept = (committed or {}).get("training", {})
     keys = (committed or {}).get("policy_keys", {})
     out = {}
-    for name, module, seed, folder in _seeds() if seeds is None else seeds:
+    for name, module, seed, folder in seeds:
         log = read_log(paths.run_dir(module.train_config(seed).run_name, make=False) / LOG_FILE)
         if log:
             out[name] = training_summary(log)
@@ -111,7 +111,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     """Evaluate every trained seed, write the tables and, at paper scale, the records."""
     per_area, n_layouts = table_parts.protocol(workers, episodes_per_area, layouts)
     seeds = _seeds()  # once: a seed shipped while this runs waits for the next run, records and training row alike
-    dirs = {name: folder for name, _, _, folder in seeds}
+    dirs = policy_dirs(seeds)
     if not dirs:
         raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: "
                          "make train-hl-interventions (or train-hl-clearance-interventions)")
