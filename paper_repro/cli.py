@@ -277,6 +277,16 @@ COMMANDS: dict[str, Command] = {
                 help="RLPD seed (default 0); K >= 1 ships to ..._clearance_interventions_seed<K>, on the same demos "
                      "and trunk")),
     ),
+    "train-hl-wide-interventions": Command(
+        "paper_repro.experiments.wide_interventions_hl:run",
+        "beyond the paper: train-hl-interventions with a wider take-over margin (the expert takes over before a "
+        "subgoal passes nearer than 0.8 m to an obstacle, not 0.6 m), shipped to "
+        "data/checkpoints/hl_rlpd_randomised_colours_wide_interventions, for table-interventions (resumes)",
+        (option("--fresh", action="store_true", help="discard the run and start over (the twin's demos and trunk stay)"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0); K >= 1 ships to ..._wide_interventions_seed<K>, on the same demos and "
+                     "trunk")),
+    ),
     "train-hl-smooth": Command(
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "

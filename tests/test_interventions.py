@@ -15,7 +15,7 @@ from paper_repro.agents.high_level import interventions_train
 from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.interventions import Intervener, InterventionRule, refused_reward, subgoal_xy
 from paper_repro.config import ConfigError, HighLevelEnvConfig
-from paper_repro.experiments import clearance_interventions_hl, interventions_hl, randomised_hl
+from paper_repro.experiments import clearance_interventions_hl, interventions_hl, randomised_hl, wide_interventions_hl
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.experiments import table_interventions as tiv
 from paper_repro.scenario import get_scenario
@@ -175,6 +175,7 @@ def test_bad_protocols_and_no_trained_seed_are_refused_before_any_work(monkeypat
         tiv.run(episodes_per_area=0)
     monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {})
     monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
+    monkeypatch.setattr(wide_interventions_hl, "seed_folders", lambda: {})
     with pytest.raises(SystemExit, match=r"no seed of an intervention-trained pipeline is trained"):
         tiv.run(workers=1, episodes_per_area=1, layouts=1)
 
@@ -209,6 +210,7 @@ def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_r
     folder = paths.shipped("checkpoints/hl_rlpd_randomised")
     monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {0: folder})
     monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
+    monkeypatch.setattr(wide_interventions_hl, "seed_folders", lambda: {})
     run_folder = paths.run_dir(interventions_hl.train_config(0).run_name)
     log = [{"episode": i + 1, "env_steps": 5 * (i + 1), "steps": 5, "interventions": 1 - i % 2,
             "expert_steps": 2 * (1 - i % 2), "success": 0, "collision": 0} for i in range(4)]
@@ -217,6 +219,7 @@ def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_r
     raw = result["raw"]
     assert result["records"] is None and len(raw["records"]) == 8 + 1 + 1
     assert raw["training"] == {tiv.LABEL: tiv.training_summary(log)} and raw["rule"]["trigger"] == 0.6
+    assert raw["rules"][tiv.WIDE]["trigger"] == 0.8 and raw["rules"][tiv.LABEL] == raw["rule"]
     assert "| 20 | 4 | 2 | 50 |" in (paths.figures_dir() / "table_interventions_training.md").read_text() \
         .replace(".0 |", " |")
     (run_folder / interventions_train.LOG_FILE).unlink()

@@ -42,8 +42,9 @@ def run(seed: int = 0, fresh: bool = False, demo_env=None, env=None, allow_rando
 
 
 def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: int = 0, fresh: bool = False,
-                  demo_env=None, env=None, allow_random_trunk: bool = False, progress: bool = True) -> dict[str, Any]:
-    """``variant`` of the colour twin trained with :data:`RULE`'s interventions and, unless ``shaping`` is None,
+                  demo_env=None, env=None, allow_random_trunk: bool = False, progress: bool = True, *,
+                  rule: InterventionRule = RULE) -> dict[str, Any]:
+    """``variant`` of the colour twin trained with ``rule``'s interventions and, unless ``shaping`` is None,
     clearance shaping in its reward (``clearance_hl``'s wrapper, its numbers kept in the run folder); shipped to
     ``variant``'s folder. ``env`` is the plain HL env (the shaping wraps it)."""
     from paper_repro.agents.high_level import interventions_train, ship as ship_lib
@@ -53,7 +54,7 @@ def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: 
     demos, trunk = twin_sources(demo_env, allow_random_trunk, progress)
     with clearance_hl.training_env(hl, run_folder, shaping, fresh, env) as train_env:
         summary = interventions_train.train(
-            hl, RULE, demo_config().expert, demo_path=demos, trunk_path=trunk, fresh=fresh, env=train_env,
+            hl, rule, demo_config().expert, demo_path=demos, trunk_path=trunk, fresh=fresh, env=train_env,
             allow_random_trunk=allow_random_trunk, progress=progress)
     target = paths.checkpoints_dir() / variant.shipped_name(seed)
     ship_lib.ship(run_folder, target=target)
@@ -61,4 +62,5 @@ def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: 
     print(f"{command}: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
           f"{summary['interventions']} interventions ({summary['expert_steps']} expert steps); shipped to {target}")
     extra = {} if shaping is None else {"shaping": dataclasses.asdict(shaping)}
-    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed, **extra}
+    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed,
+            "rule": dataclasses.asdict(rule), **extra}

@@ -4,14 +4,15 @@ twin's collisions in the paper's scene into successes, seed after seed?
 ``train-hl-interventions`` trains the colour twin with one change, HIL-SERL's: the scripted expert
 takes over before a subgoal passes nearer than 0.6 m to an obstacle, and the refused subgoal is
 charged as a collision (``agents.high_level.interventions``); ``train-hl-clearance-interventions``
-trains it with ``train-hl-clearance``'s shaped reward as well. This table flies both pipelines' seeds on
+trains it with ``train-hl-clearance``'s shaped reward as well, and ``train-hl-wide-interventions`` with
+the expert taking over from 0.8 m instead. This table flies both pipelines' seeds on
 ``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies the clearance-shaped
 seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts and flight code), and
 sets them beside the colour twin's seeds (``table_colours.json``) and the clearance-shaped twin's
 (``table_clearance.json``), each used only for the same protocol:
 
     figures/table_interventions.{md,csv,tex}           per area: successes, collisions, path / RRT*
-    figures/table_interventions_seeds.{md,csv,tex}     the four pipelines over their seeds, on issue 16's targets
+    figures/table_interventions_seeds.{md,csv,tex}     the five pipelines over their seeds, on issue 16's targets
     figures/table_interventions_passes.{md,csv,tex}    their successful runs' closest passes to an obstacle
     figures/table_interventions_training.{md,csv,tex}  how often the expert flew, over each seed's training
 
@@ -30,6 +31,7 @@ from typing import Any, Mapping
 from paper_repro import paths
 from paper_repro.config import is_smoke, scale
 from paper_repro.experiments import clearance_episodes, clearance_interventions_hl, interventions_hl
+from paper_repro.experiments import wide_interventions_hl
 from paper_repro.experiments import generalisation_seeds as gs
 from paper_repro.experiments import table_clearance as tcl
 from paper_repro.experiments import table_colours as tc
@@ -43,7 +45,9 @@ PASSES_STEM = f"{STEM}_passes"
 TRAINING_STEM = f"{STEM}_training"
 LABEL = "randomised colours + expert interventions"
 BOTH = "randomised colours + clearance shaping + expert interventions"
-PIPELINES = {LABEL: interventions_hl, BOTH: clearance_interventions_hl}  # {row label: its training module}
+WIDE = f"{LABEL} ({wide_interventions_hl.TRIGGER:g} m trigger)"
+# {row label: its training module}
+PIPELINES = {LABEL: interventions_hl, BOTH: clearance_interventions_hl, WIDE: wide_interventions_hl}
 BASELINE = tc.COLOURS  # the same pipeline trained alone
 CLEARANCE = tcl.LABEL  # the same pipeline with clearance shaping instead
 QUARTERS = 4  # the training rows' stretches of env steps
@@ -124,6 +128,7 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
            "policy_keys": {name: tg.policy_key(folder) for name, folder in dirs.items()},
            "rule": dataclasses.asdict(interventions_hl.RULE), "training": _training(committed, seeds),
            "shaping": dataclasses.asdict(clearance_interventions_hl.SHAPING),
+           "rules": {label: dataclasses.asdict(module.RULE) for label, module in PIPELINES.items()},
            "records": [{**r, "policy": name} for name, recs in by_policy.items() for r in recs]}
     results_path = None if is_smoke() else RESULTS_FILE.write(raw)
     return {"table": write(raw), "records": results_path, "raw": raw}
@@ -170,7 +175,7 @@ def notes(raw: Mapping[str, Any], others: Mapping[str, list[dict]]) -> list[str]
         f"and flies {rule['hold']} HL step(s); the online buffer stores what was flown"
         + (", and the refused subgoal as a transition that ends in the collision penalty" if rule["penalty"] else "")
         + " (agents/high_level/interventions.py). Evaluation flies the policy alone."
-        + both(raw) + " Seeds: "
+        + both(raw) + wide(raw) + " Seeds: "
         + ", ".join(f"{name} = {folder}" for name, folder in raw["policies"].items()) + ".",
         f"Episodes: table-colours' sets (a)-(c), {protocol['episodes_per_area']} episode(s) per area of the paper's "
         f"scene and {protocol['layouts']} held-out layouts per set, the same reset seeds and layouts. Beside it: "
@@ -193,6 +198,15 @@ def both(raw: Mapping[str, Any]) -> str:
     return (f" {BOTH}: the same, trained with the clearance-shaped twin's reward as well (make "
             f"train-hl-clearance-interventions): each HL step charged {shaping['weight']:g} per metre of clearance "
             f"missing below {shaping['margin']:g} m (agents/high_level/clearance.py).")
+
+
+def wide(raw: Mapping[str, Any]) -> str:
+    """The note's sentence on the pipeline with the wider trigger (none before it has a seed in the records)."""
+    rule = raw.get("rules", {}).get(WIDE)
+    if not rule or not any(gs.seed_of(name, WIDE, tg.SEED_MARK) is not None for name in raw["policies"]):
+        return ""
+    return (f" {WIDE}: the same rule with the expert taking over from {rule['trigger']:g} m (make "
+            "train-hl-wide-interventions): the hull plus the LL's worst cross-track error on turning paths.")
 
 
 def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]], str]]:
