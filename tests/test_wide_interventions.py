@@ -71,7 +71,7 @@ def test_training_keeps_the_wide_rule_and_refuses_a_resume_with_the_narrow_one(m
         env.close()
     run_folder = paths.run_dir(hl.run_name)
     kept = json.loads((run_folder / interventions_train.RULE_FILE).read_text())
-    assert kept == summary["rule"] == summary["intervention_rule"] == {"trigger": 0.8, "hold": 2, "penalty": True}
+    assert kept == summary["intervention_rule"] == {"trigger": 0.8, "hold": 2, "penalty": True}
     assert json.loads((run_folder / "config.json").read_text())["interventions"]["trigger"] == 0.8
     shipped = wide.shipped_dir(0)
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_colours_wide_interventions"

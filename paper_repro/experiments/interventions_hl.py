@@ -62,5 +62,4 @@ def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: 
     print(f"{command}: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
           f"{summary['interventions']} interventions ({summary['expert_steps']} expert steps); shipped to {target}")
     extra = {} if shaping is None else {"shaping": dataclasses.asdict(shaping)}
-    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed,
-            "rule": dataclasses.asdict(rule), **extra}
+    return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed, **extra}

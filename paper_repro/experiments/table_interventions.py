@@ -5,7 +5,7 @@ twin's collisions in the paper's scene into successes, seed after seed?
 takes over before a subgoal passes nearer than 0.6 m to an obstacle, and the refused subgoal is
 charged as a collision (``agents.high_level.interventions``); ``train-hl-clearance-interventions``
 trains it with ``train-hl-clearance``'s shaped reward as well, and ``train-hl-wide-interventions`` with
-the expert taking over from 0.8 m instead. This table flies both pipelines' seeds on
+the expert taking over from 0.8 m instead. This table flies every such pipeline's seeds on
 ``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies the clearance-shaped
 seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts and flight code), and
 sets them beside the colour twin's seeds (``table_colours.json``) and the clearance-shaped twin's
@@ -117,8 +117,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     seeds = _seeds()  # once: a seed shipped while this runs waits for the next run, records and training row alike
     dirs = policy_dirs(seeds)
     if not dirs:
-        raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: "
-                         "make train-hl-interventions (or train-hl-clearance-interventions)")
+        raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: make "
+                         "train-hl-interventions (or train-hl-clearance-interventions, train-hl-wide-interventions)")
     committed = None if fresh else read_results()
     protocol, fingerprint, by_policy = clearance_episodes.measure(
         dirs, per_area, n_layouts, workers, paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
