@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions table-interventions figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions train-hl-interventions-in-demos table-interventions figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -146,6 +146,9 @@ train-hl-clearance-interventions: $(VENV_STAMP) ## The colour twin trained with 
 
 train-hl-wide-interventions: $(VENV_STAMP) ## The intervention-trained colour twin with the expert taking over from 0.8 m instead of 0.6 m, shipped beside it (ARGS="--seed K"; resumes)
 	$(PY) -m paper_repro train-hl-wide-interventions $(ARGS)
+
+train-hl-interventions-in-demos: $(VENV_STAMP) ## The intervention-trained colour twin with the expert's steps also in the demos' half of each batch (HIL-SERL), shipped beside it (ARGS="--seed K"; resumes)
+	$(PY) -m paper_repro train-hl-interventions-in-demos $(ARGS)
 
 table-interventions: $(VENV_STAMP) ## Table: the intervention-trained colour twin's RLPD seeds (without and with clearance shaping, and with a 0.8 m trigger) beside the colour twin's and the clearance-shaped twin's on issue 16's targets
 	$(PY) -m paper_repro table-interventions $(W) $(ARGS)

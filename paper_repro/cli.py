@@ -287,6 +287,16 @@ COMMANDS: dict[str, Command] = {
                 help="RLPD seed (default 0); K >= 1 ships to ..._wide_interventions_seed<K>, on the same demos and "
                      "trunk")),
     ),
+    "train-hl-interventions-in-demos": Command(
+        "paper_repro.experiments.interventions_in_demos_hl:run",
+        "beyond the paper: train-hl-interventions with the expert's flown steps also in the demos' half of every "
+        "update batch (HIL-SERL), shipped to data/checkpoints/hl_rlpd_randomised_colours_interventions_in_demos, "
+        "for table-interventions (resumes)",
+        (option("--fresh", action="store_true", help="discard the run and start over (the twin's demos and trunk stay)"),
+         option("--seed", type=non_negative_int, default=0,
+                help="RLPD seed (default 0); K >= 1 ships to ..._interventions_in_demos_seed<K>, on the same demos "
+                     "and trunk")),
+    ),
     "train-hl-smooth": Command(
         "paper_repro.experiments.smooth_hl:run",
         "beyond SERL: train-hl with CAPS' smoothness term in the actor's loss, shipped beside the paper's policy to "

@@ -20,3 +20,19 @@ if "PAPER_REPRO_ROOT" not in os.environ:
     _root = tempfile.mkdtemp(prefix="paper_repro_test_root_")
     os.environ["PAPER_REPRO_ROOT"] = _root
     atexit.register(shutil.rmtree, _root, ignore_errors=True)
+
+
+import pytest  # noqa: E402  (after the environment defaults above)
+
+
+@pytest.fixture
+def intervention_seeds(monkeypatch):
+    """``set_seeds({module: {seed: folder}})`` makes those the trained seeds of ``table-interventions``' pipelines
+    and leaves every other pipeline without one, so a test does not depend on which seeds are shipped."""
+    from paper_repro.experiments import table_interventions
+
+    def set_seeds(found):
+        for module in table_interventions.PIPELINES.values():
+            monkeypatch.setattr(module, "seed_folders", lambda folders=dict(found.get(module, {})): folders)
+
+    return set_seeds

@@ -15,7 +15,7 @@ from paper_repro.agents.high_level import buffers, interventions_train
 from paper_repro.agents.high_level.clearance import ClearancePenalty, ClearanceShaping
 from paper_repro.agents.high_level.interventions import Intervener
 from paper_repro.config import ConfigError
-from paper_repro.experiments import clearance_hl, interventions_hl, randomised_hl, wide_interventions_hl
+from paper_repro.experiments import clearance_hl, interventions_hl, randomised_hl
 from paper_repro.experiments import clearance_interventions_hl as both
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.experiments import table_interventions as tiv
@@ -85,18 +85,17 @@ def test_training_steps_the_shaped_env_stores_its_rewards_and_keeps_both_setting
     assert all(s <= p + 1e-9 for s, p in zip(shaped, plain)) and any(s < p - 1e-6 for s, p in zip(shaped, plain))
     assert json.loads((run_folder / clearance_hl.SHAPING_FILE).read_text()) == summary["shaping"] \
         == {"margin": 5.0, "weight": 20.0}
-    assert json.loads((run_folder / interventions_train.RULE_FILE).read_text()) == dataclasses.asdict(both.RULE)
+    assert json.loads((run_folder / interventions_train.RULE_FILE).read_text()) == both.RULE.settings()
     shipped = both.shipped_dir(0)
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_colours_clearance_interventions"
 
 
-def test_the_table_flies_both_intervention_pipelines_and_names_the_shaping_only_with_its_seeds(monkeypatch, tmp_path):
-    monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {0: tmp_path / "a", 2: tmp_path / "b"})
-    monkeypatch.setattr(both, "seed_folders", lambda: {1: tmp_path / "c"})
-    monkeypatch.setattr(wide_interventions_hl, "seed_folders", lambda: {})
+def test_the_table_flies_both_intervention_pipelines_and_names_the_shaping_only_with_its_seeds(intervention_seeds,
+                                                                                              tmp_path):
+    intervention_seeds({interventions_hl: {0: tmp_path / "a", 2: tmp_path / "b"}, both: {1: tmp_path / "c"}})
     assert tiv.policy_dirs() == {tiv.LABEL: tmp_path / "a", tg.seed_label(tiv.LABEL, 2): tmp_path / "b",
                                  tg.seed_label(tiv.BOTH, 1): tmp_path / "c"}
-    assert tiv.seeds_layout().variants[-3:] == (tiv.LABEL, tiv.BOTH, tiv.WIDE)
+    assert tiv.seeds_layout().variants[-4:] == (tiv.LABEL, tiv.BOTH, tiv.WIDE, tiv.IN_DEMOS)
     raw = {"policies": {tiv.LABEL: "a"}, "shaping": {"margin": 1.0, "weight": 20.0}}
     assert tiv.both(raw) == "" and tiv.both({**raw, "policies": {tiv.LABEL: "a", tiv.BOTH: "b"}}).startswith(
         f" {tiv.BOTH}: the same, trained with the clearance-shaped twin's reward as well")

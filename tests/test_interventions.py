@@ -15,7 +15,7 @@ from paper_repro.agents.high_level import interventions_train
 from paper_repro.agents.high_level import policy as policy_lib
 from paper_repro.agents.high_level.interventions import Intervener, InterventionRule, refused_reward, subgoal_xy
 from paper_repro.config import ConfigError, HighLevelEnvConfig
-from paper_repro.experiments import clearance_interventions_hl, interventions_hl, randomised_hl, wide_interventions_hl
+from paper_repro.experiments import interventions_hl, randomised_hl
 from paper_repro.experiments import table_generalisation as tg
 from paper_repro.experiments import table_interventions as tiv
 from paper_repro.scenario import get_scenario
@@ -170,12 +170,10 @@ def test_a_training_log_is_summarised_by_quarters_of_its_env_steps():
         tiv.training_summary([])
 
 
-def test_bad_protocols_and_no_trained_seed_are_refused_before_any_work(monkeypatch):
+def test_bad_protocols_and_no_trained_seed_are_refused_before_any_work(intervention_seeds):
     with pytest.raises(ValueError, match=r"episodes_per_area = 0"):
         tiv.run(episodes_per_area=0)
-    monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {})
-    monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
-    monkeypatch.setattr(wide_interventions_hl, "seed_folders", lambda: {})
+    intervention_seeds({})
     with pytest.raises(SystemExit, match=r"no seed of an intervention-trained pipeline is trained"):
         tiv.run(workers=1, episodes_per_area=1, layouts=1)
 
@@ -203,14 +201,12 @@ def test_the_tables_are_redrawn_from_their_records_alone(monkeypatch):
     assert tiv.from_results().startswith("skipped: no data/results/table_interventions.json")
 
 
-def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_run(monkeypatch):
+def test_a_smoke_run_writes_the_tables_and_keeps_the_training_rows_without_the_run(monkeypatch, intervention_seeds):
     """The shipped randomised policy as seed 0, one episode per area and set, with a training log in its run
     folder; a rerun without the log (a clone has no data/runs) keeps the committed training rows and flies
     nothing."""
     folder = paths.shipped("checkpoints/hl_rlpd_randomised")
-    monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {0: folder})
-    monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
-    monkeypatch.setattr(wide_interventions_hl, "seed_folders", lambda: {})
+    intervention_seeds({interventions_hl: {0: folder}})
     run_folder = paths.run_dir(interventions_hl.train_config(0).run_name)
     log = [{"episode": i + 1, "env_steps": 5 * (i + 1), "steps": 5, "interventions": 1 - i % 2,
             "expert_steps": 2 * (1 - i % 2), "success": 0, "collision": 0} for i in range(4)]

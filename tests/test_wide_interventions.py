@@ -77,14 +77,12 @@ def test_training_keeps_the_wide_rule_and_refuses_a_resume_with_the_narrow_one(m
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_colours_wide_interventions"
 
 
-def test_the_table_flies_the_wide_pipeline_and_names_its_trigger_only_with_its_seeds(monkeypatch, tmp_path):
-    monkeypatch.setattr(interventions_hl, "seed_folders", lambda: {0: tmp_path / "a"})
-    monkeypatch.setattr(clearance_interventions_hl, "seed_folders", lambda: {})
-    monkeypatch.setattr(wide, "seed_folders", lambda: {0: tmp_path / "w", 1: tmp_path / "x"})
+def test_the_table_flies_the_wide_pipeline_and_names_its_trigger_only_with_its_seeds(intervention_seeds, tmp_path):
+    intervention_seeds({interventions_hl: {0: tmp_path / "a"}, wide: {0: tmp_path / "w", 1: tmp_path / "x"}})
     assert tiv.policy_dirs() == {tiv.LABEL: tmp_path / "a", tiv.WIDE: tmp_path / "w",
                                  tg.seed_label(tiv.WIDE, 1): tmp_path / "x"}
     assert tiv.WIDE == "randomised colours + expert interventions (0.8 m trigger)"
-    assert tiv.seeds_layout().variants[-3:] == (tiv.LABEL, tiv.BOTH, tiv.WIDE)
+    assert tiv.seeds_layout().variants[-4:] == (tiv.LABEL, tiv.BOTH, tiv.WIDE, tiv.IN_DEMOS)
     rules = {tiv.WIDE: dataclasses.asdict(wide.RULE)}
     assert tiv.wide({"policies": {tiv.LABEL: "a"}, "rules": rules}) == ""
     assert tiv.wide({"policies": {tiv.WIDE: "w"}, "rules": rules}).startswith(

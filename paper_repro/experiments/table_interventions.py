@@ -4,15 +4,16 @@ twin's collisions in the paper's scene into successes, seed after seed?
 ``train-hl-interventions`` trains the colour twin with one change, HIL-SERL's: the scripted expert
 takes over before a subgoal passes nearer than 0.6 m to an obstacle, and the refused subgoal is
 charged as a collision (``agents.high_level.interventions``); ``train-hl-clearance-interventions``
-trains it with ``train-hl-clearance``'s shaped reward as well, and ``train-hl-wide-interventions`` with
-the expert taking over from 0.8 m instead. This table flies every such pipeline's seeds on
+trains it with ``train-hl-clearance``'s shaped reward as well, ``train-hl-wide-interventions`` with
+the expert taking over from 0.8 m instead, and ``train-hl-interventions-in-demos`` with the expert's
+flown steps also in the demos' half of every batch (HIL-SERL's demo buffer). This table flies every such pipeline's seeds on
 ``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies the clearance-shaped
 seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts and flight code), and
 sets them beside the colour twin's seeds (``table_colours.json``) and the clearance-shaped twin's
 (``table_clearance.json``), each used only for the same protocol:
 
     figures/table_interventions.{md,csv,tex}           per area: successes, collisions, path / RRT*
-    figures/table_interventions_seeds.{md,csv,tex}     the five pipelines over their seeds, on issue 16's targets
+    figures/table_interventions_seeds.{md,csv,tex}     the pipelines over their seeds, on issue 16's targets
     figures/table_interventions_passes.{md,csv,tex}    their successful runs' closest passes to an obstacle
     figures/table_interventions_training.{md,csv,tex}  how often the expert flew, over each seed's training
 
@@ -31,7 +32,7 @@ from typing import Any, Mapping
 from paper_repro import paths
 from paper_repro.config import is_smoke, scale
 from paper_repro.experiments import clearance_episodes, clearance_interventions_hl, interventions_hl
-from paper_repro.experiments import wide_interventions_hl
+from paper_repro.experiments import interventions_in_demos_hl, wide_interventions_hl
 from paper_repro.experiments import generalisation_seeds as gs
 from paper_repro.experiments import table_clearance as tcl
 from paper_repro.experiments import table_colours as tc
@@ -46,8 +47,10 @@ TRAINING_STEM = f"{STEM}_training"
 LABEL = "randomised colours + expert interventions"
 BOTH = "randomised colours + clearance shaping + expert interventions"
 WIDE = f"{LABEL} ({wide_interventions_hl.TRIGGER:g} m trigger)"
+IN_DEMOS = f"{LABEL} (expert steps in the demo half)"
 # {row label: its training module}
-PIPELINES = {LABEL: interventions_hl, BOTH: clearance_interventions_hl, WIDE: wide_interventions_hl}
+PIPELINES = {LABEL: interventions_hl, BOTH: clearance_interventions_hl, WIDE: wide_interventions_hl,
+             IN_DEMOS: interventions_in_demos_hl}
 BASELINE = tc.COLOURS  # the same pipeline trained alone
 CLEARANCE = tcl.LABEL  # the same pipeline with clearance shaping instead
 QUARTERS = 4  # the training rows' stretches of env steps
@@ -118,7 +121,8 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     dirs = policy_dirs(seeds)
     if not dirs:
         raise SystemExit(f"{STEM}: no seed of an intervention-trained pipeline is trained: make "
-                         "train-hl-interventions (or train-hl-clearance-interventions, train-hl-wide-interventions)")
+                         "train-hl-interventions (or train-hl-clearance-interventions, train-hl-wide-interventions, "
+                         "train-hl-interventions-in-demos)")
     committed = None if fresh else read_results()
     protocol, fingerprint, by_policy = clearance_episodes.measure(
         dirs, per_area, n_layouts, workers, paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
@@ -126,9 +130,9 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     raw = {"protocol": protocol, "fingerprint": fingerprint,
            "policies": {name: paths.portable(folder) for name, folder in dirs.items()},
            "policy_keys": {name: tg.policy_key(folder) for name, folder in dirs.items()},
-           "rule": dataclasses.asdict(interventions_hl.RULE), "training": _training(committed, seeds),
+           "rule": interventions_hl.RULE.settings(), "training": _training(committed, seeds),
            "shaping": dataclasses.asdict(clearance_interventions_hl.SHAPING),
-           "rules": {label: dataclasses.asdict(module.RULE) for label, module in PIPELINES.items()},
+           "rules": {label: module.RULE.settings() for label, module in PIPELINES.items()},
            "records": [{**r, "policy": name} for name, recs in by_policy.items() for r in recs]}
     results_path = None if is_smoke() else RESULTS_FILE.write(raw)
     return {"table": write(raw), "records": results_path, "raw": raw}
@@ -175,7 +179,7 @@ def notes(raw: Mapping[str, Any], others: Mapping[str, list[dict]]) -> list[str]
         f"and flies {rule['hold']} HL step(s); the online buffer stores what was flown"
         + (", and the refused subgoal as a transition that ends in the collision penalty" if rule["penalty"] else "")
         + " (agents/high_level/interventions.py). Evaluation flies the policy alone."
-        + both(raw) + wide(raw) + " Seeds: "
+        + both(raw) + wide(raw) + in_demos(raw) + " Seeds: "
         + ", ".join(f"{name} = {folder}" for name, folder in raw["policies"].items()) + ".",
         f"Episodes: table-colours' sets (a)-(c), {protocol['episodes_per_area']} episode(s) per area of the paper's "
         f"scene and {protocol['layouts']} held-out layouts per set, the same reset seeds and layouts. Beside it: "
@@ -207,6 +211,16 @@ def wide(raw: Mapping[str, Any]) -> str:
         return ""
     return (f" {WIDE}: the same rule with the expert taking over from {rule['trigger']:g} m (make "
             "train-hl-wide-interventions): the hull plus the LL's worst cross-track error on turning paths.")
+
+
+def in_demos(raw: Mapping[str, Any]) -> str:
+    """The note's sentence on the pipeline whose expert steps join the demos (none before it has a seed in the
+    records)."""
+    rule = raw.get("rules", {}).get(IN_DEMOS)
+    if not rule or not any(gs.seed_of(name, IN_DEMOS, tg.SEED_MARK) is not None for name in raw["policies"]):
+        return ""
+    return (f" {IN_DEMOS}: the same rule, with every step the expert flew also drawn into the demos' half of each "
+            "update batch beside the demos' own rows (make train-hl-interventions-in-demos; HIL-SERL's demo buffer).")
 
 
 def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]], str]]:

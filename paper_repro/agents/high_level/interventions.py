@@ -12,7 +12,9 @@ obstacle's footprint (vehicle centre to footprint, ``planning.map2d`` uninflated
 replans from the vehicle's pose and flies this step and the next ``hold - 1`` instead. The
 trainer stores what was flown (``interventions_train``), and, when ``penalty`` is on, the proposal
 that was refused as a transition of its own that ends the episode with the collision penalty, as
-if it had been flown into the obstacle (RLIF's signal, in the env's reward units).
+if it had been flown into the obstacle (RLIF's signal, in the env's reward units). With ``into_demos``
+the expert's flown transitions also join the demonstrations' half of every update batch, as
+HIL-SERL adds its interventions to the demo buffer (``interventions_train.mixed_batch``).
 
 It reads the simulator's true geometry and pose, as the expert did when it recorded the demos; the
 policy sees only its camera, sonar and proprioception, and evaluation flies it alone.
@@ -42,12 +44,22 @@ class InterventionRule:
     trigger: float = DemoConfig().expert.hard_clearance  # m: the expert's hard limit (the hull: ~0.43 m)
     hold: int = 2  # HL steps the expert flies once it takes over (this one included)
     penalty: bool = True  # store the refused proposal as a collision (RLIF)
+    into_demos: bool = False  # the expert's flown transitions also feed the demo half of each batch (HIL-SERL)
 
     def __post_init__(self) -> None:
         check_number(self, "trigger", low=0.0, low_open=True, high=5.0)
         check_number(self, "hold", low=1, high=100, integer=True)
-        if not isinstance(self.penalty, bool):
-            raise TypeError(f"InterventionRule.penalty = {self.penalty!r} is not allowed: True or False")
+        for name in ("penalty", "into_demos"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"InterventionRule.{name} = {getattr(self, name)!r} is not allowed: True or False")
+
+    def settings(self) -> dict[str, Any]:
+        """The rule as run folders and results files keep it: ``into_demos`` only when on, so the runs and
+        records made before it existed keep matching their rule."""
+        kept = dataclasses.asdict(self)
+        if not self.into_demos:
+            del kept["into_demos"]
+        return kept
 
 
 def subgoal_xy(action: np.ndarray, frame: np.ndarray) -> np.ndarray:
