@@ -152,6 +152,8 @@ def test_training_lists_the_expert_rows_feeds_them_to_the_demo_half_and_finds_th
         env.close()
     shipped = in_demos.shipped_dir(0)
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_colours_interventions_in_demos"
+    kept = interventions_train.read_log(shipped / interventions_train.LOG_FILE)  # the first run's, beside its policy
+    assert sum(r["expert_steps"] for r in kept) == summary["expert_steps"] and kept[-1]["env_steps"] == summary["env_steps"]
 
 
 def test_the_table_flies_the_pipeline_and_names_it_only_with_its_seeds(intervention_seeds, tmp_path):
@@ -163,3 +165,20 @@ def test_the_table_flies_the_pipeline_and_names_it_only_with_its_seeds(intervent
     assert tiv.in_demos({"policies": {tiv.LABEL: "a"}, "rules": rules}) == ""
     assert tiv.in_demos({"policies": {tiv.IN_DEMOS: "d"}, "rules": rules}).startswith(
         f" {tiv.IN_DEMOS}: the same rule, with every step the expert flew also drawn into the demos' half")
+
+
+def test_a_seeds_training_row_comes_from_the_log_shipped_beside_it_when_its_run_is_gone(intervention_seeds, tmp_path):
+    shipped, run_folder = tmp_path / "shipped", tmp_path / "run"
+    shipped.mkdir()
+    run_folder.mkdir()
+    log = [{"episode": 1, "env_steps": 40, "steps": 40, "interventions": 2, "expert_steps": 4, "success": 1,
+            "collision": 0}, {"episode": 2, "env_steps": 80, "steps": 40, "interventions": 0, "expert_steps": 0,
+                              "success": 0, "collision": 1}]
+    interventions_train._write_log(run_folder / interventions_train.LOG_FILE, log)
+    interventions_hl.keep_log(run_folder, shipped)
+    intervention_seeds({in_demos: {1: shipped}})
+    seed1 = tg.seed_label(tiv.IN_DEMOS, 1)
+    assert not paths.run_dir(in_demos.train_config(1).run_name, make=False).exists()  # no run here
+    assert tiv._training(None, tiv._seeds()) == {seed1: tiv.training_summary(log)}
+    (shipped / interventions_train.LOG_FILE).unlink()
+    assert tiv._training(None, tiv._seeds()) == {}  # neither the run nor a kept log: no row

@@ -9,7 +9,8 @@ nearer than 0.6 m to an obstacle, and the refused subgoal is charged as a collis
 ``agents.high_level.interventions``). The policy sees what the twin sees; evaluation flies it alone.
 
   data/runs/hl_rlpd_randomised_colours_interventions[_seed<K>]/         the run (resumable)
-  data/checkpoints/hl_rlpd_randomised_colours_interventions[_seed<K>]/  the shipped policy
+  data/checkpoints/hl_rlpd_randomised_colours_interventions[_seed<K>]/  the shipped policy, and its run's
+                                                                       interventions.csv (``keep_log``)
 
 The demos and trunk are the colour twin's (recorded or pretrained here when missing, into the same
 folders). The run folder keeps its rule (``interventions.json``); a resume with another is refused.
@@ -18,9 +19,11 @@ folders). The run folder keeps its rule (``interventions.json``); a resume with 
 from __future__ import annotations
 
 import dataclasses
+import shutil
+from pathlib import Path
 from typing import Any
 
-from paper_repro import paths
+from paper_repro import atomic, paths
 from paper_repro.agents.high_level.clearance import ClearanceShaping
 from paper_repro.agents.high_level.interventions import InterventionRule
 from paper_repro.experiments import clearance_hl
@@ -58,8 +61,18 @@ def train_variant(variant: TwinVariant, shaping: ClearanceShaping | None, seed: 
             allow_random_trunk=allow_random_trunk, progress=progress)
     target = paths.checkpoints_dir() / variant.shipped_name(seed)
     ship_lib.ship(run_folder, target=target)
+    keep_log(run_folder, target)
     command = "train-hl-" + variant.change.replace("_", "-")
     print(f"{command}: {summary['env_steps']} env steps, {summary['wall_clock_s'] / 60:.1f} min, "
           f"{summary['interventions']} interventions ({summary['expert_steps']} expert steps); shipped to {target}")
     extra = {} if shaping is None else {"shaping": dataclasses.asdict(shaping)}
     return {**summary, "shipped": str(target), "demos_path": str(demos), "trunk": str(trunk), "seed": seed, **extra}
+
+
+def keep_log(run_folder: Path, target: Path) -> None:
+    """Copy the run's interventions log beside the policy it shipped (``data/runs`` is not committed), so
+    ``table-interventions`` draws the seed's training row in a clone that never trained it."""
+    from paper_repro.agents.high_level.interventions_train import LOG_FILE
+
+    with atomic.replacing(target / LOG_FILE) as temporary:
+        shutil.copyfile(run_folder / LOG_FILE, temporary)

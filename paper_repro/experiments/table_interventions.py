@@ -97,15 +97,16 @@ def training_summary(log: list[dict[str, int]]) -> dict[str, Any]:
 
 
 def _training(committed: Mapping[str, Any] | None, seeds: list[tuple[str, Any, int, Path]]) -> dict[str, dict]:
-    """{row name: training summary} of ``seeds`` (``_seeds()``'s rows) from each seed's run folder, else the
-    committed one for the same policy."""
+    """{row name: training summary} of ``seeds`` (``_seeds()``'s rows) from each seed's run folder, else the log
+    shipped beside its policy (``interventions_hl.keep_log``), else the committed one for the same policy."""
     from paper_repro.agents.high_level.interventions_train import LOG_FILE, read_log
 
     kept = (committed or {}).get("training", {})
     keys = (committed or {}).get("policy_keys", {})
     out = {}
     for name, module, seed, folder in seeds:
-        log = read_log(paths.run_dir(module.train_config(seed).run_name, make=False) / LOG_FILE)
+        log = read_log(paths.run_dir(module.train_config(seed).run_name, make=False) / LOG_FILE) or \
+            read_log(folder / LOG_FILE)
         if log:
             out[name] = training_summary(log)
         elif name in kept and keys.get(name) == tg.policy_key(folder):
