@@ -153,7 +153,8 @@ def test_training_lists_the_expert_rows_feeds_them_to_the_demo_half_and_finds_th
     shipped = in_demos.shipped_dir(0)
     assert (shipped / "policy.npz").exists() and shipped.name == "hl_rlpd_randomised_colours_interventions_in_demos"
     kept = interventions_train.read_log(shipped / interventions_train.LOG_FILE)  # the first run's, beside its policy
-    assert sum(r["expert_steps"] for r in kept) == summary["expert_steps"] and kept[-1]["env_steps"] == summary["env_steps"]
+    assert sum(r["expert_steps"] for r in kept) == summary["expert_steps"]
+    assert kept[-1]["env_steps"] == summary["env_steps"]
 
 
 def test_the_table_flies_the_pipeline_and_names_it_only_with_its_seeds(intervention_seeds, tmp_path):

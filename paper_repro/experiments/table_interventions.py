@@ -6,11 +6,11 @@ takes over before a subgoal passes nearer than 0.6 m to an obstacle, and the ref
 charged as a collision (``agents.high_level.interventions``); ``train-hl-clearance-interventions``
 trains it with ``train-hl-clearance``'s shaped reward as well, ``train-hl-wide-interventions`` with
 the expert taking over from 0.8 m instead, and ``train-hl-interventions-in-demos`` with the expert's
-flown steps also in the demos' half of every batch (HIL-SERL's demo buffer). This table flies every such pipeline's seeds on
-``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies the clearance-shaped
-seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts and flight code), and
-sets them beside the colour twin's seeds (``table_colours.json``) and the clearance-shaped twin's
-(``table_clearance.json``), each used only for the same protocol:
+flown steps also in the demos' half of every batch (HIL-SERL's demo buffer). This table flies every
+such pipeline's seeds on ``table-colours``' episodes of sets (a)-(c), as ``table-clearance`` flies
+the clearance-shaped seeds (``clearance_episodes.measure``: the same episodes, reset seeds, layouts
+and flight code), and sets them beside the colour twin's seeds (``table_colours.json``) and the
+clearance-shaped twin's (``table_clearance.json``), each used only for the same protocol:
 
     figures/table_interventions.{md,csv,tex}           per area: successes, collisions, path / RRT*
     figures/table_interventions_seeds.{md,csv,tex}     the pipelines over their seeds, on issue 16's targets
