@@ -189,6 +189,8 @@ def _episode(run: train_lib.Run, intervener: Intervener, rule: InterventionRule,
     intervener.reset(env.unwrapped.scenario)
     features = features_of(run.extractor, obs)
     episode_return, done, steps = 0.0, False, 0
+    # the rows as the batch draws them, grown as the expert flies (not rebuilt every update)
+    expert_index = None if expert_rows is None else np.array([r["row"] for r in expert_rows], np.int64)
     while not done:
         key = jax.random.fold_in(run.act_key, counters.env_steps)
         proposed = np.asarray(run.agent.sample_actions(acting_batch(features), key))[0]
@@ -206,10 +208,10 @@ def _episode(run: train_lib.Run, intervener: Intervener, rule: InterventionRule,
         steps += 1
         if by_expert and expert_rows is not None:
             expert_rows.append({"env_steps": counters.env_steps, "row": len(run.online) - 1})
+            expert_index = np.append(expert_index, len(run.online) - 1)
         if len(run.online) >= config.learning_starts:
             batch = (buffers.symmetric_batch(run.demos, run.online, run.rng, batch_rows) if expert_rows is None else
-                     mixed_batch(run.demos, run.online, np.array([r["row"] for r in expert_rows], np.int64), run.rng,
-                                 batch_rows))
+                     mixed_batch(run.demos, run.online, expert_index, run.rng, batch_rows))
             run.agent, update_info = run.agent.update(batch)
             counters.updates += 1
             if counters.updates % 50 == 1 or done:
