@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions train-hl-interventions-in-demos table-interventions figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions train-hl-interventions-in-demos table-interventions table-intervention-ensembles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -152,6 +152,9 @@ train-hl-interventions-in-demos: $(VENV_STAMP) ## The intervention-trained colou
 
 table-interventions: $(VENV_STAMP) ## Table: the intervention-trained colour twin's RLPD seeds (without and with clearance shaping, and with a 0.8 m trigger) beside the colour twin's and the clearance-shaped twin's on issue 16's targets
 	$(PY) -m paper_repro table-interventions $(W) $(ARGS)
+
+table-intervention-ensembles: $(VENV_STAMP) ## Table: each intervention pipeline's RLPD seeds, three at a time, flown as one policy (the medoid of their subgoals) on issue 16's targets, beside the members' own records
+	$(PY) -m paper_repro table-intervention-ensembles $(W) $(ARGS)
 
 table-vehicles: $(VENV_STAMP) ## Table: the "fossen" and "holoocean" vehicle presets side by side (response, LL, tracking)
 	$(PY) -m paper_repro table-vehicles $(W) $(ARGS)

@@ -397,6 +397,17 @@ COMMANDS: dict[str, Command] = {
                 help="evaluate every seed again (default: reuse the episodes build/ or the committed "
                      "data/results/table_interventions.json hold for the same protocol, code, machine, LL and policy)")),
     ),
+    "table-intervention-ensembles": Command(
+        "paper_repro.experiments.table_intervention_ensembles:run",
+        "beyond the paper: each intervention pipeline's RLPD seeds, three at a time, flown as one policy (the medoid "
+        "of their subgoals) on table-colours' sets (a)-(c), beside the members' own records in table-interventions; "
+        "resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every ensemble again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_intervention_ensembles.json hold for the same protocol, code, machine, LL "
+                     "and members)")),
+    ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",
         "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "

@@ -26,6 +26,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) RLPD seeds flown as one policy     | table_seed_ensembles.md (a table)                 |
 | (ours) clearance shaping in the HL reward | table_clearance.md (+ _seeds, _passes; tables)    |
 | (ours) expert interventions in training   | table_interventions.md (+ _seeds, _passes, _training) |
+| (ours) intervention seeds flown together  | table_intervention_ensembles.md (a table)         |
 | (ours) issue 16's targets met per seed    | generalisation_targets.png                        |
 """
 
@@ -170,6 +171,13 @@ def _interventions_table() -> dict[str, Path] | str:
     return table_interventions.from_results()
 
 
+def _intervention_ensembles_table() -> dict[str, Path] | str:
+    """Intervention seeds flown together: drawn from their records and their members' (table-interventions')."""
+    from paper_repro.experiments import table_intervention_ensembles
+
+    return table_intervention_ensembles.from_results()
+
+
 def _generalisation_targets() -> Path | str:
     """Issue 16's targets met per RLPD seed of every randomised pipeline: drawn from the three seed tables' records."""
     from paper_repro.experiments import figure_targets
@@ -199,6 +207,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "seed_ensembles_table": _seed_ensembles_table,
         "clearance_table": _clearance_table,
         "interventions_table": _interventions_table,
+        "intervention_ensembles_table": _intervention_ensembles_table,
         "generalisation_targets": _generalisation_targets,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),

@@ -24,7 +24,7 @@ Finished episodes are kept in ``build/`` as they end, so a killed run resumes; t
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from paper_repro import paths
 from paper_repro.config import is_smoke, scale
@@ -65,17 +65,33 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     if not found:
         raise SystemExit(f"{STEM}: no pipeline has {ENSEMBLE_SIZE} trained RLPD seeds: make train-hl-randomised "
                          "ARGS=\"--colours --seed K\" for K = 1, 2")
-    protocol, fingerprint, by_ensemble = seed_ensemble_episodes.measure(
-        found, per_area, n_layouts, workers, paths.build_dir() / f"{STEM}_checkpoint_{scale()}.jsonl", fresh=fresh,
-        committed=None if fresh else read_results())
-    raw = {"protocol": protocol, "fingerprint": fingerprint,
-           "ensembles": {e.name: {"variant": e.variant, "seeds": list(e.seeds),
-                                  "members": [paths.portable(f) for f in e.folders],
-                                  "member_keys": [tg.policy_key(f) for f in e.folders]} for e in found},
-           "policy_keys": {e.name: seed_ensemble_episodes.ensemble_key(e) for e in found},
-           "records": [{**r, "policy": name} for name, recs in by_ensemble.items() for r in recs]}
-    results_path = None if is_smoke() else write_results(raw)
-    return {"table": write(raw), "records": results_path, "raw": raw}
+    return measure_and_write(found, STEM, RESULTS_FILE, write, per_area, n_layouts, workers, fresh)
+
+
+def measure_and_write(found: Sequence[Ensemble], stem: str, results_file: ResultsFile,
+                      write_tables: Callable[[Mapping[str, Any]], dict[str, Path]], per_area: int, layouts: int,
+                      workers: int | None, fresh: bool) -> dict[str, Any]:
+    """``found`` flown (:func:`measured`, resumed from ``build/<stem>_checkpoint_<scale>.jsonl`` and the committed
+    ``results_file`` unless ``fresh``), its table written and, at paper scale, its records."""
+    raw = measured(found, per_area, layouts, workers, paths.build_dir() / f"{stem}_checkpoint_{scale()}.jsonl",
+                   fresh, None if fresh else results_file.read())
+    results_path = None if is_smoke() else results_file.write(raw)
+    return {"table": write_tables(raw), "records": results_path, "raw": raw}
+
+
+def measured(found: Sequence[Ensemble], per_area: int, layouts: int, workers: int | None, checkpoint: Path,
+             fresh: bool, committed: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The records of every ensemble of ``found`` on the episodes (``seed_ensemble_episodes.measure``,
+    resumed from ``checkpoint`` and ``committed``), with the ensembles' members and keys: a results file's
+    content."""
+    protocol, fingerprint, by_ensemble = seed_ensemble_episodes.measure(found, per_area, layouts, workers, checkpoint,
+                                                                        fresh=fresh, committed=committed)
+    return {"protocol": protocol, "fingerprint": fingerprint,
+            "ensembles": {e.name: {"variant": e.variant, "seeds": list(e.seeds),
+                                   "members": [paths.portable(f) for f in e.folders],
+                                   "member_keys": [tg.policy_key(f) for f in e.folders]} for e in found},
+            "policy_keys": {e.name: seed_ensemble_episodes.ensemble_key(e) for e in found},
+            "records": [{**r, "policy": name} for name, recs in by_ensemble.items() for r in recs]}
 
 
 def ensembles_of(raw: Mapping[str, Any]) -> list[Ensemble]:
@@ -87,12 +103,17 @@ def ensembles_of(raw: Mapping[str, Any]) -> list[Ensemble]:
 def members_of(raw: Mapping[str, Any]) -> dict[str, list[dict] | None]:
     """Each ensemble member's own records in table-colours' results file, by its row name there (None: not
     in it, made under another protocol, so not on the ensembles' episodes, or of other weights)."""
-    colours = results.read(results.TABLE_COLOURS)
+    return members_in(raw, results.read(results.TABLE_COLOURS))
+
+
+def members_in(raw: Mapping[str, Any], source: Mapping[str, Any] | None) -> dict[str, list[dict] | None]:
+    """Each ensemble member's own records of sets (a)-(c) in ``source``, the results file of the table that flies
+    the seeds one by one, by row name (None: not in it, made under another protocol, or of other weights)."""
     protocol = raw["protocol"]
-    same = colours is not None and all(colours["protocol"].get(k) == protocol.get(k)
-                                       for k in ("episodes_per_area", "layouts"))
-    by_policy = tc.by_policy_of(colours) if same else {}
-    keys = colours.get("policy_keys", {}) if same else {}
+    same = source is not None and all(source["protocol"].get(k) == protocol.get(k)
+                                      for k in ("episodes_per_area", "layouts"))
+    by_policy = tc.by_policy_of(source) if same else {}
+    keys = source.get("policy_keys", {}) if same else {}
     out: dict[str, list[dict] | None] = {}
     for entry in raw["ensembles"].values():
         names = Ensemble(entry["variant"], tuple(entry["seeds"]), ()).member_names()
@@ -113,8 +134,8 @@ _records_of = gs._records_of
 
 def rows(by_ensemble: Mapping[str, Sequence[dict]], found: Sequence[Ensemble],
          members: Mapping[str, Sequence[dict] | None]) -> list[list[Any]]:
-    """Per row of issue 16's targets and per ensemble: its members' per-seed success (%) from
-    table-colours and the ensemble's own; then the targets each met, members per seed and ensemble."""
+    """Per row of issue 16's targets and per ensemble: its members' per-seed success (%) from ``members``
+    (the table that flies them one by one) and the ensemble's own; then the targets each met, members per seed and ensemble."""
     layout = tc.seeds_layout()
     met: dict[str, tuple[list[list[bool]], list[bool]]] = {}
     out = []
@@ -159,29 +180,30 @@ def flown_shares(records: Sequence[Mapping[str, Any]]) -> list[float]:
     return [t / steps for t in totals] if steps else []
 
 
-def notes(raw: Mapping[str, Any]) -> list[str]:
+def notes(raw: Mapping[str, Any], source: str = "table-colours") -> list[str]:
+    """The table's notes; ``source``: the command whose records hold the members' own flights."""
     protocol = raw["protocol"]
-    by_ensemble = _by_ensemble(raw)
+    by_ensemble = records_by_ensemble(raw)
     shares = "; ".join(f"{name}: " + ", ".join(f"{100 * s:.0f} %" for s in flown_shares(recs))
                        for name, recs in by_ensemble.items())
     members = "; ".join(f"{name} = {', '.join(e['members'])}" for name, e in raw["ensembles"].items())
     return [
-        f"Each ensemble: {protocol['size']} RLPD seeds of one table-colours pipeline (same demos, trunk and budget), "
+        f"Each ensemble: {protocol['size']} RLPD seeds of one {source} pipeline (same demos, trunk and budget), "
         f"flown as one policy: at each HL step every member proposes its subgoal and the {protocol['rule']} flies "
         "(agents/high_level/seed_ensemble.py); the seeds in disjoint groups in seed order, so ensembles of one "
         f"pipeline share no member. Members: {members}. Nothing is trained for an ensemble: it costs its members' "
         "RLPD runs.",
         f"Episodes: table-colours' sets (a)-(c), {protocol['episodes_per_area']} episode(s) per area of the paper's "
         f"scene and {protocol['layouts']} held-out layouts per set, the same reset seeds and layouts. Members (%): "
-        "each member's own success there, in seed order, from data/results/table_colours.json (a dash: not in it; "
-        "make table-colours). Ensemble: successes / episodes, 95 % Wilson interval.",
+        f"each member's own success there, in seed order, from data/results/{source.replace('-', '_')}.json (a dash: "
+        f"not in it; make {source}). Ensemble: successes / episodes, 95 % Wilson interval.",
         "Target: issue 16's for a randomised policy (>= 59/60 seen, >= 18/20 on every unseen and occluded area of "
         "the paper's scene, >= 85 % on (b), >= 75 % on (c)); the last rows: the targets each member and the ensemble "
         f"meet. HL steps flown per member, in seed order: {shares or 'none'}.",
     ]
 
 
-def _by_ensemble(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+def records_by_ensemble(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
     out: dict[str, list[dict]] = {name: [] for name in raw["ensembles"]}
     for record in raw["records"]:
         out.setdefault(record["policy"], []).append(record)
@@ -190,7 +212,7 @@ def _by_ensemble(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
 
 def rows_from(raw: Mapping[str, Any]) -> list[list[Any]]:
     """The table's rows from a results file's records and the members' in table-colours'."""
-    return rows(_by_ensemble(raw), ensembles_of(raw), members_of(raw))
+    return rows(records_by_ensemble(raw), ensembles_of(raw), members_of(raw))
 
 
 def write(raw: Mapping[str, Any]) -> dict[str, Path]:

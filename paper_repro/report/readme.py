@@ -46,6 +46,7 @@ SECTIONS = (
     ("Beyond the paper: expert interventions in HL training", ("table_interventions", "table_interventions_seeds",
                                                              "table_interventions_passes",
                                                              "table_interventions_training"), ()),
+    ("Beyond the paper: intervention-trained seeds flown as one policy", ("table_intervention_ensembles",), ()),
     ("Beyond the paper: every randomised pipeline on issue 16's targets, seed by seed", (),
      ("generalisation_targets.png",)),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
