@@ -135,7 +135,8 @@ _records_of = gs._records_of
 def rows(by_ensemble: Mapping[str, Sequence[dict]], found: Sequence[Ensemble],
          members: Mapping[str, Sequence[dict] | None]) -> list[list[Any]]:
     """Per row of issue 16's targets and per ensemble: its members' per-seed success (%) from ``members``
-    (the table that flies them one by one) and the ensemble's own; then the targets each met, members per seed and ensemble."""
+    (the table that flies them one by one) and the ensemble's own; then the targets each met, members per
+    seed and ensemble."""
     layout = tc.seeds_layout()
     met: dict[str, tuple[list[list[bool]], list[bool]]] = {}
     out = []
