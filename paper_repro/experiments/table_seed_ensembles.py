@@ -53,10 +53,6 @@ def read_results() -> dict[str, Any] | None:
     return RESULTS_FILE.read()
 
 
-def write_results(raw: Mapping[str, Any]) -> Path:
-    return RESULTS_FILE.write(raw)
-
-
 def run(workers: int | None = None, episodes_per_area: int | None = None, layouts: int | None = None,
         fresh: bool = False) -> dict[str, Any]:
     """Evaluate every ensemble (those whose members are trained), write the table and, at paper scale, the records."""
