@@ -11,6 +11,7 @@ It reads the shipped records only (``make figures``) and counts the targets as t
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -71,11 +72,15 @@ def pipelines(found: Sequence[Source] | None = None) -> dict[str, list[tuple[int
     return out
 
 
+NAME_WIDTH = 26  # characters of a name line that fit a column at the labels' text scale
+
+
 def _name_lines(name: str) -> list[str]:
-    """A pipeline's name on one line per part, each change after the first ' + ' on its own (the column is
-    narrow)."""
+    """A pipeline's name on one line per part, each change after the first ' + ' on its own and wrapped at
+    ``NAME_WIDTH`` characters (the column is narrow)."""
     head, *changes = name.split(" + ")
-    return [head, *(f"+ {change}" for change in changes)]
+    parts = [head, *(f"+ {change}" for change in changes)]
+    return [line for part in parts for line in textwrap.wrap(part, NAME_WIDTH, subsequent_indent="  ")]
 
 
 def draw(by_pipeline: Mapping[str, Sequence[tuple[int, int]]]) -> np.ndarray | None:

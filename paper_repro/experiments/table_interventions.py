@@ -230,7 +230,8 @@ def parts(raw: Mapping[str, Any]) -> list[tuple[str, list[str], list[list[Any]],
     by_policy = {**tcl.baseline_of(raw), **clearance_of(raw), **ours}
     out = [(STEM, tc.HEADER, [row for row in tg.rows(ours) if row[0] != tg.SETS["held_out_dense"][1]],
             "Expert interventions: the colour twin trained with the expert taking over before close passes "
-            "(alone and with clearance shaping)")]
+            f"(from {raw['rule']['trigger']:g} m, with clearance shaping, from {wide_interventions_hl.TRIGGER:g} m, "
+            "with the expert's steps in the demos)")]
     over_seeds = gs.rows(by_policy, seeds_layout())
     if over_seeds:
         out.append((SEEDS_STEM, gs.HEADER, over_seeds, "Expert interventions over RLPD seeds: issue 16's targets"))
