@@ -408,6 +408,27 @@ COMMANDS: dict[str, Command] = {
                      "data/results/table_intervention_ensembles.json hold for the same protocol, code, machine, LL "
                      "and members)")),
     ),
+    "table-ensemble-sizes": Command(
+        "paper_repro.experiments.table_ensemble_sizes:run",
+        "beyond the paper: every trained RLPD seed of each intervention pipeline flown as one committee (the medoid "
+        "of their subgoals) on table-colours' sets (a)-(c), against the same seeds alone and three at a time; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every committee again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_ensemble_sizes.json hold for the same protocol, code, machine, LL "
+                     "and members)")),
+    ),
+    "table-sticky-ensembles": Command(
+        "paper_repro.experiments.table_sticky_ensembles:run",
+        "beyond the paper: the ensembles of table-intervention-ensembles and table-ensemble-sizes flown by the sticky "
+        "medoid (the member flown keeps flying while it stays in the central half of the committee), beside the "
+        "medoid's records on the same episodes; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every ensemble again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_sticky_ensembles.json hold for the same protocol, code, machine, LL "
+                     "and members)")),
+    ),
     "sweep": Command(
         "paper_repro.experiments.sweep:main",
         "train and evaluate N seeds of the LL and the HL pipeline on Ray (local, or RAY_ADDRESS); resumes; "

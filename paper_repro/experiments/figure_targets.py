@@ -30,7 +30,7 @@ OWN_FAMILY = tg.CAPSULES  # trained on (c)'s family: the capsule is not a new sh
 Source = tuple[Mapping[str, Any] | None, Callable[[Mapping[str, Any]], Mapping[str, Sequence[dict]]], gs.Layout]
 
 
-def _benchmark_records(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
+def benchmark_records(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
     """A table-colours-style file's records by policy, on sets (a)-(c) only (its diagnostics left out)."""
     return {name: [r for r in records if r["set"] in tc.SETS]
             for name, records in tc.by_policy_of(raw).items() if records}
@@ -39,9 +39,9 @@ def _benchmark_records(raw: Mapping[str, Any]) -> dict[str, list[dict]]:
 def sources() -> list[Source]:
     """(results, records by policy, layout) of each table over seeds, in the order their pipelines were built."""
     return [(results.read(results.TABLE_GENERALISATION), gs.records_by_policy, tg.seeds_layout()),
-            (results.read(results.TABLE_COLOURS), _benchmark_records, tc.seeds_layout()),
-            (table_clearance.read_results(), _benchmark_records, table_clearance.seeds_layout()),
-            (table_interventions.read_results(), _benchmark_records, table_interventions.seeds_layout())]
+            (results.read(results.TABLE_COLOURS), benchmark_records, tc.seeds_layout()),
+            (table_clearance.read_results(), benchmark_records, table_clearance.seeds_layout()),
+            (table_interventions.read_results(), benchmark_records, table_interventions.seeds_layout())]
 
 
 def targets_met(records: Sequence[Mapping[str, Any]], layout: gs.Layout) -> tuple[int, int]:

@@ -27,6 +27,8 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) clearance shaping in the HL reward | table_clearance.md (+ _seeds, _passes; tables)    |
 | (ours) expert interventions in training   | table_interventions.md (+ _seeds, _passes, _training) |
 | (ours) intervention seeds flown together  | table_intervention_ensembles.md (a table)         |
+| (ours) targets against seeds per policy   | table_ensemble_sizes.md (+ _detail; tables)       |
+| (ours) ensembles that commit to a member  | table_sticky_ensembles.md (a table)               |
 | (ours) issue 16's targets met per seed    | generalisation_targets.png                        |
 """
 
@@ -178,6 +180,20 @@ def _intervention_ensembles_table() -> dict[str, Path] | str:
     return table_intervention_ensembles.from_results()
 
 
+def _ensemble_sizes_table() -> dict[str, Path] | str:
+    """Whole-pipeline committees: drawn from their records, the seeds alone and in threes (the two tables before)."""
+    from paper_repro.experiments import table_ensemble_sizes
+
+    return table_ensemble_sizes.from_results()
+
+
+def _sticky_ensembles_table() -> dict[str, Path] | str:
+    """Ensembles flown by the sticky rule: drawn from their records and the medoid's (the two tables before)."""
+    from paper_repro.experiments import table_sticky_ensembles
+
+    return table_sticky_ensembles.from_results()
+
+
 def _generalisation_targets() -> Path | str:
     """Issue 16's targets met per RLPD seed of every randomised pipeline: drawn from the three seed tables' records."""
     from paper_repro.experiments import figure_targets
@@ -208,6 +224,8 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "clearance_table": _clearance_table,
         "interventions_table": _interventions_table,
         "intervention_ensembles_table": _intervention_ensembles_table,
+        "ensemble_sizes_table": _ensemble_sizes_table,
+        "sticky_ensembles_table": _sticky_ensembles_table,
         "generalisation_targets": _generalisation_targets,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),

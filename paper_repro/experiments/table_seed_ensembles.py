@@ -24,6 +24,7 @@ Finished episodes are kept in ``build/`` as they end, so a killed run resumes; t
 from __future__ import annotations
 
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Callable, Mapping, Sequence
 
 from paper_repro import paths
@@ -66,27 +67,28 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
 
 def measure_and_write(found: Sequence[Ensemble], stem: str, results_file: ResultsFile,
                       write_tables: Callable[[Mapping[str, Any]], dict[str, Path]], per_area: int, layouts: int,
-                      workers: int | None, fresh: bool) -> dict[str, Any]:
+                      workers: int | None, fresh: bool, flight: ModuleType = seed_ensemble_episodes) -> dict[str, Any]:
     """``found`` flown (:func:`measured`, resumed from ``build/<stem>_checkpoint_<scale>.jsonl`` and the committed
     ``results_file`` unless ``fresh``), its table written and, at paper scale, its records."""
     raw = measured(found, per_area, layouts, workers, paths.build_dir() / f"{stem}_checkpoint_{scale()}.jsonl",
-                   fresh, None if fresh else results_file.read())
+                   fresh, None if fresh else results_file.read(), flight)
     results_path = None if is_smoke() else results_file.write(raw)
     return {"table": write_tables(raw), "records": results_path, "raw": raw}
 
 
 def measured(found: Sequence[Ensemble], per_area: int, layouts: int, workers: int | None, checkpoint: Path,
-             fresh: bool, committed: Mapping[str, Any] | None) -> dict[str, Any]:
-    """The records of every ensemble of ``found`` on the episodes (``seed_ensemble_episodes.measure``,
-    resumed from ``checkpoint`` and ``committed``), with the ensembles' members and keys: a results file's
-    content."""
-    protocol, fingerprint, by_ensemble = seed_ensemble_episodes.measure(found, per_area, layouts, workers, checkpoint,
-                                                                        fresh=fresh, committed=committed)
+             fresh: bool, committed: Mapping[str, Any] | None,
+             flight: ModuleType = seed_ensemble_episodes) -> dict[str, Any]:
+    """The records of every ensemble of ``found`` on the episodes (``flight.measure``: ``seed_ensemble_episodes``'
+    medoid, or another rule's module with the same ``measure`` and ``RULE``; resumed from ``checkpoint`` and
+    ``committed``), with the ensembles' members and keys: a results file's content."""
+    protocol, fingerprint, by_ensemble = flight.measure(found, per_area, layouts, workers, checkpoint,
+                                                        fresh=fresh, committed=committed)
     return {"protocol": protocol, "fingerprint": fingerprint,
             "ensembles": {e.name: {"variant": e.variant, "seeds": list(e.seeds),
                                    "members": [paths.portable(f) for f in e.folders],
                                    "member_keys": [tg.policy_key(f) for f in e.folders]} for e in found},
-            "policy_keys": {e.name: seed_ensemble_episodes.ensemble_key(e) for e in found},
+            "policy_keys": {e.name: seed_ensemble_episodes.ensemble_key(e, flight.RULE) for e in found},
             "records": [{**r, "policy": name} for name, recs in by_ensemble.items() for r in recs]}
 
 

@@ -47,6 +47,9 @@ SECTIONS = (
                                                              "table_interventions_passes",
                                                              "table_interventions_training"), ()),
     ("Beyond the paper: intervention-trained seeds flown as one policy", ("table_intervention_ensembles",), ()),
+    ("Beyond the paper: every seed of a pipeline flown as one committee", ("table_ensemble_sizes",
+                                                                         "table_ensemble_sizes_detail"), ()),
+    ("Beyond the paper: ensembles that commit to a member (the sticky medoid)", ("table_sticky_ensembles",), ()),
     ("Beyond the paper: every randomised pipeline on issue 16's targets, seed by seed", (),
      ("generalisation_targets.png",)),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
