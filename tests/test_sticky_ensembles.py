@@ -107,7 +107,8 @@ def test_the_table_sets_the_sticky_rule_beside_the_medoid_for_the_same_members(m
     for other in (_file(name, _records(), ["1", "2", "9"]), _file(name, _records(), ["1", "2", "3"], per_area=20)):
         monkeypatch.setattr(tie, "read_results", lambda other=other: other)  # other weights, or another protocol
         assert tst.medoid_records(raw, (tie.read_results(),)) == {}
-        assert f"| {gs.EVERY_TARGET} | {name} | all 8 | — | — | 8 of 8 (100 %) | yes |" in tst.from_results()["md"].read_text()
+        text = tst.from_results()["md"].read_text()
+        assert f"| {gs.EVERY_TARGET} | {name} | all 8 | — | — | 8 of 8 (100 %) | yes |" in text
 
 
 def test_bad_protocols_are_refused_before_any_work(monkeypatch):
