@@ -67,11 +67,6 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
     return tse.measure_and_write(found, STEM, RESULTS_FILE, write, per_area, n_layouts, workers, fresh)
 
 
-def _same_protocol(source: Mapping[str, Any] | None, protocol: Mapping[str, Any]) -> bool:
-    return source is not None and all(source["protocol"].get(k) == protocol.get(k)
-                                      for k in ("episodes_per_area", "layouts"))
-
-
 def targets_by_size(raw: Mapping[str, Any], singles: Mapping[str, Any] | None,
                     threes: Mapping[str, Any] | None) -> dict[str, dict[int, list[tuple[int, int]]]]:
     """{pipeline: {seeds per policy: [(targets met, targets) per policy]}}: its seeds alone (``singles``,
@@ -79,12 +74,12 @@ def targets_by_size(raw: Mapping[str, Any], singles: Mapping[str, Any] | None,
     (``raw``, this table's); a source made under another protocol than ``raw``'s is left out."""
     layout = ti.seeds_layout()
     out: dict[str, dict[int, list[tuple[int, int]]]] = {label: {} for label in ti.PIPELINES}
-    if _same_protocol(singles, raw["protocol"]):
+    if tse.same_protocol(singles, raw):
         for variant, runs in gs.by_variant(figure_targets.benchmark_records(singles), layout).items():
             if variant in out:
                 out[variant][1] = [figure_targets.targets_met(records, layout) for _, records in runs]
     for source in (threes, raw):
-        if not _same_protocol(source, raw["protocol"]):
+        if not tse.same_protocol(source, raw):
             continue
         by_ensemble = tse.records_by_ensemble(source)
         for name, entry in source["ensembles"].items():

@@ -104,12 +104,16 @@ def members_of(raw: Mapping[str, Any]) -> dict[str, list[dict] | None]:
     return members_in(raw, results.read(results.TABLE_COLOURS))
 
 
+def same_protocol(source: Mapping[str, Any] | None, raw: Mapping[str, Any]) -> bool:
+    """Whether ``source``, another table's results file, was flown on ``raw``'s episodes (per area, layouts)."""
+    return source is not None and all(source["protocol"].get(k) == raw["protocol"].get(k)
+                                      for k in ("episodes_per_area", "layouts"))
+
+
 def members_in(raw: Mapping[str, Any], source: Mapping[str, Any] | None) -> dict[str, list[dict] | None]:
     """Each ensemble member's own records of sets (a)-(c) in ``source``, the results file of the table that flies
     the seeds one by one, by row name (None: not in it, made under another protocol, or of other weights)."""
-    protocol = raw["protocol"]
-    same = source is not None and all(source["protocol"].get(k) == protocol.get(k)
-                                      for k in ("episodes_per_area", "layouts"))
+    same = same_protocol(source, raw)
     by_policy = tc.by_policy_of(source) if same else {}
     keys = source.get("policy_keys", {}) if same else {}
     out: dict[str, list[dict] | None] = {}

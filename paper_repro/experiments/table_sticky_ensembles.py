@@ -67,13 +67,13 @@ def medoid_records(raw: Mapping[str, Any], sources: Sequence[Mapping[str, Any] |
     table-ensemble-sizes' results files), for the same members and protocol as ``raw``'s."""
     out: dict[str, list[dict]] = {}
     for source in sources:
-        if source is None or any(source["protocol"].get(k) != raw["protocol"].get(k)
-                                 for k in ("episodes_per_area", "layouts")):
+        if not tse.same_protocol(source, raw):
             continue
-        for ensemble in tse.ensembles_of(source):
-            entry = raw["ensembles"].get(ensemble.name)
-            if entry is not None and entry["member_keys"] == source["ensembles"][ensemble.name]["member_keys"]:
-                out[ensemble.name] = tse.records_by_ensemble(source)[ensemble.name]
+        by_ensemble = tse.records_by_ensemble(source)
+        for name, theirs in source["ensembles"].items():
+            entry = raw["ensembles"].get(name)
+            if entry is not None and entry["member_keys"] == theirs["member_keys"]:
+                out[name] = by_ensemble[name]
     return out
 
 
