@@ -67,6 +67,24 @@ def test_readme_section_is_generated_between_markers(root):
     assert "| 3 | 4 |" in text and "| 1 | 2 |" not in text and text.count(readme.BEGIN) == 1
 
 
+def test_readme_prints_a_note_shared_by_a_sections_tables_once(root):
+    folder = root / "figures"
+    folder.mkdir()
+    shared, own = "Episodes: the same twenty per area.", "Closest pass: along a successful run's path."
+    (folder / "table_interventions.md").write_text(f"| a |\n|---|\n| 1 |\n\n{shared}\n")
+    (folder / "table_interventions_seeds.md").write_text(f"| b |\n|---|\n| 2 |\n\n{shared}\n")
+    (folder / "table_interventions_passes.md").write_text(f"| c |\n|---|\n| 3 |\n\n{shared}\n{own}\n")
+    (folder / "table_clearance.md").write_text(f"| d |\n|---|\n| 4 |\n\n{shared}\n")  # another section
+    text = readme.results_markdown(folder)
+    section = text.split("### Beyond the paper: expert interventions in HL training")[1].split("\n### ")[0]
+    assert section.count(shared) == 1 and section.count(own) == 1
+    assert section.count(readme.SHOWN_ABOVE) == 2  # under the seeds and the passes tables
+    assert section.index(shared) < section.index("| 2 |") < section.index(own)
+    assert all(row in section for row in ("| 1 |", "| 2 |", "| 3 |"))
+    clearance = text.split("### Beyond the paper: clearance shaping in the HL reward")[1].split("\n### ")[0]
+    assert clearance.count(shared) == 1 and readme.SHOWN_ABOVE not in clearance  # each section shows its own
+
+
 def test_figure_step_draws_and_says_why_it_skips(root):
     functions = figures.figure_functions()
     written = functions["pipeline"]()

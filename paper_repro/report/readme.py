@@ -58,11 +58,31 @@ SECTIONS = (
 )
 
 
-def _table(stem: str, folder: Path) -> str:
+SHOWN_ABOVE = "*Its other notes are those of the table above.*"
+
+
+def _table(stem: str, folder: Path, shown: set[str]) -> str:
+    """One table's Markdown, without the note lines ``shown`` above it in its section (which it extends)."""
     path = folder / f"{stem}.md"
     if not path.exists():
         return f"*`{stem}` not produced yet (its make target writes `figures/{stem}.md`).*\n"
-    return read_markdown(path).rstrip() + f"\n\n<sub>`figures/{stem}.md` (also `.csv`, `.tex`)</sub>\n"
+    text = without_repeated_notes(read_markdown(path), shown)
+    return text.rstrip() + f"\n\n<sub>`figures/{stem}.md` (also `.csv`, `.tex`)</sub>\n"
+
+
+def without_repeated_notes(markdown: str, shown: set[str]) -> str:
+    """A table's Markdown less the note lines (below its rows) that are in ``shown``, with a line saying so.
+
+    The tables of one section share most notes (the policies, the episodes, the targets), and printed
+    under each table they buried the tables of the README; each note is now printed once."""
+    lines = markdown.rstrip("\n").split("\n")
+    last_row = max(i for i, line in enumerate(lines) if line.startswith("|"))
+    notes = [line for line in lines[last_row + 1:] if line.strip()]
+    kept = [note for note in notes if note not in shown]
+    shown.update(notes)
+    if len(kept) < len(notes):
+        kept.append(SHOWN_ABOVE)
+    return "\n".join(lines[:last_row + 1] + ([""] + kept if kept else [])) + "\n"
 
 
 def results_markdown(folder: Path | None = None) -> str:
@@ -73,8 +93,9 @@ def results_markdown(folder: Path | None = None) -> str:
              "table. Per-episode records behind every table are in `data/results/`.", ""]
     for heading, stems, figures in SECTIONS:
         parts += [f"### {heading}", ""]
+        shown: set[str] = set()
         for stem in stems:
-            parts += [_table(stem, folder)]
+            parts += [_table(stem, folder, shown)]
         shown = [f"![{name}](figures/{name})" for name in figures if (folder / name).exists()]
         if shown:
             parts += [" ".join(shown), ""]
