@@ -29,7 +29,7 @@ WORKERS ?=
 W := $(if $(strip $(WORKERS)),--workers $(WORKERS))
 SMOKE := PAPER_REPRO_SCALE=smoke
 
-.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions train-hl-interventions-in-demos table-interventions table-intervention-ensembles table-ensemble-sizes table-sticky-ensembles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
+.PHONY: help setup test reproduce reproduce-check notebooks bench info train-ll table-ll table-trajectory demos teleop teleop-screenshot expert-success pretrain-encoder train-hl ship-hl table-tests table-noise table-fog table-currents train-hl-vehicle table-vehicles train-hl-smooth table-smoothness train-hl-randomised table-generalisation table-colours table-seed-ensembles train-hl-clearance table-clearance train-hl-interventions train-hl-clearance-interventions train-hl-wide-interventions train-hl-interventions-in-demos table-interventions table-intervention-ensembles table-ensemble-sizes table-ensemble-draws table-sticky-ensembles figures readme sweep sweep-report train-all reproduce-from-scratch lock clean distclean
 
 help: ## List the targets
 	@echo "Usage: make <target>   (scale: PAPER_REPRO_SCALE=smoke|paper, default paper)"
@@ -158,6 +158,9 @@ table-intervention-ensembles: $(VENV_STAMP) ## Table: each intervention pipeline
 
 table-ensemble-sizes: $(VENV_STAMP) ## Table: every RLPD seed of each intervention pipeline flown as one committee, against the same seeds alone and three at a time, on issue 16's targets
 	$(PY) -m paper_repro table-ensemble-sizes $(W) $(ARGS)
+
+table-ensemble-draws: $(VENV_STAMP) ## Table: more groups of three intervention-trained seeds, drawn at random, flown as one policy (the medoid): how many groups of three meet issue 16's targets
+	$(PY) -m paper_repro table-ensemble-draws $(W) $(ARGS)
 
 table-sticky-ensembles: $(VENV_STAMP) ## Table: the intervention pipelines' ensembles flown by the sticky medoid (the member flown keeps flying while it stays in the committee's central half), beside the medoid's records
 	$(PY) -m paper_repro table-sticky-ensembles $(W) $(ARGS)

@@ -418,6 +418,17 @@ COMMANDS: dict[str, Command] = {
                      "data/results/table_ensemble_sizes.json hold for the same protocol, code, machine, LL "
                      "and members)")),
     ),
+    "table-ensemble-draws": Command(
+        "paper_repro.experiments.table_ensemble_draws:run",
+        "beyond the paper: more groups of three of each intervention pipeline's RLPD seeds, drawn at random from "
+        "those table-intervention-ensembles does not fly, flown by the medoid on table-colours' sets (a)-(c): "
+        "how many groups of three meet every target; resumes",
+        (workers_option(),
+         option("--fresh", action="store_true",
+                help="evaluate every drawn group again (default: reuse the episodes build/ or the committed "
+                     "data/results/table_ensemble_draws.json hold for the same protocol, code, machine, LL "
+                     "and members)")),
+    ),
     "table-sticky-ensembles": Command(
         "paper_repro.experiments.table_sticky_ensembles:run",
         "beyond the paper: the ensembles of table-intervention-ensembles and table-ensemble-sizes flown by the sticky "

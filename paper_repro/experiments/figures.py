@@ -29,6 +29,7 @@ one stops the command with a message naming it and no figure is rewritten.
 | (ours) intervention seeds flown together  | table_intervention_ensembles.md (a table)         |
 | (ours) targets against seeds per policy   | table_ensemble_sizes.md (+ _detail; tables)       |
 | (ours) ensembles that commit to a member  | table_sticky_ensembles.md (a table)               |
+| (ours) groups of three drawn at random    | table_ensemble_draws.md (+ _detail; tables)       |
 | (ours) issue 16's targets met per seed    | generalisation_targets.png                        |
 """
 
@@ -194,6 +195,13 @@ def _sticky_ensembles_table() -> dict[str, Path] | str:
     return table_sticky_ensembles.from_results()
 
 
+def _ensemble_draws_table() -> dict[str, Path] | str:
+    """Groups of three drawn at random: drawn from their records, the disjoint groups' and the members' own."""
+    from paper_repro.experiments import table_ensemble_draws
+
+    return table_ensemble_draws.from_results()
+
+
 def _generalisation_targets() -> Path | str:
     """Issue 16's targets met per RLPD seed of every randomised pipeline: drawn from the three seed tables' records."""
     from paper_repro.experiments import figure_targets
@@ -226,6 +234,7 @@ def figure_functions() -> dict[str, Callable[[], object]]:
         "intervention_ensembles_table": _intervention_ensembles_table,
         "ensemble_sizes_table": _ensemble_sizes_table,
         "sticky_ensembles_table": _sticky_ensembles_table,
+        "ensemble_draws_table": _ensemble_draws_table,
         "generalisation_targets": _generalisation_targets,
         "trajectories_seen": lambda: _trajectories(results.TABLE_TESTS, SEEN, "Seen goal areas",
                                                    "trajectories_seen.png"),

@@ -91,14 +91,16 @@ def targets_by_size(raw: Mapping[str, Any], singles: Mapping[str, Any] | None,
 
 def size_rows(by_size: Mapping[str, Mapping[int, Sequence[tuple[int, int]]]]) -> list[list[Any]]:
     """One row per pipeline and committee size."""
-    rows = []
-    for label, sizes in by_size.items():
-        for size, counts in sizes.items():
-            met = [m for m, _ in counts]
-            every = sum(m == total for m, total in counts)
-            rows.append([label, size, len(counts), f"{every} of {len(counts)}", ", ".join(str(m) for m in met),
-                         stats.format_number(sum(met) / len(met))])
-    return rows
+    return [targets_row(label, size, counts) for label, sizes in by_size.items() for size, counts in sizes.items()]
+
+
+def targets_row(label: str, kind: Any, counts: Sequence[tuple[int, int]]) -> list[Any]:
+    """One pipeline's policies of one kind (``counts``: (targets met, targets) per policy): how many there are,
+    how many meet every target, the targets each meets and their mean."""
+    met = [m for m, _ in counts]
+    every = sum(m == total for m, total in counts)
+    return [label, kind, len(counts), f"{every} of {len(counts)}", ", ".join(str(m) for m in met),
+            stats.format_number(sum(met) / len(met))]
 
 
 def parts(raw: Mapping[str, Any]) -> list[table_parts.Part]:

@@ -50,6 +50,8 @@ SECTIONS = (
     ("Beyond the paper: every seed of a pipeline flown as one committee", ("table_ensemble_sizes",
                                                                          "table_ensemble_sizes_detail"), ()),
     ("Beyond the paper: ensembles that commit to a member (the sticky medoid)", ("table_sticky_ensembles",), ()),
+    ("Beyond the paper: groups of three seeds drawn at random", ("table_ensemble_draws", "table_ensemble_draws_detail"),
+     ()),
     ("Beyond the paper: every randomised pipeline on issue 16's targets, seed by seed", (),
      ("generalisation_targets.png",)),
     # make sweep: every claim over training seeds (the tables above come from one training run each).
