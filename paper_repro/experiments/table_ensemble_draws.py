@@ -54,7 +54,8 @@ def read_results() -> dict[str, Any] | None:
 def draws(per_pipeline: int = DRAWS_PER_PIPELINE, seed: int = DRAW_SEED) -> list[Ensemble]:
     """``per_pipeline`` groups of three of each intervention pipeline's trained seeds, drawn without replacement
     by one RNG seeded ``seed`` from the groups that table-intervention-ensembles does not fly; each group's seeds
-    in order, the pipelines in table-interventions' order. Same trained seeds, same draws."""
+    in order, the pipelines in table-interventions' order. Same trained seeds, same draws; one RNG draws for
+    every pipeline in turn, so a seed trained for one pipeline changes the draws of the pipelines after it too."""
     if isinstance(per_pipeline, bool) or not isinstance(per_pipeline, int) or per_pipeline < 1:
         raise ValueError(f"per_pipeline = {per_pipeline!r} is not allowed: use a whole number >= 1")
     flown = {(e.variant, e.seeds) for e in tie.ensembles()}
