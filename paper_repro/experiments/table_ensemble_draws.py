@@ -29,7 +29,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from paper_repro.experiments import figure_targets, table_parts
+from paper_repro.experiments import table_parts
 from paper_repro.experiments import table_ensemble_sizes as tes
 from paper_repro.experiments import table_intervention_ensembles as tie
 from paper_repro.experiments import table_interventions as ti
@@ -88,15 +88,11 @@ def run(workers: int | None = None, episodes_per_area: int | None = None, layout
 def targets_by_kind(raw: Mapping[str, Any], disjoint_raw: Mapping[str, Any] | None) -> dict[str, dict[str, list]]:
     """{pipeline: {"disjoint" / "drawn": [(targets met, targets) per group]}}: table-intervention-ensembles'
     groups (``disjoint_raw``, left out when made under another protocol than ``raw``'s) and this table's."""
-    layout = ti.seeds_layout()
     out: dict[str, dict[str, list]] = {label: {} for label in ti.PIPELINES}
     for kind, source in (("disjoint", disjoint_raw), ("drawn", raw)):
-        if not tse.same_protocol(source, raw):
-            continue
-        by_ensemble = tse.records_by_ensemble(source)
-        for name, entry in source["ensembles"].items():
-            if entry["variant"] in out and by_ensemble.get(name):
-                out[entry["variant"]].setdefault(kind, []).append(figure_targets.targets_met(by_ensemble[name], layout))
+        for entry, met in tes.ensemble_targets(source, raw):
+            if entry["variant"] in out:
+                out[entry["variant"]].setdefault(kind, []).append(met)
     return {label: kinds for label, kinds in out.items() if kinds}
 
 

@@ -79,14 +79,21 @@ def targets_by_size(raw: Mapping[str, Any], singles: Mapping[str, Any] | None,
             if variant in out:
                 out[variant][1] = [figure_targets.targets_met(records, layout) for _, records in runs]
     for source in (threes, raw):
-        if not tse.same_protocol(source, raw):
-            continue
-        by_ensemble = tse.records_by_ensemble(source)
-        for name, entry in source["ensembles"].items():
-            if entry["variant"] in out and by_ensemble.get(name):
-                out[entry["variant"]].setdefault(len(entry["seeds"]), []).append(
-                    figure_targets.targets_met(by_ensemble[name], layout))
+        for entry, met in ensemble_targets(source, raw):
+            if entry["variant"] in out:
+                out[entry["variant"]].setdefault(len(entry["seeds"]), []).append(met)
     return {label: dict(sorted(sizes.items())) for label, sizes in out.items() if sizes}
+
+
+def ensemble_targets(source: Mapping[str, Any] | None, raw: Mapping[str, Any]) -> list[tuple[dict, tuple[int, int]]]:
+    """Each ensemble of ``source`` (an ensembles table's results file) that has records, with (targets met,
+    targets); none when ``source`` is missing or was flown under another protocol than ``raw``."""
+    if not tse.same_protocol(source, raw):
+        return []
+    layout = ti.seeds_layout()
+    by_ensemble = tse.records_by_ensemble(source)
+    return [(entry, figure_targets.targets_met(by_ensemble[name], layout))
+            for name, entry in source["ensembles"].items() if by_ensemble.get(name)]
 
 
 def size_rows(by_size: Mapping[str, Mapping[int, Sequence[tuple[int, int]]]]) -> list[list[Any]]:

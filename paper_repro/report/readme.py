@@ -95,9 +95,9 @@ def results_markdown(folder: Path | None = None) -> str:
              "table. Per-episode records behind every table are in `data/results/`.", ""]
     for heading, stems, figures in SECTIONS:
         parts += [f"### {heading}", ""]
-        shown: set[str] = set()
+        notes_shown: set[str] = set()  # a section's note lines printed so far
         for stem in stems:
-            parts += [_table(stem, folder, shown)]
+            parts += [_table(stem, folder, notes_shown)]
         shown = [f"![{name}](figures/{name})" for name in figures if (folder / name).exists()]
         if shown:
             parts += [" ".join(shown), ""]
